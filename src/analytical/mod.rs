@@ -1,0 +1,3 @@
+//! Closed-form and independent reference solutions used by the tests and the docs.
+
+pub mod discrete_support;

@@ -1,0 +1,514 @@
+//! Run configuration: serde structs read from TOML, defaults, `--set` overrides and validation.
+//!
+//! Every field is SI. Each field's doc gives unit, valid range and default. Unknown keys are
+//! errors. [`RunConfig::validate`] checks every range once, before any stepping, and names the
+//! offending field in its error.
+
+mod validate;
+
+pub(crate) use validate::whole_divisions;
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::ConfigError;
+
+/// The default case, `launch_configs/beam_single_21.toml`, embedded so that `railvib run` works
+/// from any directory.
+pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../launch_configs/beam_single_21.toml");
+
+/// Name under which the embedded default is reported.
+pub const DEFAULT_CONFIG_ORIGIN: &str = "<embedded launch_configs/beam_single_21.toml>";
+
+/// A complete run: track, contact, vehicle, motion, integration, analysis and output settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Case name, used for the run folder name; letters, digits, `_`, `-`, `.` (default
+    /// `"beam_single_21"`).
+    pub name: String,
+    /// Free text describing the case (default empty).
+    pub description: String,
+    /// Track model.
+    pub track: TrackConfig,
+    /// Wheel-rail contact law.
+    pub contact: ContactConfig,
+    /// Vehicle model.
+    pub vehicle: VehicleConfig,
+    /// Wheel motion along the track.
+    pub motion: MotionConfig,
+    /// Time integration.
+    pub integration: IntegrationConfig,
+    /// Post-processing window and spectral analysis.
+    pub analysis: AnalysisConfig,
+    /// What is written to the run folder.
+    pub output: OutputConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            name: "beam_single_21".into(),
+            description: String::new(),
+            track: TrackConfig::default(),
+            contact: ContactConfig::default(),
+            vehicle: VehicleConfig::default(),
+            motion: MotionConfig::default(),
+            integration: IntegrationConfig::default(),
+            analysis: AnalysisConfig::default(),
+            output: OutputConfig::default(),
+        }
+    }
+}
+
+/// Which track model is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrackModelKind {
+    /// Timoshenko rail on discrete pad–sleeper–ballast supports.
+    Beam,
+}
+
+/// Track: rail section and material, supports, mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackConfig {
+    /// Track model, `"beam"` (default `"beam"`).
+    pub model: TrackModelKind,
+    /// Rail (UIC60) section and material.
+    pub rail: RailConfig,
+    /// Discrete supports: pads, sleepers, ballast, and the track length.
+    pub support: SupportConfig,
+    /// Rail discretisation.
+    pub mesh: MeshConfig,
+}
+
+impl Default for TrackConfig {
+    fn default() -> Self {
+        Self {
+            model: TrackModelKind::Beam,
+            rail: RailConfig::default(),
+            support: SupportConfig::default(),
+            mesh: MeshConfig::default(),
+        }
+    }
+}
+
+/// Rail as a Timoshenko beam in the vertical plane (UIC60 defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RailConfig {
+    /// Young's modulus E [Pa], > 0 (default 2.1e11).
+    pub youngs_modulus: f64,
+    /// Shear modulus G [Pa], > 0 (default 8.0769e10).
+    pub shear_modulus: f64,
+    /// Density ρ [kg/m³], > 0 (default 7850).
+    pub density: f64,
+    /// Cross-section area A [m²], > 0 (default 7.823e-3).
+    pub area: f64,
+    /// Second moment of area for vertical bending I [m⁴], > 0 (default 3.155e-5).
+    pub second_moment: f64,
+    /// Timoshenko shear coefficient κ [-], in (0, 1] (default 0.4, the value the railway
+    /// literature uses for UIC60 in vertical bending; the study does not state its value).
+    pub shear_coefficient: f64,
+    /// Mass-proportional rail damping α [1/s] (force −α·m·v on every rail DOF), ≥ 0 (default 0:
+    /// the rail has no material damping).
+    pub mass_damping: f64,
+}
+
+impl Default for RailConfig {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 2.1e11,
+            shear_modulus: 8.0769e10,
+            density: 7850.0,
+            area: 7.823e-3,
+            second_moment: 3.155e-5,
+            shear_coefficient: 0.4,
+            mass_damping: 0.0,
+        }
+    }
+}
+
+/// Discrete supports and track length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SupportConfig {
+    /// Sleeper spacing d [m], > 0 (default 0.7).
+    pub sleeper_spacing: f64,
+    /// Number of sleeper bays, 2 ≤ bays ≤ 100000 (default 69, i.e. 70 sleepers).
+    pub bays: usize,
+    /// Free rail length beyond each end sleeper [m], 0 ≤ overhang ≤ 10·d (default 0: the rail
+    /// ends over the end sleepers, x = 0 … bays·d).
+    pub overhang: f64,
+    /// Rail pad stiffness k_p [N/m], > 0 (default 2.0e8).
+    pub pad_stiffness: f64,
+    /// Rail pad damping c_p [N·s/m], ≥ 0 (default 4.8e4).
+    pub pad_damping: f64,
+    /// Sleeper mass per rail M_s [kg], > 0 (default 150).
+    pub sleeper_mass: f64,
+    /// Ballast stiffness k_b per sleeper [N/m], > 0 (default 4.0e7).
+    pub ballast_stiffness: f64,
+    /// Ballast damping c_b per sleeper [N·s/m], ≥ 0 (default 4.3e4).
+    pub ballast_damping: f64,
+}
+
+impl Default for SupportConfig {
+    fn default() -> Self {
+        Self {
+            sleeper_spacing: 0.7,
+            bays: 69,
+            overhang: 0.0,
+            pad_stiffness: 2.0e8,
+            pad_damping: 4.8e4,
+            sleeper_mass: 150.0,
+            ballast_stiffness: 4.0e7,
+            ballast_damping: 4.3e4,
+        }
+    }
+}
+
+/// Rail mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshConfig {
+    /// Rail element length L [m], > 0, must divide the sleeper spacing (and the overhang) into a
+    /// whole number of elements (default 4.375e-3, 160 elements per bay).
+    pub element_size: f64,
+}
+
+impl Default for MeshConfig {
+    fn default() -> Self {
+        Self {
+            element_size: 4.375e-3,
+        }
+    }
+}
+
+/// Wheel-rail contact (beam model): Hertz spring with loss of contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactConfig {
+    /// Hertz constant C_H [N/m^1.5] in F = C_H·δ^1.5, > 0 (default 9.37e10, a 0.46 m wheel on a
+    /// 0.30 m rail crown radius).
+    pub hertz_constant: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        Self {
+            hertz_constant: 9.37e10,
+        }
+    }
+}
+
+/// Which vehicle model runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VehicleModelKind {
+    /// One wheel mass, primary suspension, sprung mass with a dead force.
+    SingleWheel,
+}
+
+/// Vehicle: wheel, primary suspension, sprung mass and dead force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleConfig {
+    /// Vehicle model, `"single_wheel"` (default).
+    pub model: VehicleModelKind,
+    /// Wheel (unsprung) mass M_w [kg], > 0 (default 561).
+    pub wheel_mass: f64,
+    /// Primary suspension stiffness [N/m], > 0 (default 6.65e5).
+    pub primary_stiffness: f64,
+    /// Primary suspension damping [N·s/m], ≥ 0 (default 1.5e4).
+    pub primary_damping: f64,
+    /// Sprung mass M_c [kg], > 0 (default 1.0e4).
+    pub sprung_mass: f64,
+    /// Dead force W on the sprung mass, acting downwards [N], ≥ 0 (default 1.0e5).
+    pub dead_force: f64,
+}
+
+impl Default for VehicleConfig {
+    fn default() -> Self {
+        Self {
+            model: VehicleModelKind::SingleWheel,
+            wheel_mass: 561.0,
+            primary_stiffness: 6.65e5,
+            primary_damping: 1.5e4,
+            sprung_mass: 1.0e4,
+            dead_force: 1.0e5,
+        }
+    }
+}
+
+/// Speed profile of the wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedProfile {
+    /// Uniform acceleration from rest to `speed` over `ramp_time`, then constant to `end_time`.
+    Study,
+    /// Constant `speed` from t = 0 to `end_time`.
+    Constant,
+}
+
+/// Wheel motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotionConfig {
+    /// Speed profile, `"study"` or `"constant"` (default `"study"`).
+    pub profile: SpeedProfile,
+    /// Travel speed V [m/s], ≥ 0 (default 21). May be 0 only with `"constant"` (a standing wheel).
+    pub speed: f64,
+    /// Acceleration time t₁ of the `"study"` profile [s], 0 < t₁ < end_time (default 0.2).
+    /// Ignored by `"constant"`.
+    pub ramp_time: f64,
+    /// End of the run t₂ [s], > 0 (default 0.3).
+    pub end_time: f64,
+    /// Wheel position at t = 0 [m], measured from the first sleeper (x = 0). Default: the sleeper
+    /// that centres the whole path on the track. The path must stay on the supported track.
+    pub start_x: Option<f64>,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        Self {
+            profile: SpeedProfile::Study,
+            speed: 21.0,
+            ramp_time: 0.2,
+            end_time: 0.3,
+            start_x: None,
+        }
+    }
+}
+
+/// Time integration scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SchemeKind {
+    /// Explicit central differences with lumped masses.
+    CentralDifference,
+}
+
+/// Time integration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrationConfig {
+    /// Scheme, `"central_difference"` (default).
+    pub scheme: SchemeKind,
+    /// Fraction of the stable step used when `time_step` is not given, in (0, 1] (default 0.9).
+    pub safety_factor: f64,
+    /// Fixed time step Δt [s], > 0 and ≤ the stable limit the model reports. Default: the stable
+    /// limit × `safety_factor`.
+    pub time_step: Option<f64>,
+    /// Apply gravity to every mass (default false: the dead force stands for the weight).
+    pub gravity: bool,
+    /// Gravitational acceleration g [m/s²], > 0 (default 9.81). Used only with `gravity = true`.
+    pub gravity_acceleration: f64,
+    /// Worker threads for the track solver, 1 ≤ threads ≤ 64 (default 2). Results are
+    /// bit-identical for every thread count.
+    pub threads: usize,
+}
+
+impl Default for IntegrationConfig {
+    fn default() -> Self {
+        Self {
+            scheme: SchemeKind::CentralDifference,
+            safety_factor: 0.9,
+            time_step: None,
+            gravity: false,
+            gravity_acceleration: 9.81,
+            threads: 2,
+        }
+    }
+}
+
+/// Spectral window applied before the FFT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpectrumWindow {
+    /// No taper (exact amplitudes for periodic signals sampled over whole periods).
+    Rectangular,
+    /// Hann taper, amplitude-corrected (factor 2).
+    Hann,
+}
+
+/// Analysis window and spectra.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisConfig {
+    /// Start of the analysis window [s], 0 ≤ start < end (default: `ramp_time` for the study
+    /// profile, end_time/2 for the constant profile).
+    pub window_start: Option<f64>,
+    /// End of the analysis window [s], start < end ≤ end_time (default: `end_time`).
+    pub window_end: Option<f64>,
+    /// Number of sleeper-passing harmonics reported in the summary, 1 ≤ n ≤ 20 (default 3).
+    pub harmonics: usize,
+    /// Window applied before the FFT, `"rectangular"` or `"hann"` (default `"rectangular"`).
+    pub spectrum_window: SpectrumWindow,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        Self {
+            window_start: None,
+            window_end: None,
+            harmonics: 3,
+            spectrum_window: SpectrumWindow::Rectangular,
+        }
+    }
+}
+
+/// Run-folder contents.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputConfig {
+    /// Sample rate of `timeseries.csv` [Hz], > 0 (default 20000); samples are taken every
+    /// round(1/(rate·Δt)) steps (at least every step).
+    pub timeseries_rate: f64,
+    /// Highest frequency written to `spectrum.csv` [Hz], > 0 (default 10000). The spectrum is
+    /// computed from every step of the window, so there is no aliasing below it.
+    pub spectrum_max_frequency: f64,
+    /// Render PNG plots (default true).
+    pub plots: bool,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self {
+            timeseries_rate: 20_000.0,
+            spectrum_max_frequency: 10_000.0,
+            plots: true,
+        }
+    }
+}
+
+impl RunConfig {
+    /// Parses TOML text, applies `key=value` overrides (dotted paths, TOML values; a value that
+    /// is not valid TOML is taken as a string), and validates the result.
+    pub fn from_toml_with_overrides(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<Self, ConfigError> {
+        let parse_err = |origin: String| {
+            move |e: toml::de::Error| ConfigError::Parse {
+                origin,
+                message: e.to_string(),
+            }
+        };
+        // Parse the text alone first, so that errors in the file carry its line and column.
+        let parsed: RunConfig = toml::from_str(text).map_err(parse_err(origin.to_string()))?;
+        let cfg = if overrides.is_empty() {
+            parsed
+        } else {
+            let mut table: toml::Table = text.parse().map_err(parse_err(origin.to_string()))?;
+            for text in overrides {
+                apply_override(&mut table, text)?;
+            }
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(parse_err(format!("{origin} with --set overrides")))?
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads a TOML file (see [`RunConfig::from_toml_with_overrides`]).
+    pub fn from_file_with_overrides(
+        path: &Path,
+        overrides: &[String],
+    ) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_with_overrides(&text, &path.display().to_string(), overrides)
+    }
+
+    /// The embedded default case with overrides applied.
+    pub fn default_case(overrides: &[String]) -> Result<Self, ConfigError> {
+        Self::from_toml_with_overrides(DEFAULT_CONFIG_TOML, DEFAULT_CONFIG_ORIGIN, overrides)
+    }
+
+    /// The resolved configuration as TOML, every field explicit.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+    }
+
+    /// Wheel position at t = 0 [m]: `motion.start_x`, or the sleeper that centres the path.
+    pub fn start_x(&self) -> f64 {
+        if let Some(x) = self.motion.start_x {
+            return x;
+        }
+        let d = self.track.support.sleeper_spacing;
+        let length = self.track.support.bays as f64 * d;
+        let path = self.path_length();
+        let ideal = 0.5 * (length - path);
+        let sleeper = (ideal / d).round().max(0.0);
+        sleeper * d
+    }
+
+    /// Distance travelled by the wheel over the run [m].
+    pub fn path_length(&self) -> f64 {
+        crate::vehicle::motion::Motion::from_config(&self.motion, 0.0)
+            .position(self.motion.end_time)
+    }
+
+    /// The analysis window `[start, end]` [s] after defaults.
+    pub fn analysis_window(&self) -> (f64, f64) {
+        let start = self
+            .analysis
+            .window_start
+            .unwrap_or(match self.motion.profile {
+                SpeedProfile::Study => self.motion.ramp_time,
+                SpeedProfile::Constant => 0.5 * self.motion.end_time,
+            });
+        let end = self.analysis.window_end.unwrap_or(self.motion.end_time);
+        (start, end)
+    }
+}
+
+/// Applies one `a.b.c=value` override to a TOML table.
+fn apply_override(table: &mut toml::Table, text: &str) -> Result<(), ConfigError> {
+    let err = |message: String| ConfigError::Override {
+        text: text.to_string(),
+        message,
+    };
+    let (key, raw) = text
+        .split_once('=')
+        .ok_or_else(|| err("expected key=value, e.g. motion.speed=42".into()))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(err("empty key".into()));
+    }
+    let raw = raw.trim();
+    let value: toml::Value = match format!("v = {raw}").parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cur = table;
+    for (i, part) in parts.iter().enumerate() {
+        if part.is_empty() {
+            return Err(err(format!("empty segment in key `{key}`")));
+        }
+        if i + 1 == parts.len() {
+            cur.insert(part.to_string(), value);
+            return Ok(());
+        }
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => {
+                return Err(err(format!(
+                    "`{part}` in `{key}` is a value, not a section"
+                )))
+            }
+        };
+    }
+    Ok(())
+}

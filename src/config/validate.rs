@@ -1,0 +1,228 @@
+//! Range checks for [`RunConfig`], run once before any model is built.
+
+use super::{RunConfig, SpeedProfile};
+use crate::error::ConfigError;
+
+/// Upper bound on the rail element count, to refuse configs that cannot fit in memory.
+const MAX_RAIL_ELEMENTS: usize = 20_000_000;
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::range(field, v, "a finite value > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::range(field, v, "a finite value >= 0"))
+    }
+}
+
+/// Number of elements of size `h` in `length`, if it is a whole number (to 1e-6 relative).
+pub(crate) fn whole_divisions(length: f64, h: f64) -> Option<usize> {
+    let n = length / h;
+    let r = n.round();
+    if (n - r).abs() <= 1e-6 * n.max(1.0) {
+        Some(r as usize)
+    } else {
+        None
+    }
+}
+
+impl RunConfig {
+    /// Checks every field against its documented range. Returns the first violation.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        {
+            return Err(ConfigError::range(
+                "name",
+                format!("{:?}", self.name),
+                "a non-empty name of letters, digits, '_', '-', '.'",
+            ));
+        }
+        let r = &self.track.rail;
+        positive("track.rail.youngs_modulus", r.youngs_modulus)?;
+        positive("track.rail.shear_modulus", r.shear_modulus)?;
+        positive("track.rail.density", r.density)?;
+        positive("track.rail.area", r.area)?;
+        positive("track.rail.second_moment", r.second_moment)?;
+        if !(r.shear_coefficient.is_finite()
+            && r.shear_coefficient > 0.0
+            && r.shear_coefficient <= 1.0)
+        {
+            return Err(ConfigError::range(
+                "track.rail.shear_coefficient",
+                r.shear_coefficient,
+                "(0, 1]",
+            ));
+        }
+        non_negative("track.rail.mass_damping", r.mass_damping)?;
+
+        let s = &self.track.support;
+        positive("track.support.sleeper_spacing", s.sleeper_spacing)?;
+        if !(2..=100_000).contains(&s.bays) {
+            return Err(ConfigError::range(
+                "track.support.bays",
+                s.bays,
+                "2 ..= 100000",
+            ));
+        }
+        non_negative("track.support.overhang", s.overhang)?;
+        if s.overhang > 10.0 * s.sleeper_spacing {
+            return Err(ConfigError::range(
+                "track.support.overhang",
+                s.overhang,
+                format!("0 ..= {} (10 sleeper spacings)", 10.0 * s.sleeper_spacing),
+            ));
+        }
+        positive("track.support.pad_stiffness", s.pad_stiffness)?;
+        non_negative("track.support.pad_damping", s.pad_damping)?;
+        positive("track.support.sleeper_mass", s.sleeper_mass)?;
+        positive("track.support.ballast_stiffness", s.ballast_stiffness)?;
+        non_negative("track.support.ballast_damping", s.ballast_damping)?;
+
+        let h = self.track.mesh.element_size;
+        positive("track.mesh.element_size", h)?;
+        if h > s.sleeper_spacing {
+            return Err(ConfigError::range(
+                "track.mesh.element_size",
+                h,
+                format!("<= track.support.sleeper_spacing = {}", s.sleeper_spacing),
+            ));
+        }
+        let per_bay = whole_divisions(s.sleeper_spacing, h).ok_or_else(|| {
+            let n = (s.sleeper_spacing / h).round().max(1.0);
+            ConfigError::range(
+                "track.mesh.element_size",
+                h,
+                format!(
+                    "a size that divides track.support.sleeper_spacing = {} into whole elements, e.g. {:.6e} ({} per bay)",
+                    s.sleeper_spacing,
+                    s.sleeper_spacing / n,
+                    n
+                ),
+            )
+        })?;
+        if s.overhang > 0.0 && whole_divisions(s.overhang, h).is_none() {
+            return Err(ConfigError::range(
+                "track.support.overhang",
+                s.overhang,
+                format!("a whole multiple of track.mesh.element_size = {h}"),
+            ));
+        }
+        let n_el = per_bay
+            .saturating_mul(s.bays)
+            .saturating_add(2 * (s.overhang / h).round() as usize);
+        if n_el > MAX_RAIL_ELEMENTS {
+            return Err(ConfigError::range(
+                "track.mesh.element_size",
+                h,
+                format!("a size giving at most {MAX_RAIL_ELEMENTS} rail elements (this one gives {n_el})"),
+            ));
+        }
+
+        positive("contact.hertz_constant", self.contact.hertz_constant)?;
+
+        let v = &self.vehicle;
+        positive("vehicle.wheel_mass", v.wheel_mass)?;
+        positive("vehicle.primary_stiffness", v.primary_stiffness)?;
+        non_negative("vehicle.primary_damping", v.primary_damping)?;
+        positive("vehicle.sprung_mass", v.sprung_mass)?;
+        non_negative("vehicle.dead_force", v.dead_force)?;
+
+        let m = &self.motion;
+        positive("motion.end_time", m.end_time)?;
+        non_negative("motion.speed", m.speed)?;
+        if m.profile == SpeedProfile::Study {
+            positive("motion.speed", m.speed)?;
+            if !(m.ramp_time.is_finite() && m.ramp_time > 0.0 && m.ramp_time < m.end_time) {
+                return Err(ConfigError::range(
+                    "motion.ramp_time",
+                    m.ramp_time,
+                    format!("(0, motion.end_time = {})", m.end_time),
+                ));
+            }
+        }
+        let length = s.bays as f64 * s.sleeper_spacing;
+        let x0 = self.start_x();
+        if !(x0.is_finite() && (0.0..=length).contains(&x0)) {
+            return Err(ConfigError::range(
+                "motion.start_x",
+                x0,
+                format!("[0, {length}] m (the supported track, first to last sleeper)"),
+            ));
+        }
+        let x_end = x0 + self.path_length();
+        if x_end > length {
+            return Err(ConfigError::range(
+                "motion.start_x",
+                x0,
+                format!(
+                    "[0, {:.4}] m: the path of {:.4} m must end on the supported track (last sleeper at {length} m); reduce motion.speed or motion.end_time, or add bays",
+                    (length - self.path_length()).max(0.0),
+                    self.path_length()
+                ),
+            ));
+        }
+
+        let i = &self.integration;
+        if !(i.safety_factor.is_finite() && i.safety_factor > 0.0 && i.safety_factor <= 1.0) {
+            return Err(ConfigError::range(
+                "integration.safety_factor",
+                i.safety_factor,
+                "(0, 1]",
+            ));
+        }
+        if let Some(dt) = i.time_step {
+            positive("integration.time_step", dt)?;
+        }
+        positive("integration.gravity_acceleration", i.gravity_acceleration)?;
+        if !(1..=64).contains(&i.threads) {
+            return Err(ConfigError::range(
+                "integration.threads",
+                i.threads,
+                "1 ..= 64",
+            ));
+        }
+
+        let a = &self.analysis;
+        let (w0, w1) = self.analysis_window();
+        if !(w0.is_finite() && w0 >= 0.0 && w0 < m.end_time) {
+            return Err(ConfigError::range(
+                "analysis.window_start",
+                w0,
+                format!("[0, motion.end_time = {})", m.end_time),
+            ));
+        }
+        if !(w1.is_finite() && w1 > w0 && w1 <= m.end_time) {
+            return Err(ConfigError::range(
+                "analysis.window_end",
+                w1,
+                format!(
+                    "(analysis.window_start = {w0}, motion.end_time = {}]",
+                    m.end_time
+                ),
+            ));
+        }
+        if !(1..=20).contains(&a.harmonics) {
+            return Err(ConfigError::range(
+                "analysis.harmonics",
+                a.harmonics,
+                "1 ..= 20",
+            ));
+        }
+
+        let o = &self.output;
+        positive("output.timeseries_rate", o.timeseries_rate)?;
+        positive("output.spectrum_max_frequency", o.spectrum_max_frequency)?;
+        Ok(())
+    }
+}

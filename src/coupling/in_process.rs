@@ -1,0 +1,83 @@
+//! In-process transport: the track and vehicle nodes of one process exchange the step messages
+//! by direct calls, in the same order as over shared memory.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::messages::{InterfaceForce, WheelState};
+use super::{TrackNode, VehicleNode};
+use crate::error::RunError;
+
+/// What an observer sees after each step n: both messages of the step and the two nodes after
+/// they advanced to n + 1.
+pub struct StepView<'a> {
+    /// Vehicle → track message of step n.
+    pub wheel: &'a WheelState,
+    /// Track → vehicle message of step n.
+    pub force: &'a InterfaceForce,
+    /// Track node after the step.
+    pub track: &'a TrackNode,
+    /// Vehicle node after the step.
+    pub vehicle: &'a VehicleNode,
+    /// Sprung-mass displacement at t_n [m].
+    pub body_z: f64,
+    /// Primary suspension force at t_n [N] (compression positive).
+    pub primary_force: f64,
+}
+
+/// How a lockstep run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// All steps were taken.
+    Completed,
+    /// The interrupt flag was raised; the run stopped after the given number of steps.
+    Interrupted,
+}
+
+/// Handshakes the two nodes (static equilibrium, Δt), without stepping.
+pub fn connect(track: &mut TrackNode, vehicle: &mut VehicleNode) -> Result<(), RunError> {
+    let hello = vehicle.hello();
+    let welcome = track.accept(&hello)?;
+    vehicle.start(&welcome)?;
+    Ok(())
+}
+
+/// Runs the lockstep loop to the end, calling `observe` after every step. Checks `interrupt`
+/// every 1024 steps.
+pub fn run_lockstep<F>(
+    track: &mut TrackNode,
+    vehicle: &mut VehicleNode,
+    interrupt: &AtomicBool,
+    mut observe: F,
+) -> Result<RunEnd, RunError>
+where
+    F: FnMut(&StepView<'_>),
+{
+    let n_steps = track.n_steps();
+    for n in 0..n_steps {
+        if n % 1024 == 0 && interrupt.load(Ordering::Relaxed) {
+            return Ok(RunEnd::Interrupted);
+        }
+        let ws = vehicle.wheel_state();
+        let f = track.contact(&ws)?;
+        let body_z = vehicle.body_z();
+        let primary_force = vehicle.primary_force();
+        vehicle.advance(&f)?;
+        track.advance();
+        if !f.force[0].is_finite() || !ws.z[0].is_finite() {
+            return Err(RunError::Diverged {
+                step: n,
+                time: ws.time,
+                what: "the contact force",
+            });
+        }
+        observe(&StepView {
+            wheel: &ws,
+            force: &f,
+            track,
+            vehicle,
+            body_z,
+            primary_force,
+        });
+    }
+    Ok(RunEnd::Completed)
+}

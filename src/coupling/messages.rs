@@ -1,0 +1,185 @@
+//! Step-protocol messages. Fixed-size `#[repr(C)]` payloads with no heap, so the same bytes can
+//! travel through shared memory; `msgs/PROTOCOL.md` documents every field with its unit.
+
+/// Protocol version; a peer with another version is refused at the handshake.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Largest number of wheels a message carries.
+pub const MAX_WHEELS: usize = 8;
+
+/// Length of fixed text fields (model identity, reasons) [bytes], NUL-padded UTF-8.
+pub const TEXT_LEN: usize = 64;
+
+/// What the interface point of a wheel is.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InterfaceKind {
+    /// The wheel's contact point on a beam track (Hertz spring in the track process).
+    ContactPoint = 1,
+    /// The axle centre of a deformable wheel that lives in the track process.
+    Axle = 2,
+}
+
+/// Copies `s` into a NUL-padded fixed field (truncated at a character boundary).
+pub fn text_field(s: &str) -> [u8; TEXT_LEN] {
+    let mut out = [0u8; TEXT_LEN];
+    let mut end = s.len().min(TEXT_LEN - 1);
+    while !s.is_char_boundary(end) {
+        end -= 1;
+    }
+    out[..end].copy_from_slice(&s.as_bytes()[..end]);
+    out
+}
+
+/// Reads a NUL-padded fixed text field.
+pub fn field_text(f: &[u8; TEXT_LEN]) -> String {
+    let end = f.iter().position(|&b| b == 0).unwrap_or(TEXT_LEN);
+    String::from_utf8_lossy(&f[..end]).into_owned()
+}
+
+/// Vehicle → track, once before stepping: who the vehicle is and the static wheel loads.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleHello {
+    /// [`PROTOCOL_VERSION`] of the sender.
+    pub protocol_version: u32,
+    /// [`InterfaceKind`] as u32.
+    pub interface_kind: u32,
+    /// Wheels in use, 1 ..= [`MAX_WHEELS`].
+    pub n_wheels: u32,
+    /// Size of [`WheelState`] on the sender [bytes] (layout check).
+    pub wheel_state_size: u32,
+    /// Stable central-difference step of the vehicle alone [s] (`f64::INFINITY` if none).
+    pub dt_limit: f64,
+    /// Mass of the body that carries each interface point [kg] (for the contact's share of the
+    /// stable step).
+    pub interface_mass: [f64; MAX_WHEELS],
+    /// Static vertical load of each wheel on the rail [N] (compressive).
+    pub static_load: [f64; MAX_WHEELS],
+    /// Wheel position at t = 0 [m].
+    pub start_x: [f64; MAX_WHEELS],
+    /// Vehicle model identity, NUL-padded UTF-8.
+    pub model_id: [u8; TEXT_LEN],
+}
+
+/// Track → vehicle, answer to [`VehicleHello`]: acceptance and the static interface
+/// displacement of each wheel.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackWelcome {
+    /// [`PROTOCOL_VERSION`] of the sender.
+    pub protocol_version: u32,
+    /// 1 if the track accepts the vehicle, 0 if it refuses (see `reason`).
+    pub accepted: u32,
+    /// Wheels in use.
+    pub n_wheels: u32,
+    /// Size of [`InterfaceForce`] on the sender [bytes] (layout check).
+    pub interface_force_size: u32,
+    /// Time step Δt both sides integrate with [s], ≤ the vehicle's `dt_limit`.
+    pub dt: f64,
+    /// Steps to run.
+    pub n_steps: u64,
+    /// Static vertical displacement of each interface point [m] (z up) under the static loads.
+    pub static_z: [f64; MAX_WHEELS],
+    /// Track model identity, NUL-padded UTF-8.
+    pub model_id: [u8; TEXT_LEN],
+    /// Why the vehicle was refused (empty when accepted).
+    pub reason: [u8; TEXT_LEN],
+}
+
+/// Vehicle → track, every step n: the interface kinematics at t_n.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelState {
+    /// Step index n.
+    pub step: u64,
+    /// Simulation time t_n = n·Δt [s].
+    pub time: f64,
+    /// Wheels in use.
+    pub n_wheels: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Position of each wheel along the track [m].
+    pub x: [f64; MAX_WHEELS],
+    /// Vertical displacement of each interface point at t_n [m] (z up).
+    pub z: [f64; MAX_WHEELS],
+    /// Vertical velocity of each interface point at t_{n−½} [m/s].
+    pub vz: [f64; MAX_WHEELS],
+}
+
+impl Default for WheelState {
+    fn default() -> Self {
+        Self {
+            step: 0,
+            time: 0.0,
+            n_wheels: 0,
+            reserved: 0,
+            x: [0.0; MAX_WHEELS],
+            z: [0.0; MAX_WHEELS],
+            vz: [0.0; MAX_WHEELS],
+        }
+    }
+}
+
+/// Track → vehicle, every step n: the interface force computed from the track state at t_n.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InterfaceForce {
+    /// Step index n (must echo the [`WheelState`]).
+    pub step: u64,
+    /// Simulation time t_n [s].
+    pub time: f64,
+    /// Wheels in use.
+    pub n_wheels: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
+    /// Vertical contact force on each wheel [N], compressive ≥ 0 (pushes the wheel up).
+    pub force: [f64; MAX_WHEELS],
+    /// Rail displacement under each wheel at t_n [m] (z up).
+    pub z_rail: [f64; MAX_WHEELS],
+    /// Rail velocity under each wheel at t_{n−½} [m/s].
+    pub vz_rail: [f64; MAX_WHEELS],
+    /// 1 where the wheel touches the rail, 0 where contact is lost.
+    pub in_contact: [u32; MAX_WHEELS],
+}
+
+impl Default for InterfaceForce {
+    fn default() -> Self {
+        Self {
+            step: 0,
+            time: 0.0,
+            n_wheels: 0,
+            reserved: 0,
+            force: [0.0; MAX_WHEELS],
+            z_rail: [0.0; MAX_WHEELS],
+            vz_rail: [0.0; MAX_WHEELS],
+            in_contact: [0; MAX_WHEELS],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{align_of, offset_of, size_of};
+
+    #[test]
+    fn layouts_match_msgs_protocol_md() {
+        assert_eq!(size_of::<WheelState>(), 216);
+        assert_eq!(size_of::<InterfaceForce>(), 248);
+        assert_eq!(align_of::<WheelState>(), 8);
+        assert_eq!(offset_of!(WheelState, x), 24);
+        assert_eq!(offset_of!(WheelState, vz), 24 + 2 * 64);
+        assert_eq!(offset_of!(InterfaceForce, in_contact), 24 + 3 * 64);
+        assert_eq!(offset_of!(VehicleHello, dt_limit), 16);
+        assert_eq!(offset_of!(TrackWelcome, static_z), 32);
+    }
+
+    #[test]
+    fn text_fields_round_trip_and_truncate_on_char_boundaries() {
+        assert_eq!(field_text(&text_field("railvib beam")), "railvib beam");
+        let long = "é".repeat(40);
+        let t = field_text(&text_field(&long));
+        assert!(t.len() < TEXT_LEN && long.starts_with(&t));
+    }
+}

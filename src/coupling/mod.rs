@@ -1,0 +1,17 @@
+//! The step protocol between the track and the vehicle, and its transports.
+//!
+//! Track and vehicle are separate models that exchange only [`messages`]: a handshake that fixes
+//! Δt, step count and the static equilibrium, then per step a [`WheelState`] (vehicle → track)
+//! and an [`InterfaceForce`] (track → vehicle). With central differences the exchange is exact:
+//! both sides apply the force of step n and advance to n+1, which is the monolithic algorithm.
+//!
+//! [`WheelState`]: messages::WheelState
+//! [`InterfaceForce`]: messages::InterfaceForce
+
+pub mod in_process;
+pub mod messages;
+pub mod track_node;
+pub mod vehicle_node;
+
+pub use track_node::TrackNode;
+pub use vehicle_node::VehicleNode;

@@ -1,0 +1,182 @@
+//! The vehicle side of the step protocol: owns the vehicle model and the prescribed motion,
+//! sends [`WheelState`]s and applies [`InterfaceForce`]s.
+
+use super::messages::{
+    text_field, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WheelState, MAX_WHEELS,
+    PROTOCOL_VERSION,
+};
+use crate::config::RunConfig;
+use crate::error::CouplingError;
+use crate::integrate::central_difference::{CentralDifference, ExplicitState, ExplicitWorkspace};
+use crate::integrate::stability::critical_step;
+use crate::track::SecondOrderSystem;
+use crate::vehicle::motion::Motion;
+use crate::vehicle::single_wheel::{SingleWheelVehicle, BODY, WHEEL};
+
+/// Vehicle process state.
+pub struct VehicleNode {
+    vehicle: SingleWheelVehicle,
+    motion: Motion,
+    scheme: CentralDifference,
+    state: ExplicitState,
+    workspace: Option<ExplicitWorkspace>,
+    f_ext: [f64; 2],
+    step: u64,
+    n_steps: u64,
+    last_force: f64,
+}
+
+impl VehicleNode {
+    /// Builds the vehicle of a validated configuration.
+    pub fn new(cfg: &RunConfig) -> Self {
+        let g = if cfg.integration.gravity {
+            cfg.integration.gravity_acceleration
+        } else {
+            0.0
+        };
+        Self {
+            vehicle: SingleWheelVehicle::new(&cfg.vehicle, g),
+            motion: Motion::from_config(&cfg.motion, cfg.start_x()),
+            scheme: CentralDifference { dt: 0.0 },
+            state: ExplicitState::zeros(2),
+            workspace: None,
+            f_ext: [0.0; 2],
+            step: 0,
+            n_steps: 0,
+            last_force: 0.0,
+        }
+    }
+
+    /// The handshake this vehicle opens with.
+    pub fn hello(&self) -> VehicleHello {
+        let mut static_load = [0.0; MAX_WHEELS];
+        let mut start_x = [0.0; MAX_WHEELS];
+        let mut interface_mass = [0.0; MAX_WHEELS];
+        static_load[0] = self.vehicle.static_wheel_load();
+        start_x[0] = self.motion.position(0.0);
+        interface_mass[0] = self.vehicle.lumped_mass()[WHEEL];
+        VehicleHello {
+            protocol_version: PROTOCOL_VERSION,
+            interface_kind: InterfaceKind::ContactPoint as u32,
+            n_wheels: 1,
+            wheel_state_size: std::mem::size_of::<WheelState>() as u32,
+            dt_limit: critical_step(self.vehicle.max_eigenvalue_bound()),
+            interface_mass,
+            static_load,
+            start_x,
+            model_id: text_field(concat!(
+                "railvib ",
+                env!("CARGO_PKG_VERSION"),
+                " single_wheel"
+            )),
+        }
+    }
+
+    /// Takes the track's welcome: adopts Δt and the step count, and starts from the static
+    /// equilibrium on the track's static interface displacement.
+    pub fn start(&mut self, w: &TrackWelcome) -> Result<(), CouplingError> {
+        if w.accepted != 1 {
+            return Err(CouplingError::Handshake(super::track_node::refusal_reason(
+                w,
+            )));
+        }
+        if w.protocol_version != PROTOCOL_VERSION {
+            return Err(CouplingError::Handshake(format!(
+                "track speaks protocol {} (vehicle {PROTOCOL_VERSION})",
+                w.protocol_version
+            )));
+        }
+        if w.interface_force_size as usize != std::mem::size_of::<InterfaceForce>() {
+            return Err(CouplingError::Handshake(format!(
+                "InterfaceForce is {} bytes on the track, {} on the vehicle",
+                w.interface_force_size,
+                std::mem::size_of::<InterfaceForce>()
+            )));
+        }
+        self.scheme = CentralDifference { dt: w.dt };
+        self.workspace = Some(self.scheme.workspace(&self.vehicle));
+        let s = self.vehicle.static_state(w.static_z[0]);
+        self.state.u.copy_from_slice(&s);
+        self.state.v.fill(0.0);
+        self.n_steps = w.n_steps;
+        self.last_force = self.vehicle.static_wheel_load();
+        Ok(())
+    }
+
+    /// Interface kinematics at the current step.
+    #[inline]
+    pub fn wheel_state(&self) -> WheelState {
+        let t = self.step as f64 * self.scheme.dt;
+        let mut ws = WheelState {
+            step: self.step,
+            time: t,
+            n_wheels: 1,
+            ..WheelState::default()
+        };
+        ws.x[0] = self.motion.position(t);
+        ws.z[0] = self.state.u[WHEEL];
+        ws.vz[0] = self.state.v[WHEEL];
+        ws
+    }
+
+    /// Applies the interface force of the current step and advances to the next.
+    #[inline]
+    pub fn advance(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
+        if f.step != self.step {
+            return Err(CouplingError::StepMismatch {
+                expected: self.step,
+                found: f.step,
+            });
+        }
+        let ws = self
+            .workspace
+            .as_mut()
+            .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
+        self.f_ext = self.vehicle.external_forces(f.force[0]);
+        self.scheme
+            .step(&self.vehicle, &mut self.state, &self.f_ext, ws);
+        self.last_force = f.force[0];
+        self.step += 1;
+        Ok(())
+    }
+
+    /// Sprung-mass displacement at the current step [m].
+    pub fn body_z(&self) -> f64 {
+        self.state.u[BODY]
+    }
+
+    /// Wheel displacement at the current step [m].
+    pub fn wheel_z(&self) -> f64 {
+        self.state.u[WHEEL]
+    }
+
+    /// Primary suspension force at the current state [N] (compression positive).
+    pub fn primary_force(&self) -> f64 {
+        self.vehicle.primary_force(&self.state.u, &self.state.v)
+    }
+
+    /// The vehicle model.
+    pub fn vehicle(&self) -> &SingleWheelVehicle {
+        &self.vehicle
+    }
+
+    /// Displacements and half-step velocities.
+    pub fn state(&self) -> &ExplicitState {
+        &self.state
+    }
+
+    /// The prescribed motion.
+    pub fn motion(&self) -> &Motion {
+        &self.motion
+    }
+
+    /// Steps taken.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Steps in the run (after the handshake).
+    pub fn n_steps(&self) -> u64 {
+        self.n_steps
+    }
+}

@@ -1,0 +1,143 @@
+//! Error types, one enum per layer (configuration, model construction, running, output).
+
+use std::path::PathBuf;
+
+/// A configuration value that is outside its allowed range, or a configuration that cannot be
+/// read. Every variant names what to fix.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// A field has a value outside its allowed range.
+    #[error("config field `{field}` = {value} is invalid: allowed {allowed}")]
+    OutOfRange {
+        /// Dotted path of the field, e.g. `track.support.pad_stiffness`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// The allowed range or set, in words.
+        allowed: String,
+    },
+    /// The configuration file could not be read.
+    #[error("cannot read config file `{path}`: {source}")]
+    Io {
+        /// Path that was tried.
+        path: PathBuf,
+        /// Underlying I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML text does not parse or does not match the schema (unknown key, wrong type).
+    #[error("config `{origin}` is not valid: {message}")]
+    Parse {
+        /// Where the text came from (a path or `<embedded default>`).
+        origin: String,
+        /// Parser message, including the offending key and line where known.
+        message: String,
+    },
+    /// A `--set key=value` override is malformed or names no field.
+    #[error("override `{text}` is not valid: {message}")]
+    Override {
+        /// The override as given on the command line.
+        text: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+impl ConfigError {
+    /// Shorthand for [`ConfigError::OutOfRange`].
+    pub fn range(field: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        ConfigError::OutOfRange {
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+/// Failure while assembling or solving the static equilibrium.
+#[derive(Debug, thiserror::Error)]
+pub enum StaticSolveError {
+    /// The sparse matrix could not be built.
+    #[error("cannot assemble the track stiffness matrix: {0}")]
+    Assembly(String),
+    /// Cholesky factorisation failed (the matrix is not positive definite: a support is missing
+    /// or a stiffness is zero).
+    #[error("the track stiffness matrix is not positive definite ({0}); check that every support stiffness is > 0")]
+    Factorisation(String),
+}
+
+/// Failure in the lockstep coupling between track and vehicle.
+#[derive(Debug, thiserror::Error)]
+pub enum CouplingError {
+    /// A message arrived for another step than expected.
+    #[error("step mismatch: expected step {expected}, peer sent step {found}")]
+    StepMismatch {
+        /// The step this side is at.
+        expected: u64,
+        /// The step in the message.
+        found: u64,
+    },
+    /// The handshake found the two sides incompatible.
+    #[error("handshake refused: {0}")]
+    Handshake(String),
+    /// The peer aborted the run.
+    #[error("peer aborted: {0}")]
+    PeerAborted(String),
+}
+
+/// Failure of a whole run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Configuration problem found before stepping.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Static equilibrium could not be found.
+    #[error(transparent)]
+    Static(#[from] StaticSolveError),
+    /// Coupling protocol failure.
+    #[error(transparent)]
+    Coupling(#[from] CouplingError),
+    /// The solution became non-finite (unstable step or unphysical input).
+    #[error("the solution diverged at step {step} (t = {time:.6e} s): {what} is not finite; reduce integration.safety_factor or check the inputs")]
+    Diverged {
+        /// Step index at which the non-finite value was found.
+        step: u64,
+        /// Simulation time [s].
+        time: f64,
+        /// Which quantity.
+        what: &'static str,
+    },
+    /// Output files could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Failure while writing the run folder.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// File system error on a path.
+    #[error("cannot write `{path}`: {source}")]
+    Io {
+        /// Path being written.
+        path: PathBuf,
+        /// Underlying I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Plot rendering failed.
+    #[error("cannot render plot `{path}`: {message}")]
+    Plot {
+        /// Path of the image.
+        path: PathBuf,
+        /// Renderer message.
+        message: String,
+    },
+    /// Serialisation failed.
+    #[error("cannot serialise `{path}`: {message}")]
+    Serialise {
+        /// Path of the file.
+        path: PathBuf,
+        /// Serialiser message.
+        message: String,
+    },
+}

@@ -1,0 +1,58 @@
+//! Sparse symmetric positive-definite solve (faer sparse Cholesky) for static equilibria.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::Side;
+
+use crate::error::StaticSolveError;
+
+/// Solves `K x = f` for a symmetric positive-definite `K` given as `(row, col, value)` triplets
+/// (duplicates add up).
+pub fn solve_spd(
+    n: usize,
+    triplets: &[(usize, usize, f64)],
+    f: &[f64],
+) -> Result<Vec<f64>, StaticSolveError> {
+    // Sum duplicates ourselves so the matrix is well defined whatever faer's policy.
+    let mut t: Vec<(usize, usize, f64)> = triplets.to_vec();
+    t.sort_unstable_by_key(|a| (a.1, a.0));
+    let mut merged: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(t.len());
+    for (r, c, v) in t {
+        match merged.last_mut() {
+            Some(last) if last.row == r && last.col == c => last.val += v,
+            _ => merged.push(Triplet::new(r, c, v)),
+        }
+    }
+    let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &merged)
+        .map_err(|e| StaticSolveError::Assembly(format!("{e:?}")))?;
+    let llt = k
+        .sp_cholesky(Side::Lower)
+        .map_err(|e| StaticSolveError::Factorisation(format!("{e:?}")))?;
+    let mut rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]);
+    llt.solve_in_place(rhs.as_mut());
+    Ok((0..n).map(|i| rhs[(i, 0)]).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_spring_chain() {
+        // Three unit springs in series from ground, unit load at the end: x = (1, 2, 3).
+        let t = vec![
+            (0, 0, 2.0),
+            (0, 1, -1.0),
+            (1, 0, -1.0),
+            (1, 1, 1.0),
+            (1, 1, 1.0),
+            (1, 2, -1.0),
+            (2, 1, -1.0),
+            (2, 2, 1.0),
+        ];
+        let x = solve_spd(3, &t, &[0.0, 0.0, 1.0]).unwrap();
+        for (a, b) in x.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,171 @@
+//! `railvib` command line: thin wrapper over the library.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use railvib::config::RunConfig;
+use railvib::coupling::in_process::RunEnd;
+use railvib::run::{default_run_dir, execute, Progress};
+
+/// Rail-wheel vibration co-simulator.
+#[derive(Parser)]
+#[command(name = "railvib", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case and write its run folder (default case: launch_configs/beam_single_21.toml,
+    /// embedded in the binary).
+    Run {
+        /// Case config (TOML). Without it the embedded default case runs.
+        config: Option<PathBuf>,
+        /// Run folder (default runs/<name>-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config field, e.g. --set motion.speed=42 (repeatable; dotted path, TOML
+        /// value).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// No progress bar or summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
+    Config {
+        /// Case config (TOML). Without it the embedded default case.
+        config: Option<PathBuf>,
+        /// Override a config field (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
+}
+
+struct Bar(ProgressBar);
+
+impl Progress for Bar {
+    fn start(&self, total: u64) {
+        self.0.set_length(total);
+    }
+    fn update(&self, done: u64) {
+        self.0.set_position(done);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+fn load(config: &Option<PathBuf>, overrides: &[String]) -> Result<RunConfig> {
+    Ok(match config {
+        Some(p) => RunConfig::from_file_with_overrides(p, overrides)?,
+        None => RunConfig::default_case(overrides)?,
+    })
+}
+
+fn main() {
+    let cli = Cli::parse();
+    match real_main(cli) {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            // `{:#}` prints the whole cause chain on one line, without a backtrace.
+            eprintln!("railvib: error: {e:#}");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// Runs the command; returns the exit status.
+fn real_main(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Run {
+            config,
+            out,
+            overrides,
+            quiet,
+        } => {
+            let cfg = load(&config, &overrides)?;
+            let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
+            let interrupt = Arc::new(AtomicBool::new(false));
+            {
+                let flag = Arc::clone(&interrupt);
+                ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+                    .context("cannot install the Ctrl-C handler")?;
+            }
+            let bar = if quiet {
+                ProgressBar::hidden()
+            } else {
+                let b = ProgressBar::new(0);
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({eta} left)",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                );
+                b
+            };
+            let sim = execute(&cfg, &dir, &Bar(bar), &interrupt)
+                .with_context(|| format!("case `{}` did not run", cfg.name))?;
+            let s = &sim.summary;
+            if !quiet {
+                let w = &s.wheels[0];
+                let cf = &w.contact_force;
+                println!("railvib: case {} → {}", cfg.name, dir.display());
+                println!(
+                    "  {} steps of {:.4e} s (stable limit {:.4e} s), {} DOFs, {} thread(s), {} kernel",
+                    s.run.steps, s.run.time_step, s.run.stable_time_step, s.run.track.dofs, s.run.track.threads, s.run.track.kernel
+                );
+                println!(
+                    "  wall {:.2} s (+{:.2} s set-up), real-time factor {:.4}",
+                    s.run.wall_time, s.run.setup_time, s.run.real_time_factor
+                );
+                println!(
+                    "  window {:.3}–{:.3} s at {:.2} m/s: contact force mean {:.3} kN ({:+.4} % of static), p-p {:.3} kN, RMS dyn {:.3} kN",
+                    s.run.analysis_window[0],
+                    s.run.analysis_window[1],
+                    s.run.speed_in_window,
+                    cf.stats.mean * 1e-3,
+                    cf.mean_relative_to_static * 100.0,
+                    cf.stats.peak_to_peak * 1e-3,
+                    cf.stats.rms_dynamic * 1e-3
+                );
+                println!(
+                    "  dominant {:.1} Hz ({:.3} kN), sleeper passing {:.1} Hz; wheel z mean {:.4} mm, p-p {:.4} mm",
+                    cf.dominant_frequency,
+                    cf.dominant_amplitude * 1e-3,
+                    s.run.sleeper_passing_frequency,
+                    w.wheel_displacement.mean * 1e3,
+                    w.wheel_displacement.peak_to_peak * 1e3
+                );
+            }
+            if sim.end == RunEnd::Interrupted {
+                eprintln!(
+                    "railvib: interrupted after {} of {} steps; outputs in {} are marked incomplete",
+                    s.run.steps,
+                    s.run.steps_planned,
+                    dir.display()
+                );
+                return Ok(130);
+            }
+            Ok(0)
+        }
+        Command::Config { config, overrides } => {
+            let cfg = load(&config, &overrides)?;
+            let prepared = railvib::run::Prepared::new(&cfg)?;
+            print!("{}", cfg.to_toml());
+            println!(
+                "# time step {:.6e} s, stable limit {:.6e} s, {} steps",
+                prepared.dt(),
+                prepared.dt_limit(),
+                prepared.n_steps()
+            );
+            Ok(0)
+        }
+    }
+}

@@ -1,0 +1,213 @@
+//! The run summary (`summary.json`): key figures per wheel over the analysis window plus the
+//! run's own numbers.
+
+use serde::Serialize;
+
+use super::recorder::Recorder;
+use super::spectrum::AmplitudeSpectrum;
+
+/// Mean, extremes, peak-to-peak and RMS of a signal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct SignalStats {
+    /// Mean.
+    pub mean: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+    /// max − min.
+    pub peak_to_peak: f64,
+    /// Root mean square (including the mean).
+    pub rms: f64,
+    /// Standard deviation (RMS of the signal minus its mean).
+    pub rms_dynamic: f64,
+}
+
+impl SignalStats {
+    /// Statistics of `x` (zeros if empty).
+    pub fn of(x: &[f64]) -> Self {
+        if x.is_empty() {
+            return Self::default();
+        }
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let (min, max) = x
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let ms = x.iter().map(|v| v * v).sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n;
+        Self {
+            mean,
+            min,
+            max,
+            peak_to_peak: max - min,
+            rms: ms.sqrt(),
+            rms_dynamic: var.sqrt(),
+        }
+    }
+}
+
+/// A spectral line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Line {
+    /// Order of the harmonic (1 = fundamental), 0 where not applicable.
+    pub order: usize,
+    /// Target frequency [Hz].
+    pub target_frequency: f64,
+    /// Frequency of the bin found [Hz].
+    pub frequency: f64,
+    /// Amplitude [signal unit].
+    pub amplitude: f64,
+}
+
+/// Contact-force figures of one wheel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactForceSummary {
+    /// Statistics over the window [N].
+    #[serde(flatten)]
+    pub stats: SignalStats,
+    /// Mean divided by the static wheel load − 1 [-].
+    pub mean_relative_to_static: f64,
+    /// Frequency of the largest non-DC spectral line [Hz].
+    pub dominant_frequency: f64,
+    /// Its amplitude [N].
+    pub dominant_amplitude: f64,
+    /// Lines at the sleeper-passing frequency V/d and its harmonics (nearest bin) [N].
+    pub sleeper_passing_harmonics: Vec<Line>,
+    /// Largest line within ±2 bins of the mesh-passing frequency V/h [N].
+    pub mesh_passing: Option<Line>,
+    /// Steps of the window with lost contact.
+    pub lost_contact_steps: u64,
+}
+
+/// Figures of one wheel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WheelSummary {
+    /// Wheel index (0 = front).
+    pub id: usize,
+    /// Contact force.
+    pub contact_force: ContactForceSummary,
+    /// Wheel contact-point displacement over the window [m].
+    pub wheel_displacement: SignalStats,
+    /// Rail acceleration at the contact point over the window [m/s²].
+    pub rail_acceleration: SignalStats,
+}
+
+/// Numbers of the run itself.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunFigures {
+    /// `"complete"` or `"interrupted"`.
+    pub status: String,
+    /// Case name.
+    pub case: String,
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps planned.
+    pub steps_planned: u64,
+    /// Time step [s].
+    pub time_step: f64,
+    /// Stable limit of the coupled model [s].
+    pub stable_time_step: f64,
+    /// Simulated time [s].
+    pub simulated_time: f64,
+    /// Wall time of the stepping loop [s].
+    pub wall_time: f64,
+    /// Wall time of set-up (model build and static solve) [s].
+    pub setup_time: f64,
+    /// Simulated time / wall time [-].
+    pub real_time_factor: f64,
+    /// Rail nodes, elements, sleepers, DOFs of the track.
+    pub track: TrackFigures,
+    /// Analysis window [s].
+    pub analysis_window: [f64; 2],
+    /// Mean speed in the window [m/s].
+    pub speed_in_window: f64,
+    /// Sleeper-passing frequency V/d in the window [Hz].
+    pub sleeper_passing_frequency: f64,
+    /// Mesh-passing frequency V/h in the window [Hz].
+    pub mesh_passing_frequency: f64,
+    /// Static wheel load [N].
+    pub static_wheel_load: f64,
+    /// Frequency resolution of the spectra [Hz].
+    pub spectrum_resolution: f64,
+}
+
+/// Size of the track model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackFigures {
+    /// Rail nodes.
+    pub nodes: usize,
+    /// Rail elements.
+    pub elements: usize,
+    /// Sleepers.
+    pub sleepers: usize,
+    /// Degrees of freedom.
+    pub dofs: usize,
+    /// Element size [m].
+    pub element_size: f64,
+    /// Solver threads.
+    pub threads: usize,
+    /// Instruction set of the rail kernel.
+    pub kernel: String,
+}
+
+/// The whole `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Run figures.
+    #[serde(flatten)]
+    pub run: RunFigures,
+    /// Per-wheel figures.
+    pub wheels: Vec<WheelSummary>,
+}
+
+/// Per-wheel figures from a recorder and the window's spectrum.
+pub fn wheel_summary(
+    id: usize,
+    rec: &Recorder,
+    spectrum: &AmplitudeSpectrum,
+    static_load: f64,
+    sleeper_frequency: f64,
+    mesh_frequency: f64,
+    harmonics: usize,
+) -> WheelSummary {
+    let stats = SignalStats::of(&rec.window_force);
+    let (kd, ad) = spectrum.dominant().unwrap_or((0, 0.0));
+    let lines = (1..=harmonics)
+        .filter_map(|h| {
+            let f = h as f64 * sleeper_frequency;
+            spectrum.peak_near(f, 0).map(|(k, a)| Line {
+                order: h,
+                target_frequency: f,
+                frequency: spectrum.frequency(k),
+                amplitude: a,
+            })
+        })
+        .collect();
+    let mesh = spectrum.peak_near(mesh_frequency, 2).map(|(k, a)| Line {
+        order: 0,
+        target_frequency: mesh_frequency,
+        frequency: spectrum.frequency(k),
+        amplitude: a,
+    });
+    WheelSummary {
+        id,
+        contact_force: ContactForceSummary {
+            stats,
+            mean_relative_to_static: if static_load > 0.0 {
+                stats.mean / static_load - 1.0
+            } else {
+                f64::NAN
+            },
+            dominant_frequency: spectrum.frequency(kd),
+            dominant_amplitude: ad,
+            sleeper_passing_harmonics: lines,
+            mesh_passing: mesh,
+            lost_contact_steps: rec.lost_contact_steps,
+        },
+        wheel_displacement: SignalStats::of(&rec.window_wheel_z),
+        rail_acceleration: SignalStats::of(&rec.window_rail_acc),
+    }
+}

@@ -1,0 +1,380 @@
+//! One run of a case: set-up (models, handshake, static equilibrium), the lockstep loop, and
+//! the run folder.
+//!
+//! ```text
+//!   prepare(cfg) ──► Prepared ──run(progress, interrupt)──► Simulated ──write(folder)──► files
+//!   (errors here leave no folder)      (folder marked INCOMPLETE while stepping)
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use crate::config::RunConfig;
+use crate::coupling::in_process::{connect, run_lockstep, RunEnd};
+use crate::coupling::{TrackNode, VehicleNode};
+use crate::error::{OutputError, RunError};
+use crate::output::plot::{line_plot, PlotSpec, Series};
+use crate::output::recorder::{Recorder, TimeRow};
+use crate::output::run_folder::RunFolder;
+use crate::output::spectrum::AmplitudeSpectrum;
+use crate::output::summary::{wheel_summary, RunFigures, Summary, TrackFigures};
+use crate::track::SecondOrderSystem;
+
+/// Progress reporting; `()` reports nothing.
+pub trait Progress {
+    /// The run has `total` steps.
+    fn start(&self, _total: u64) {}
+    /// `done` steps are finished.
+    fn update(&self, _done: u64) {}
+    /// Stepping has ended.
+    fn finish(&self) {}
+}
+
+impl Progress for () {}
+
+/// A case ready to step: both nodes built and handshaken, static equilibrium found.
+pub struct Prepared {
+    cfg: RunConfig,
+    track: TrackNode,
+    vehicle: VehicleNode,
+    setup_time: f64,
+}
+
+/// The result of stepping.
+pub struct Simulated {
+    /// The configuration that ran.
+    pub cfg: RunConfig,
+    /// Signals.
+    pub recorder: Recorder,
+    /// Contact-force spectrum over the analysis window.
+    pub spectrum: AmplitudeSpectrum,
+    /// Summary figures.
+    pub summary: Summary,
+    /// How the loop ended.
+    pub end: RunEnd,
+}
+
+/// Steps between progress updates.
+const PROGRESS_EVERY: u64 = 8192;
+
+impl Prepared {
+    /// Builds the models of a validated configuration and performs the handshake (Δt,
+    /// static equilibrium). Nothing is written.
+    pub fn new(cfg: &RunConfig) -> Result<Self, RunError> {
+        cfg.validate()?;
+        let t0 = Instant::now();
+        let mut track = TrackNode::new(cfg)?;
+        let mut vehicle = VehicleNode::new(cfg);
+        connect(&mut track, &mut vehicle)?;
+        Ok(Self {
+            cfg: cfg.clone(),
+            track,
+            vehicle,
+            setup_time: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.track.dt()
+    }
+
+    /// Stable limit [s].
+    pub fn dt_limit(&self) -> f64 {
+        self.track.dt_limit()
+    }
+
+    /// Steps the run will take.
+    pub fn n_steps(&self) -> u64 {
+        self.track.n_steps()
+    }
+
+    /// The track node.
+    pub fn track(&self) -> &TrackNode {
+        &self.track
+    }
+
+    /// The vehicle node.
+    pub fn vehicle(&self) -> &VehicleNode {
+        &self.vehicle
+    }
+
+    /// Steps the case to its end (or until `interrupt` is raised) and computes the summary.
+    pub fn run(
+        mut self,
+        progress: &dyn Progress,
+        interrupt: &AtomicBool,
+    ) -> Result<Simulated, RunError> {
+        let cfg = self.cfg.clone();
+        let dt = self.track.dt();
+        let n_steps = self.track.n_steps();
+        let window = cfg.analysis_window();
+        let mut rec = Recorder::new(n_steps, dt, cfg.output.timeseries_rate, window);
+        progress.start(n_steps);
+        let t0 = Instant::now();
+        let end = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
+            let n = s.wheel.step;
+            rec.record(
+                n,
+                TimeRow {
+                    t: s.wheel.time,
+                    x: s.wheel.x[0],
+                    force: s.force.force[0],
+                    z_wheel: s.wheel.z[0],
+                    z_rail: s.force.z_rail[0],
+                    a_rail: s.track.rail_acceleration(0),
+                    z_body: s.body_z,
+                    primary_force: s.primary_force,
+                    in_contact: s.force.in_contact[0] as u8,
+                },
+            );
+            if (n + 1) % PROGRESS_EVERY == 0 {
+                progress.update(n + 1);
+            }
+        })?;
+        let wall = t0.elapsed().as_secs_f64();
+        progress.update(self.track.step());
+        progress.finish();
+
+        let spectrum = AmplitudeSpectrum::of(&rec.window_force, dt, cfg.analysis.spectrum_window);
+        let steps = self.track.step();
+        let (w0, w1) = window;
+        let speed = if rec.window_force.len() > 1 {
+            (rec.window_x.1 - rec.window_x.0) / ((rec.window_force.len() - 1) as f64 * dt)
+        } else {
+            0.0
+        };
+        let solver = self.track.solver().expect("handshake done");
+        let track = solver.track();
+        let d = track.sleeper_spacing();
+        let h = track.element_size();
+        let static_load = self.vehicle.vehicle().static_wheel_load();
+        let figures = RunFigures {
+            status: match end {
+                RunEnd::Completed => "complete".into(),
+                RunEnd::Interrupted => "interrupted".into(),
+            },
+            case: cfg.name.clone(),
+            steps,
+            steps_planned: n_steps,
+            time_step: dt,
+            stable_time_step: self.track.dt_limit(),
+            simulated_time: steps as f64 * dt,
+            wall_time: wall,
+            setup_time: self.setup_time,
+            real_time_factor: if wall > 0.0 {
+                steps as f64 * dt / wall
+            } else {
+                0.0
+            },
+            track: TrackFigures {
+                nodes: track.n_nodes(),
+                elements: track.n_elements(),
+                sleepers: track.n_sleepers(),
+                dofs: track.ndofs(),
+                element_size: h,
+                threads: solver.threads(),
+                kernel: solver.kernel_isa().into(),
+            },
+            analysis_window: [w0, w1],
+            speed_in_window: speed,
+            sleeper_passing_frequency: speed / d,
+            mesh_passing_frequency: speed / h,
+            static_wheel_load: static_load,
+            spectrum_resolution: spectrum.df,
+        };
+        let wheels = vec![wheel_summary(
+            0,
+            &rec,
+            &spectrum,
+            static_load,
+            speed / d,
+            speed / h,
+            cfg.analysis.harmonics,
+        )];
+        Ok(Simulated {
+            cfg,
+            recorder: rec,
+            spectrum,
+            summary: Summary {
+                run: figures,
+                wheels,
+            },
+            end,
+        })
+    }
+}
+
+impl Simulated {
+    /// Writes `timeseries.csv`, `spectrum.csv`, the plots and `summary.json` into `folder`, then
+    /// marks it complete (or records why not).
+    pub fn write(&self, folder: &RunFolder) -> Result<(), OutputError> {
+        let rows = &self.recorder.rows;
+        folder.write_with("timeseries.csv", |w| {
+            writeln!(
+                w,
+                "time [s],wheel_x [m],contact_force [N],wheel_z [m],rail_z [m],rail_acceleration [m/s^2],sprung_mass_z [m],primary_force [N],in_contact [-]"
+            )?;
+            for r in rows {
+                writeln!(
+                    w,
+                    "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
+                    r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.z_body, r.primary_force, r.in_contact
+                )?;
+            }
+            Ok(())
+        })?;
+        let s = &self.spectrum;
+        let kmax = if s.df > 0.0 {
+            ((self.cfg.output.spectrum_max_frequency / s.df).floor() as usize)
+                .min(s.amplitude.len().saturating_sub(1))
+        } else {
+            0
+        };
+        folder.write_with("spectrum.csv", |w| {
+            writeln!(w, "frequency [Hz],contact_force_amplitude [N]")?;
+            for k in 0..=kmax.min(s.amplitude.len().saturating_sub(1)) {
+                if k < s.amplitude.len() {
+                    writeln!(w, "{:.6e},{:.9e}", s.frequency(k), s.amplitude[k])?;
+                }
+            }
+            Ok(())
+        })?;
+        if self.cfg.output.plots {
+            self.plots(folder)?;
+        }
+        let json =
+            serde_json::to_string_pretty(&self.summary).map_err(|e| OutputError::Serialise {
+                path: folder.path("summary.json"),
+                message: e.to_string(),
+            })?;
+        folder.write("summary.json", json.as_bytes())?;
+        match self.end {
+            RunEnd::Completed => folder.finish(true, ""),
+            RunEnd::Interrupted => folder.finish(
+                false,
+                &format!(
+                    "interrupted after {} of {} steps; outputs cover t = 0 … {:.6} s",
+                    self.summary.run.steps,
+                    self.summary.run.steps_planned,
+                    self.summary.run.simulated_time
+                ),
+            ),
+        }
+    }
+
+    fn plots(&self, folder: &RunFolder) -> Result<(), OutputError> {
+        let rows = &self.recorder.rows;
+        let (w0, w1) = self.cfg.analysis_window();
+        let in_window: Vec<_> = rows.iter().filter(|r| r.t >= w0 && r.t < w1).collect();
+        let title = format!("{} — contact force", self.cfg.name);
+        line_plot(
+            &folder.path("contact_force.png"),
+            &PlotSpec {
+                title: &title,
+                x_label: "time [s]",
+                y_label: "contact force [kN]",
+            },
+            &[Series {
+                label: "",
+                points: in_window.iter().map(|r| (r.t, r.force * 1e-3)).collect(),
+            }],
+        )?;
+        let s = &self.spectrum;
+        let fmax = self.cfg.output.spectrum_max_frequency.min(2000.0);
+        let title = format!(
+            "{} — contact force spectrum (window {:.3}–{:.3} s)",
+            self.cfg.name, w0, w1
+        );
+        line_plot(
+            &folder.path("contact_force_spectrum.png"),
+            &PlotSpec {
+                title: &title,
+                x_label: "frequency [Hz]",
+                y_label: "amplitude [kN]",
+            },
+            &[Series {
+                label: "",
+                points: (1..s.amplitude.len())
+                    .map(|k| (s.frequency(k), s.amplitude[k] * 1e-3))
+                    .take_while(|p| p.0 <= fmax)
+                    .collect(),
+            }],
+        )?;
+        let title = format!("{} — vertical displacement", self.cfg.name);
+        line_plot(
+            &folder.path("wheel_displacement.png"),
+            &PlotSpec {
+                title: &title,
+                x_label: "time [s]",
+                y_label: "displacement [mm]",
+            },
+            &[
+                Series {
+                    label: "wheel",
+                    points: in_window.iter().map(|r| (r.t, r.z_wheel * 1e3)).collect(),
+                },
+                Series {
+                    label: "rail at contact",
+                    points: in_window.iter().map(|r| (r.t, r.z_rail * 1e3)).collect(),
+                },
+            ],
+        )?;
+        Ok(())
+    }
+}
+
+/// `runs/<name>-<UTC date-time>` (with a numeric suffix if taken).
+pub fn default_run_dir(cfg: &RunConfig) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    let stamp = format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        (rem / 60) % 60,
+        rem % 60
+    );
+    let base = Path::new("runs").join(format!("{}-{stamp}", cfg.name));
+    if !base.exists() {
+        return base;
+    }
+    (1..)
+        .map(|k| PathBuf::from(format!("{}-{k}", base.display())))
+        .find(|p| !p.exists())
+        .unwrap_or(base)
+}
+
+/// Prepares, creates the run folder (resolved config first), steps and writes the outputs.
+pub fn execute(
+    cfg: &RunConfig,
+    dir: &Path,
+    progress: &dyn Progress,
+    interrupt: &AtomicBool,
+) -> Result<Simulated, RunError> {
+    let prepared = Prepared::new(cfg)?;
+    let folder = RunFolder::create(dir)?;
+    folder.write("config.toml", cfg.to_toml().as_bytes())?;
+    let sim = match prepared.run(progress, interrupt) {
+        Ok(sim) => sim,
+        Err(e) => {
+            let _ = folder.finish(false, &format!("run failed: {e}"));
+            return Err(e);
+        }
+    };
+    sim.write(&folder)?;
+    Ok(sim)
+}

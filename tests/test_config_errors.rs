@@ -1,0 +1,167 @@
+//! Bad input: each mistake gives one clear error naming the field, the value and the allowed
+//! range, a non-zero exit status, and no run folder that looks complete.
+
+mod common;
+
+use railvib::config::RunConfig;
+
+fn err(overrides: &[&str]) -> String {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    match RunConfig::default_case(&o) {
+        Ok(cfg) => match railvib::run::Prepared::new(&cfg) {
+            Ok(_) => panic!("{overrides:?} was accepted"),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_names(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message {msg:?} does not mention {p:?}");
+    }
+}
+
+#[test]
+fn unknown_keys_are_errors() {
+    let m = err(&["track.rail.youngs_modulos=2.1e11"]);
+    assert_names(&m, &["youngs_modulos", "unknown field"]);
+    let m = err(&["solver.speed=3"]);
+    assert_names(&m, &["solver"]);
+}
+
+#[test]
+fn non_positive_masses_stiffnesses_and_lengths_are_errors() {
+    for (key, val) in [
+        ("vehicle.wheel_mass", "0.0"),
+        ("vehicle.sprung_mass", "-1.0"),
+        ("track.support.sleeper_mass", "0.0"),
+        ("track.support.pad_stiffness", "-2e8"),
+        ("track.support.ballast_stiffness", "0.0"),
+        ("vehicle.primary_stiffness", "0.0"),
+        ("contact.hertz_constant", "-1.0"),
+        ("track.rail.area", "0.0"),
+        ("track.mesh.element_size", "-0.001"),
+        ("track.support.sleeper_spacing", "0.0"),
+        ("track.rail.youngs_modulus", "nan"),
+    ] {
+        let m = err(&[&format!("{key}={val}")]);
+        assert_names(&m, &[key, "> 0"]);
+    }
+    let m = err(&["track.support.pad_damping=-5.0"]);
+    assert_names(&m, &["track.support.pad_damping", "-5", ">= 0"]);
+}
+
+#[test]
+fn shear_coefficient_outside_zero_one_is_an_error() {
+    for v in ["0.0", "1.5", "-0.4"] {
+        let m = err(&[&format!("track.rail.shear_coefficient={v}")]);
+        assert_names(&m, &["track.rail.shear_coefficient", "(0, 1]"]);
+    }
+    // The ends of the range that are allowed.
+    RunConfig::default_case(&["track.rail.shear_coefficient=1.0".into()]).unwrap();
+}
+
+#[test]
+fn a_path_that_leaves_the_supported_track_is_an_error() {
+    let m = err(&["motion.start_x=-1.0"]);
+    assert_names(&m, &["motion.start_x", "-1", "[0, 48.3]"]);
+    let m = err(&["motion.start_x=46.0"]);
+    assert_names(&m, &["motion.start_x", "46", "path"]);
+    let m = err(&["motion.speed=300.0"]);
+    assert_names(&m, &["motion.start_x", "path"]);
+}
+
+#[test]
+fn an_element_size_that_does_not_divide_the_bay_is_an_error() {
+    let m = err(&["track.mesh.element_size=0.0045"]);
+    assert_names(
+        &m,
+        &["track.mesh.element_size", "0.0045", "divides", "per bay"],
+    );
+}
+
+#[test]
+fn a_time_step_above_the_stable_limit_is_rejected_with_the_limit() {
+    let m = err(&["integration.time_step=1e-6"]);
+    assert_names(&m, &["integration.time_step", "stable limit", "8.44"]);
+    // Just below the limit is accepted.
+    let cfg = RunConfig::default_case(&["integration.time_step=8.4e-7".into()]).unwrap();
+    let p = railvib::run::Prepared::new(&cfg).unwrap();
+    assert_eq!(p.dt(), 8.4e-7);
+    assert!(p.dt_limit() > 8.4e-7 && p.dt_limit() < 8.45e-7);
+}
+
+#[test]
+fn other_ranges_are_checked() {
+    assert_names(
+        &err(&["integration.safety_factor=1.2"]),
+        &["integration.safety_factor", "(0, 1]"],
+    );
+    assert_names(
+        &err(&["integration.threads=0"]),
+        &["integration.threads", "1 ..= 64"],
+    );
+    assert_names(
+        &err(&["motion.ramp_time=0.5"]),
+        &["motion.ramp_time", "0.5"],
+    );
+    assert_names(
+        &err(&["analysis.window_end=0.4"]),
+        &["analysis.window_end", "0.4"],
+    );
+    assert_names(
+        &err(&["track.support.bays=1"]),
+        &["track.support.bays", "2 ..= 100000"],
+    );
+    assert_names(&err(&["name=\"a b\""]), &["name"]);
+    assert_names(&err(&["motion.profile=\"sinus\""]), &["sinus"]);
+}
+
+#[test]
+fn malformed_overrides_are_errors() {
+    assert_names(&err(&["motion.speed"]), &["motion.speed", "key=value"]);
+    assert_names(&err(&["motion.speed.x=1"]), &["speed", "not a section"]);
+}
+
+#[test]
+fn the_cli_fails_cleanly_and_leaves_no_complete_run_folder() {
+    let dir = common::temp_dir("badcfg");
+    // Bad value.
+    let out = dir.join("run");
+    let o = common::railvib()
+        .args(["run", "--out"])
+        .arg(&out)
+        .args(["--set", "vehicle.wheel_mass=-3"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_names(&msg, &["vehicle.wheel_mass", "-3", "> 0"]);
+    assert!(!out.exists(), "a run folder was created for a bad config");
+    // Missing file.
+    let o = common::railvib()
+        .args(["run", "/nonexistent/case.toml", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_names(&msg, &["/nonexistent/case.toml", "cannot read"]);
+    assert!(!out.exists());
+    // Unknown key in a file, with its line.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\n[vehicle]\nwheel_mas = 3.0\n").unwrap();
+    let o = common::railvib()
+        .args(["run"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert_names(&msg, &["wheel_mas", "line 3"]);
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,79 @@
+//! Determinism: the same config gives bit-identical results, run after run and for any number
+//! of solver threads; the CLI writes byte-identical time series and spectra.
+
+mod common;
+
+fn short(threads: usize) -> railvib::config::RunConfig {
+    common::case(&[
+        "track.mesh.element_size=0.00875",
+        "motion.ramp_time=0.01",
+        "motion.end_time=0.02",
+        &format!("integration.threads={threads}"),
+        "output.timeseries_rate=1e9",
+    ])
+}
+
+fn bits(sim: &railvib::run::Simulated) -> Vec<u64> {
+    sim.recorder
+        .rows
+        .iter()
+        .flat_map(|r| {
+            [
+                r.t,
+                r.x,
+                r.force,
+                r.z_wheel,
+                r.z_rail,
+                r.a_rail,
+                r.z_body,
+                r.primary_force,
+            ]
+        })
+        .map(f64::to_bits)
+        .collect()
+}
+
+#[test]
+fn two_runs_and_any_thread_count_are_bit_identical() {
+    let a = common::simulate(&short(2));
+    let b = common::simulate(&short(2));
+    let c = common::simulate(&short(1));
+    assert!(a.recorder.rows.len() > 10_000, "every step is recorded");
+    assert_eq!(bits(&a), bits(&b), "two runs differ");
+    assert_eq!(bits(&a), bits(&c), "1 and 2 threads differ");
+}
+
+#[test]
+fn cli_outputs_are_byte_identical() {
+    let dir = common::temp_dir("det");
+    let mut outs = Vec::new();
+    for k in 0..2 {
+        let out = dir.join(format!("run{k}"));
+        let st = common::railvib()
+            .args(["run", "--quiet", "--out"])
+            .arg(&out)
+            .args([
+                "--set",
+                "track.mesh.element_size=0.00875",
+                "--set",
+                "motion.ramp_time=0.01",
+            ])
+            .args([
+                "--set",
+                "motion.end_time=0.02",
+                "--set",
+                "output.plots=false",
+            ])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        outs.push(out);
+    }
+    for f in ["timeseries.csv", "spectrum.csv"] {
+        let a = std::fs::read(outs[0].join(f)).unwrap();
+        let b = std::fs::read(outs[1].join(f)).unwrap();
+        assert!(!a.is_empty());
+        assert_eq!(a, b, "{f} differs between two runs");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,115 @@
+//! Mesh convergence of the rolling-wheel contact force (study §2.1, Table 2: rail elements of
+//! 8.75, 4.375 and 0.875 mm).
+//!
+//! TEST GOAL: a load moving across linear beam elements sees a stiffness that varies within each
+//! element, which excites a ripple at the mesh-passing frequency V/h. The ripple must shrink
+//! with h (it is a discretisation error, here of first order: the shear kink under a point
+//! load), and the contact-force and wheel statistics must converge towards the finest mesh.
+//!
+//! To keep the test short the study profile is compressed: 0 → 21 m/s in 0.03 s, then one
+//! sleeper period (1/30 s) of constant speed as the window. The three launch configs
+//! `beam_mesh_*mm.toml` run the full 0.3 s profile.
+
+mod common;
+
+struct Stats {
+    mesh_ripple: f64,
+    mean: f64,
+    peak_to_peak: f64,
+    rms_dynamic: f64,
+    wheel_mean: f64,
+}
+
+fn run(h: f64) -> Stats {
+    let cfg = common::case(&[
+        &format!("track.mesh.element_size={h}"),
+        "motion.ramp_time=0.03",
+        "motion.end_time=0.0633333333333",
+        "output.plots=false",
+    ]);
+    let sim = common::simulate(&cfg);
+    let w = &sim.summary.wheels[0];
+    let cf = &w.contact_force;
+    let ripple = cf
+        .mesh_passing
+        .expect("mesh-passing line resolved")
+        .amplitude;
+    println!(
+        "h = {:.3} mm: ripple at V/h {:.1} N, mean {:.2} N, p-p {:.1} N, RMS dyn {:.1} N, wheel z {:.6e} m",
+        h * 1e3,
+        ripple,
+        cf.stats.mean,
+        cf.stats.peak_to_peak,
+        cf.stats.rms_dynamic,
+        w.wheel_displacement.mean
+    );
+    Stats {
+        mesh_ripple: ripple,
+        mean: cf.stats.mean,
+        peak_to_peak: cf.stats.peak_to_peak,
+        rms_dynamic: cf.stats.rms_dynamic,
+        wheel_mean: w.wheel_displacement.mean,
+    }
+}
+
+#[test]
+fn contact_force_converges_from_8_75_to_4_375_to_0_875_mm() {
+    let coarse = run(8.75e-3);
+    let default = run(4.375e-3);
+    let fine = run(0.875e-3);
+
+    // The mesh-passing ripple shrinks roughly in proportion to h.
+    assert!(coarse.mesh_ripple > default.mesh_ripple && default.mesh_ripple > fine.mesh_ripple);
+    let r1 = coarse.mesh_ripple / default.mesh_ripple; // h ratio 2
+    let r2 = default.mesh_ripple / fine.mesh_ripple; // h ratio 5
+    assert!(
+        (1.6..=3.0).contains(&r1),
+        "ripple ratio 8.75/4.375 mm: {r1}"
+    );
+    assert!(
+        (3.5..=7.0).contains(&r2),
+        "ripple ratio 4.375/0.875 mm: {r2}"
+    );
+    // At the default mesh it is a fraction of a percent of the static load.
+    assert!(
+        default.mesh_ripple < 3.0e-3 * 1.0e5,
+        "ripple {} N",
+        default.mesh_ripple
+    );
+
+    // Statistics converge towards the finest mesh.
+    for (what, c, d, f) in [
+        (
+            "peak-to-peak",
+            coarse.peak_to_peak,
+            default.peak_to_peak,
+            fine.peak_to_peak,
+        ),
+        (
+            "RMS dynamic",
+            coarse.rms_dynamic,
+            default.rms_dynamic,
+            fine.rms_dynamic,
+        ),
+        ("mean", coarse.mean, default.mean, fine.mean),
+        (
+            "wheel z mean",
+            coarse.wheel_mean,
+            default.wheel_mean,
+            fine.wheel_mean,
+        ),
+    ] {
+        assert!(
+            (d - f).abs() < (c - f).abs(),
+            "{what}: {c} {d} {f} does not converge"
+        );
+    }
+    // The mean force is mesh-independent to 1e-5 of the load, the wheel position to 0.1 %.
+    assert!(
+        (default.mean - fine.mean).abs() < 1.0,
+        "mean {} vs {}",
+        default.mean,
+        fine.mean
+    );
+    assert!((default.wheel_mean / fine.wheel_mean - 1.0).abs() < 1e-3);
+}

@@ -113,3 +113,45 @@ fn contact_force_converges_from_8_75_to_4_375_to_0_875_mm() {
     );
     assert!((default.wheel_mean / fine.wheel_mean - 1.0).abs() < 1e-3);
 }
+
+#[test]
+fn a_contact_patch_of_two_elements_suppresses_the_mesh_passing_ripple() {
+    // Spreading the wheel load uniformly over 2h (with the same weights for the rail
+    // displacement seen by the wheel) makes the nodal loads C¹ in the wheel position, so the
+    // ripple at V/h all but vanishes, while the sleeper-passing response is unchanged.
+    let h = 8.75e-3;
+    let base = [
+        format!("track.mesh.element_size={h}"),
+        "motion.ramp_time=0.03".into(),
+        "motion.end_time=0.0633333333333".into(),
+        "output.plots=false".into(),
+    ];
+    let run = |patch: f64| {
+        let mut o: Vec<&str> = base.iter().map(String::as_str).collect();
+        let p = format!("contact.patch_length={patch}");
+        o.push(&p);
+        common::simulate(&common::case(&o)).summary.wheels[0]
+            .contact_force
+            .clone()
+    };
+    let point = run(0.0);
+    let patch = run(2.0 * h);
+    let (rp, rq) = (
+        point.mesh_passing.unwrap().amplitude,
+        patch.mesh_passing.unwrap().amplitude,
+    );
+    println!("ripple at V/h: point {rp:.1} N, 2h patch {rq:.2} N");
+    assert!(
+        rq < rp / 10.0,
+        "ripple {rq} N with the patch vs {rp} N without"
+    );
+    let (a, b) = (
+        point.sleeper_passing_harmonics[0].amplitude,
+        patch.sleeper_passing_harmonics[0].amplitude,
+    );
+    assert!(
+        (a / b - 1.0).abs() < 0.01,
+        "sleeper-passing line {a} vs {b}"
+    );
+    assert!((point.stats.mean - patch.stats.mean).abs() < 1e-4 * point.stats.mean);
+}

@@ -192,12 +192,18 @@ pub struct ContactConfig {
     /// Hertz constant C_H [N/m^1.5] in F = C_H·δ^1.5, > 0 (default 9.37e10, a 0.46 m wheel on a
     /// 0.30 m rail crown radius).
     pub hertz_constant: f64,
+    /// Length along the rail over which the wheel load is spread uniformly [m], 0 ≤ patch ≤
+    /// 0.1 (default 0: a point contact). A patch of a few elements (the wheel-rail contact is
+    /// ≈ 12 mm long at 100 kN) smooths the mesh-passing ripple at V/h; the interpolation of the
+    /// rail displacement uses the same weights, so the coupling stays work-consistent.
+    pub patch_length: f64,
 }
 
 impl Default for ContactConfig {
     fn default() -> Self {
         Self {
             hertz_constant: 9.37e10,
+            patch_length: 0.0,
         }
     }
 }

@@ -130,6 +130,14 @@ impl RunConfig {
         }
 
         positive("contact.hertz_constant", self.contact.hertz_constant)?;
+        let patch = self.contact.patch_length;
+        if !(patch.is_finite() && (0.0..=0.1).contains(&patch)) {
+            return Err(ConfigError::range(
+                "contact.patch_length",
+                patch,
+                "[0, 0.1] m",
+            ));
+        }
 
         let v = &self.vehicle;
         positive("vehicle.wheel_mass", v.wheel_mass)?;

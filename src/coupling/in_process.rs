@@ -61,8 +61,11 @@ where
         let f = track.contact(&ws)?;
         let body_z = vehicle.body_z();
         let primary_force = vehicle.primary_force();
-        vehicle.advance(&f)?;
-        track.advance();
+        // The vehicle advances while the track's worker threads sweep the rail.
+        track.begin_advance();
+        let advanced = vehicle.advance(&f);
+        track.finish_advance();
+        advanced?;
         if !f.force[0].is_finite() || !ws.z[0].is_finite() {
             return Err(RunError::Diverged {
                 step: n,

@@ -12,7 +12,7 @@ use crate::error::{CouplingError, RunError};
 use crate::integrate::stability::{choose_step, critical_step};
 use crate::track::beam::explicit::BeamExplicit;
 use crate::track::beam::BeamTrack;
-use crate::track::{SecondOrderSystem, TrackModel};
+use crate::track::SecondOrderSystem;
 
 /// Factor on the static wheel load at which the contact stiffness enters the stable-step bound:
 /// the Hertz spring stiffens as F^{1/3}, so 4× the static load covers dynamic peaks with a
@@ -33,8 +33,11 @@ pub struct TrackNode {
     gravity: f64,
     /// Rail velocity under each wheel at n − ½, for the rail acceleration.
     vz_before: [f64; MAX_WHEELS],
-    x_last: [f64; MAX_WHEELS],
     rail_acc: [f64; MAX_WHEELS],
+    /// Contact patch length [m] (0: point contact).
+    patch: f64,
+    /// Contact weights of each wheel at the current step.
+    weights: Vec<Vec<(usize, f64)>>,
 }
 
 impl TrackNode {
@@ -60,8 +63,9 @@ impl TrackNode {
             dt_limit: 0.0,
             gravity,
             vz_before: [0.0; MAX_WHEELS],
-            x_last: [0.0; MAX_WHEELS],
             rail_acc: [0.0; MAX_WHEELS],
+            patch: cfg.contact.patch_length,
+            weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(256)).collect(),
         })
     }
 
@@ -163,13 +167,18 @@ impl TrackNode {
 
         // Static equilibrium: gravity on the track plus the static wheel loads.
         let mut f = track.gravity_load(self.gravity);
+        let mut weights = Vec::new();
         for i in 0..n {
-            track.scatter_vertical_load_into(hello.start_x[i], -hello.static_load[i], &mut f);
+            track.contact_weights_into(hello.start_x[i], self.patch, &mut weights);
+            for &(node, c) in &weights {
+                f[node] -= c * hello.static_load[i];
+            }
         }
         let u = track.static_solve(&f)?;
         let v = vec![0.0; u.len()];
         for i in 0..n {
-            let rail = track.rail_kinematics_at(hello.start_x[i], &u, &v).z;
+            track.contact_weights_into(hello.start_x[i], self.patch, &mut weights);
+            let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
             welcome.static_z[i] = rail - self.hertz.penetration(hello.static_load[i]);
         }
         let mut solver =
@@ -204,15 +213,18 @@ impl TrackNode {
             ..InterfaceForce::default()
         };
         for i in 0..self.n_wheels {
-            let rail = solver.rail_point(ws.x[i]);
+            let weights = &mut self.weights[i];
+            solver
+                .track()
+                .contact_weights_into(ws.x[i], self.patch, weights);
+            let rail = solver.rail_point_weighted(weights);
             let force = self.hertz.force(rail.z - ws.z[i]);
-            solver.add_vertical_load(ws.x[i], -force);
+            solver.add_weighted_load(weights, -force);
             out.force[i] = force;
             out.z_rail[i] = rail.z;
             out.vz_rail[i] = rail.vz;
             out.in_contact[i] = u32::from(force > 0.0);
             self.vz_before[i] = rail.vz;
-            self.x_last[i] = ws.x[i];
         }
         Ok(out)
     }
@@ -220,10 +232,26 @@ impl TrackNode {
     /// Advances the track to step n + 1.
     #[inline]
     pub fn advance(&mut self) {
+        self.begin_advance();
+        self.finish_advance();
+    }
+
+    /// Starts the advance to step n + 1 on the worker threads; the caller may do unrelated
+    /// work (e.g. advance the vehicle) before [`finish_advance`](Self::finish_advance).
+    #[inline]
+    pub fn begin_advance(&mut self) {
         if let Some(solver) = self.solver.as_mut() {
-            solver.advance();
+            solver.begin_advance();
+        }
+    }
+
+    /// Completes the advance to step n + 1.
+    #[inline]
+    pub fn finish_advance(&mut self) {
+        if let Some(solver) = self.solver.as_mut() {
+            solver.finish_advance();
             for i in 0..self.n_wheels {
-                let vz = solver.rail_point(self.x_last[i]).vz;
+                let vz = solver.rail_point_weighted(&self.weights[i]).vz;
                 self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
             }
             self.step += 1;

@@ -204,7 +204,7 @@ impl BeamExplicit {
                     s_lo: sleeper_nodes.partition_point(|&i| i < a),
                     s_hi: sleeper_nodes.partition_point(|&i| i < b),
                     loads: UnsafeCell::new(Vec::with_capacity(
-                        4 * crate::coupling::messages::MAX_WHEELS,
+                        64 * crate::coupling::messages::MAX_WHEELS,
                     )),
                     pads: UnsafeCell::new(Vec::with_capacity(ns)),
                 }
@@ -350,6 +350,30 @@ impl BeamExplicit {
         }
     }
 
+    /// Rail deflection at step n and velocity at n−½ seen through contact weights (see
+    /// [`BeamTrack::contact_weights_into`]).
+    #[inline]
+    pub fn rail_point_weighted(&self, weights: &[(usize, f64)]) -> RailPoint {
+        let w = &self.w[self.cur];
+        let mut p = RailPoint::default();
+        for &(i, c) in weights {
+            p.z += c * w[i];
+            p.vz += c * self.node_velocity(i);
+        }
+        p
+    }
+
+    /// Adds a vertical load [N] (positive up) distributed with contact weights, for the coming
+    /// step.
+    #[inline]
+    pub fn add_weighted_load(&mut self, weights: &[(usize, f64)], load: f64) {
+        for &(i, c) in weights {
+            let k = self.owner(i);
+            // SAFETY: between steps the main thread owns every job (workers wait for `go`).
+            unsafe { (*self.shared.jobs[k].loads.get()).push((i, c * load)) };
+        }
+    }
+
     /// Rail deflections at step n [m], one per node.
     pub fn deflection(&self) -> &[f64] {
         &self.w[self.cur]
@@ -380,10 +404,28 @@ impl BeamExplicit {
 
     /// Advances the track by one step with the loads added since the last step.
     pub fn advance(&mut self) {
-        let step = self.step + 1;
+        self.begin_advance();
+        self.finish_advance();
+    }
+
+    /// Starts the step: the worker threads begin their ranges. The caller may do other work
+    /// (that does not touch this solver) before [`finish_advance`](Self::finish_advance).
+    /// Loads must be added before this call.
+    pub fn begin_advance(&mut self) {
         let shared = &*self.shared;
         shared.cur.store(self.cur, Ordering::Release);
-        shared.go.store(step, Ordering::Release);
+        shared.go.store(self.step + 1, Ordering::Release);
+    }
+
+    /// Runs the main thread's range and waits for the workers: the step is complete.
+    pub fn finish_advance(&mut self) {
+        let step = self.step + 1;
+        let shared = &*self.shared;
+        debug_assert_eq!(
+            shared.go.load(Ordering::Relaxed),
+            step,
+            "begin_advance first"
+        );
         // SAFETY: the main thread is thread 0 inside step `step`.
         unsafe { shared.run_range(0) };
         for k in 1..self.bounds.len() - 1 {

@@ -199,6 +199,53 @@ impl BeamTrack {
         (e, xi)
     }
 
+    /// Contact weights of a wheel at `x` [m] whose load is spread uniformly over a patch of
+    /// length `patch` [m] (0 for a point load): pairs `(node, weight)` with weights summing to
+    /// 1, such that the rail displacement seen by the wheel is `Σ weight·w_node` and the wheel
+    /// load `F` puts `weight·F` on each node (work-consistent). Written into `out` (cleared).
+    ///
+    /// The weights are integrals of the linear shape functions over the patch, so a point load
+    /// gets `(1 − ξ, ξ)` on its element, and a patch spanning elements gets the exact integral
+    /// of each node's hat function. A patch reaching past a rail end is cut at the end.
+    pub fn contact_weights_into(&self, x: f64, patch: f64, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        if patch <= 0.0 {
+            let (e, xi) = self.locate(x);
+            out.push((e, 1.0 - xi));
+            out.push((e + 1, xi));
+            return;
+        }
+        let h = self.coeffs.h;
+        let (x_min, x_max) = self.rail_extent();
+        let lo = (x - 0.5 * patch).max(x_min);
+        let hi = (x + 0.5 * patch).min(x_max);
+        if hi <= lo {
+            let (e, xi) = self.locate(x);
+            out.push((e, 1.0 - xi));
+            out.push((e + 1, xi));
+            return;
+        }
+        let scale = h / (hi - lo);
+        let (e_lo, _) = self.locate(lo);
+        let (e_hi, _) = self.locate(hi);
+        for e in e_lo..=e_hi {
+            let x0 = self.node_x(e);
+            let a = ((lo - x0) / h).clamp(0.0, 1.0);
+            let b = ((hi - x0) / h).clamp(0.0, 1.0);
+            if b <= a {
+                continue;
+            }
+            // ∫ N₁ dξ = [ξ − ξ²/2], ∫ N₂ dξ = [ξ²/2] over [a, b].
+            let n2 = 0.5 * (b * b - a * a);
+            let n1 = (b - a) - n2;
+            match out.last_mut() {
+                Some(last) if last.0 == e => last.1 += n1 * scale,
+                _ => out.push((e, n1 * scale)),
+            }
+            out.push((e + 1, n2 * scale));
+        }
+    }
+
     /// Rail extent `[x_min, x_max]` [m].
     pub fn rail_extent(&self) -> (f64, f64) {
         (self.x_first, self.node_x(self.n_nodes - 1))
@@ -393,6 +440,32 @@ mod tests {
         assert_eq!(track.sleeper_nodes()[1], 160);
         let total: f64 = track.lumped_mass()[..track.n_nodes()].iter().sum();
         assert!((total - 7850.0 * 7.823e-3 * 48.3).abs() < 1e-9 * total);
+    }
+
+    #[test]
+    fn patch_weights_sum_to_one_and_reproduce_linear_fields() {
+        let track = small_track(0.004375);
+        let mut w = Vec::new();
+        for (x, patch) in [
+            (1.4, 0.0),
+            (1.4013, 0.0),
+            (1.4013, 0.012),
+            (2.1, 0.0131),
+            (0.001, 0.01),
+        ] {
+            track.contact_weights_into(x, patch, &mut w);
+            let sum: f64 = w.iter().map(|p| p.1).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "weights sum to {sum}");
+            assert!(w.iter().all(|p| p.1 >= -1e-15));
+            // A linear field z = x is averaged over the (cut) patch: its centre.
+            let mean: f64 = w.iter().map(|&(i, c)| c * track.node_x(i)).sum();
+            let (lo, hi) = ((x - 0.5 * patch).max(0.0), x + 0.5 * patch);
+            let centre = if patch > 0.0 { 0.5 * (lo + hi) } else { x };
+            assert!((mean - centre).abs() < 1e-12, "{mean} vs {centre}");
+        }
+        // A 12 mm patch on 4.375 mm elements touches 4 or 5 nodes.
+        track.contact_weights_into(1.4013, 0.012, &mut w);
+        assert!((4..=5).contains(&w.len()), "{w:?}");
     }
 
     #[test]

@@ -44,12 +44,16 @@ fn two_runs_and_any_thread_count_are_bit_identical() {
 }
 
 #[test]
-fn cli_outputs_are_byte_identical() {
+fn cli_outputs_are_byte_identical_for_every_kernel() {
+    // Run 0 uses the best kernel of this CPU; runs 1 and 2 force the AVX2 and the portable
+    // kernel (`RAILVIB_KERNEL`), which must give the same bits (no FMA contraction, same
+    // operation order).
     let dir = common::temp_dir("det");
     let mut outs = Vec::new();
-    for k in 0..2 {
+    for (k, kernel) in [(0, ""), (1, "avx2"), (2, "portable")] {
         let out = dir.join(format!("run{k}"));
         let st = common::railvib()
+            .env("RAILVIB_KERNEL", kernel)
             .args(["run", "--quiet", "--out"])
             .arg(&out)
             .args([
@@ -71,9 +75,17 @@ fn cli_outputs_are_byte_identical() {
     }
     for f in ["timeseries.csv", "spectrum.csv"] {
         let a = std::fs::read(outs[0].join(f)).unwrap();
-        let b = std::fs::read(outs[1].join(f)).unwrap();
         assert!(!a.is_empty());
-        assert_eq!(a, b, "{f} differs between two runs");
+        for other in &outs[1..] {
+            let b = std::fs::read(other.join(f)).unwrap();
+            assert_eq!(
+                a,
+                b,
+                "{f} differs between {} and {}",
+                outs[0].display(),
+                other.display()
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -68,7 +68,7 @@ impl Recorder {
     /// Records step `n`.
     #[inline]
     pub fn record(&mut self, n: u64, row: TimeRow) {
-        if n % self.decimation == 0 {
+        if n.is_multiple_of(self.decimation) {
             self.rows.push(row);
         }
         if row.t >= self.window.0 && row.t < self.window.1 {

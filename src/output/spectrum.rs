@@ -40,7 +40,7 @@ impl AmplitudeSpectrum {
         let amplitude = (0..=n / 2)
             .map(|k| {
                 let a = buf[k].norm() * scale;
-                if k == 0 || (n % 2 == 0 && k == n / 2) {
+                if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                     a
                 } else {
                     2.0 * a

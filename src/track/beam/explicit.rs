@@ -38,6 +38,36 @@ fn wait_for(a: &AtomicU64, target: u64) {
     }
 }
 
+/// A zeroed `f64` buffer whose first element is 64-byte aligned (a cache line, one AVX-512
+/// vector), so the kernel's eight-node blocks never straddle cache lines.
+struct AlignedBuf {
+    raw: Vec<f64>,
+    off: usize,
+    len: usize,
+}
+
+impl AlignedBuf {
+    fn zeros(len: usize) -> Self {
+        let raw = vec![0.0; len + 8];
+        let misalign = (raw.as_ptr() as usize / std::mem::size_of::<f64>()) % 8;
+        let off = (8 - misalign) % 8;
+        Self { raw, off, len }
+    }
+}
+
+impl std::ops::Deref for AlignedBuf {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.raw[self.off..self.off + self.len]
+    }
+}
+
+impl std::ops::DerefMut for AlignedBuf {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.raw[self.off..self.off + self.len]
+    }
+}
+
 /// Raw views of the state buffers handed to the workers. The buffers are allocated once and
 /// never resized, so the pointers stay valid for the solver's lifetime.
 #[derive(Clone, Copy)]
@@ -154,9 +184,9 @@ pub struct BeamExplicit {
     track: BeamTrack,
     dt: f64,
     /// Rail deflections: `w[cur]` = step n, `w[1 − cur]` = step n − 1.
-    w: [Vec<f64>; 2],
+    w: [AlignedBuf; 2],
     /// Rail rotations, same roles.
-    t: [Vec<f64>; 2],
+    t: [AlignedBuf; 2],
     cur: usize,
     zs: Vec<f64>,
     vs: Vec<f64>,
@@ -212,8 +242,8 @@ impl BeamExplicit {
             .collect();
         let mut s = Self {
             dt,
-            w: [vec![0.0; n], vec![0.0; n]],
-            t: [vec![0.0; n], vec![0.0; n]],
+            w: [AlignedBuf::zeros(n), AlignedBuf::zeros(n)],
+            t: [AlignedBuf::zeros(n), AlignedBuf::zeros(n)],
             cur: 0,
             zs: vec![0.0; ns],
             vs: vec![0.0; ns],

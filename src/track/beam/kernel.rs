@@ -77,54 +77,167 @@ fn end_node(s: &RailStep, r: &mut RailRange<'_>, i: usize, left: bool) {
     r.t_prev[k] = t[i] + dt;
 }
 
-/// Portable body, inlined into each target-feature variant. One fused sweep: each node
-/// recomputes the shear force and moment of its two elements from the step-n buffers, so
-/// only the state is streamed (four arrays read, two written per node).
+/// Interior nodes `[from, to)` (global indices, `1 ≤ from`, `to ≤ n_nodes − 1`), written in a
+/// form the compiler vectorises: each node recomputes the shear force and moment of its two
+/// elements from the step-n buffers, so only the state is streamed.
 #[inline(always)]
-fn rail_pass_body(s: &RailStep, mut r: RailRange<'_>, n_nodes: usize) {
-    let len = r.w_prev.len();
+fn interior(s: &RailStep, r: &mut RailRange<'_>, from: usize, to: usize) {
+    if from >= to {
+        return;
+    }
     let a = r.a;
-    let b = a + len;
-    let lo = a.max(1);
-    let hi = b.min(n_nodes - 1);
-    if lo < hi {
-        let n = hi - lo;
-        let c = &s.c;
-        let wl = &r.w_cur[lo - 1..hi - 1];
-        let wc = &r.w_cur[lo..hi];
-        let wr = &r.w_cur[lo + 1..hi + 1];
-        let tl = &r.t_cur[lo - 1..hi - 1];
-        let tc = &r.t_cur[lo..hi];
-        let tr = &r.t_cur[lo + 1..hi + 1];
-        let wp = &mut r.w_prev[lo - a..hi - a];
-        let tp = &mut r.t_prev[lo - a..hi - a];
-        let (mw, mt) = s.dt2m_interior;
-        let (decay, gdd, hh) = (s.decay, s.gravity_dd, c.half_h);
-        for k in 0..n {
-            let ql = c.kga_over_h * (wc[k] - wl[k]) - c.kga_half * (tl[k] + tc[k]);
-            let ml = c.ei_over_h * (tc[k] - tl[k]);
-            let qr = c.kga_over_h * (wr[k] - wc[k]) - c.kga_half * (tc[k] + tr[k]);
-            let mr = c.ei_over_h * (tr[k] - tc[k]);
-            let fw = qr - ql;
-            let ft = hh * (ql + qr) - (ml - mr);
-            let dw = (wc[k] - wp[k]) * decay + mw * fw + gdd;
-            let dt = (tc[k] - tp[k]) * decay + mt * ft;
-            wp[k] = wc[k] + dw;
-            tp[k] = tc[k] + dt;
-        }
-    }
-    if a == 0 {
-        end_node(s, &mut r, 0, true);
-    }
-    if b == n_nodes {
-        end_node(s, &mut r, n_nodes - 1, false);
+    let c = &s.c;
+    let wl = &r.w_cur[from - 1..to - 1];
+    let wc = &r.w_cur[from..to];
+    let wr = &r.w_cur[from + 1..to + 1];
+    let tl = &r.t_cur[from - 1..to - 1];
+    let tc = &r.t_cur[from..to];
+    let tr = &r.t_cur[from + 1..to + 1];
+    let wp = &mut r.w_prev[from - a..to - a];
+    let tp = &mut r.t_prev[from - a..to - a];
+    let (mw, mt) = s.dt2m_interior;
+    let (decay, gdd, hh) = (s.decay, s.gravity_dd, c.half_h);
+    for k in 0..to - from {
+        let ql = c.kga_over_h * (wc[k] - wl[k]) - c.kga_half * (tl[k] + tc[k]);
+        let ml = c.ei_over_h * (tc[k] - tl[k]);
+        let qr = c.kga_over_h * (wr[k] - wc[k]) - c.kga_half * (tc[k] + tr[k]);
+        let mr = c.ei_over_h * (tr[k] - tc[k]);
+        let fw = qr - ql;
+        let ft = hh * (ql + qr) - (ml - mr);
+        let dw = (wc[k] - wp[k]) * decay + mw * fw + gdd;
+        let dt = (tc[k] - tp[k]) * decay + mt * ft;
+        wp[k] = wc[k] + dw;
+        tp[k] = tc[k] + dt;
     }
 }
 
+/// Interior nodes `[lo, hi)` of a rail range (the end nodes of the rail excluded).
+#[inline(always)]
+fn interior_bounds(r: &RailRange<'_>, n_nodes: usize) -> (usize, usize) {
+    let b = r.a + r.w_prev.len();
+    (r.a.max(1), b.min(n_nodes - 1))
+}
+
+/// The end nodes of the rail that fall in the range.
+#[inline(always)]
+fn ends(s: &RailStep, r: &mut RailRange<'_>, n_nodes: usize) {
+    let b = r.a + r.w_prev.len();
+    if r.a == 0 {
+        end_node(s, r, 0, true);
+    }
+    if b == n_nodes {
+        end_node(s, r, n_nodes - 1, false);
+    }
+}
+
+/// Portable body, inlined into each target-feature variant.
+#[inline(always)]
+fn rail_pass_body(s: &RailStep, mut r: RailRange<'_>, n_nodes: usize) {
+    let (lo, hi) = interior_bounds(&r, n_nodes);
+    interior(s, &mut r, lo, hi);
+    ends(s, &mut r, n_nodes);
+}
+
+/// AVX-512 body: blocks of eight nodes whose neighbours come from register rotation
+/// (`valignq`) instead of unaligned loads, and each element's shear force and moment computed
+/// once and shifted to the next node. The arithmetic per node is the portable one, operation
+/// for operation, so the bits are the same.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn rail_pass_avx512(s: &RailStep, r: RailRange<'_>, n: usize) {
-    rail_pass_body(s, r, n)
+unsafe fn rail_pass_avx512(s: &RailStep, mut r: RailRange<'_>, n_nodes: usize) {
+    use std::arch::x86_64::*;
+    let (lo, hi) = interior_bounds(&r, n_nodes);
+    // First block: the first multiple of 8 at or after `lo` (the buffers are 64-byte aligned).
+    let mut i0 = lo.div_ceil(8) * 8;
+    if i0 + 16 > hi.min(n_nodes) {
+        rail_pass_body(s, r, n_nodes);
+        return;
+    }
+    interior(s, &mut r, lo, i0);
+    let c = &s.c;
+    let (mw, mt) = s.dt2m_interior;
+    let a = r.a;
+    let c1 = _mm512_set1_pd(c.kga_over_h);
+    let c2 = _mm512_set1_pd(c.kga_half);
+    let c3 = _mm512_set1_pd(c.ei_over_h);
+    let hh = _mm512_set1_pd(c.half_h);
+    let decay = _mm512_set1_pd(s.decay);
+    let vmw = _mm512_set1_pd(mw);
+    let vmt = _mm512_set1_pd(mt);
+    let gdd = _mm512_set1_pd(s.gravity_dd);
+    // Element (i0 − 1, i0), the left element of the block's first node, in every lane.
+    let (q0, m0) = element(
+        c,
+        r.w_cur[i0 - 1],
+        r.w_cur[i0],
+        r.t_cur[i0 - 1],
+        r.t_cur[i0],
+    );
+    let mut q_prev = _mm512_set1_pd(q0);
+    let mut m_prev = _mm512_set1_pd(m0);
+    let w = r.w_cur.as_ptr();
+    let t = r.t_cur.as_ptr();
+    let wp = r.w_prev.as_mut_ptr();
+    let tp = r.t_prev.as_mut_ptr();
+    // SAFETY (all pointer accesses below): a block reads nodes i0 .. i0 + 16 ≤ n_nodes of the
+    // step-n buffers and writes nodes i0 .. i0 + 8 ≤ hi of this range.
+    let mut wc = _mm512_loadu_pd(w.add(i0));
+    let mut tc = _mm512_loadu_pd(t.add(i0));
+    while i0 + 8 <= hi && i0 + 16 <= n_nodes {
+        let wn = _mm512_loadu_pd(w.add(i0 + 8));
+        let tn = _mm512_loadu_pd(t.add(i0 + 8));
+        let wr = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+            _mm512_castpd_si512(wn),
+            _mm512_castpd_si512(wc),
+        ));
+        let tr = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+            _mm512_castpd_si512(tn),
+            _mm512_castpd_si512(tc),
+        ));
+        // Right elements of the eight nodes.
+        let qr = _mm512_sub_pd(
+            _mm512_mul_pd(c1, _mm512_sub_pd(wr, wc)),
+            _mm512_mul_pd(c2, _mm512_add_pd(tc, tr)),
+        );
+        let mr = _mm512_mul_pd(c3, _mm512_sub_pd(tr, tc));
+        // Left elements: the right elements shifted by one node.
+        let ql = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+            _mm512_castpd_si512(qr),
+            _mm512_castpd_si512(q_prev),
+        ));
+        let ml = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+            _mm512_castpd_si512(mr),
+            _mm512_castpd_si512(m_prev),
+        ));
+        let fw = _mm512_sub_pd(qr, ql);
+        let ft = _mm512_sub_pd(
+            _mm512_mul_pd(hh, _mm512_add_pd(ql, qr)),
+            _mm512_sub_pd(ml, mr),
+        );
+        let k = i0 - a;
+        let wpk = _mm512_loadu_pd(wp.add(k));
+        let tpk = _mm512_loadu_pd(tp.add(k));
+        let dw = _mm512_add_pd(
+            _mm512_add_pd(
+                _mm512_mul_pd(_mm512_sub_pd(wc, wpk), decay),
+                _mm512_mul_pd(vmw, fw),
+            ),
+            gdd,
+        );
+        let dt = _mm512_add_pd(
+            _mm512_mul_pd(_mm512_sub_pd(tc, tpk), decay),
+            _mm512_mul_pd(vmt, ft),
+        );
+        _mm512_storeu_pd(wp.add(k), _mm512_add_pd(wc, dw));
+        _mm512_storeu_pd(tp.add(k), _mm512_add_pd(tc, dt));
+        q_prev = qr;
+        m_prev = mr;
+        wc = wn;
+        tc = tn;
+        i0 += 8;
+    }
+    interior(s, &mut r, i0, hi);
+    ends(s, &mut r, n_nodes);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -155,8 +268,8 @@ fn isa() -> Isa {
                 Ok("portable") => Isa::Portable,
                 Ok("avx2") if has2 => Isa::Avx2,
                 Ok("avx512f") if has512 => Isa::Avx512,
-                _ if has2 => Isa::Avx2,
                 _ if has512 => Isa::Avx512,
+                _ if has2 => Isa::Avx2,
                 _ => Isa::Portable,
             }
         }

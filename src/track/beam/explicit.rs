@@ -14,7 +14,7 @@
 //! any thread count.
 
 use std::cell::UnsafeCell;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use super::kernel::{rail_pass, RailRange, RailStep};
@@ -106,13 +106,24 @@ struct RangeJob {
     pads: UnsafeCell<Vec<f64>>,
 }
 
+/// Keeps a value on its own pair of cache lines, so that the flags the threads poll do not
+/// share a line with data the other threads read (no false sharing).
+#[repr(align(128))]
+struct Padded<T>(T);
+
+impl<T> std::ops::Deref for Padded<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
 struct Shared {
     /// Set by the main thread to the number of the step to run.
-    go: AtomicU64,
-    /// Index of the buffer that holds step n (the other holds n − 1 and receives n + 1).
-    cur: AtomicUsize,
+    go: Padded<AtomicU64>,
     stop: AtomicBool,
-    done: Vec<AtomicU64>,
+    /// Set by worker k to the number of the step it finished.
+    done: Vec<Padded<AtomicU64>>,
     buffers: UnsafeCell<Buffers>,
     step: RailStep,
     support: Support,
@@ -136,9 +147,10 @@ impl Shared {
     ///
     /// # Safety
     /// The caller is thread k of the go/done protocol, inside a step.
-    unsafe fn run_range(&self, k: usize) {
+    unsafe fn run_range(&self, k: usize, step: u64) {
         let bf = *self.buffers.get();
-        let cur = self.cur.load(Ordering::Acquire);
+        // Step `step` advances n = step − 1 to n + 1; the step-n buffer alternates.
+        let cur = ((step - 1) & 1) as usize;
         let job = &self.jobs[k];
         let n = bf.n_nodes;
         let (a, b) = (job.a, job.b);
@@ -248,10 +260,9 @@ impl BeamExplicit {
             zs: vec![0.0; ns],
             vs: vec![0.0; ns],
             shared: Arc::new(Shared {
-                go: AtomicU64::new(0),
-                cur: AtomicUsize::new(0),
+                go: Padded(AtomicU64::new(0)),
                 stop: AtomicBool::new(false),
-                done: (0..threads).map(|_| AtomicU64::new(0)).collect(),
+                done: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
                 buffers: UnsafeCell::new(Buffers {
                     w: [std::ptr::null_mut(); 2],
                     t: [std::ptr::null_mut(); 2],
@@ -301,7 +312,7 @@ impl BeamExplicit {
                             return;
                         }
                         // SAFETY: this is thread k inside step `step`.
-                        unsafe { shared.run_range(k) };
+                        unsafe { shared.run_range(k, step) };
                         shared.done[k].store(step, Ordering::Release);
                     }
                 })
@@ -443,7 +454,7 @@ impl BeamExplicit {
     /// Loads must be added before this call.
     pub fn begin_advance(&mut self) {
         let shared = &*self.shared;
-        shared.cur.store(self.cur, Ordering::Release);
+        debug_assert_eq!(self.cur as u64, self.step & 1);
         shared.go.store(self.step + 1, Ordering::Release);
     }
 
@@ -457,7 +468,7 @@ impl BeamExplicit {
             "begin_advance first"
         );
         // SAFETY: the main thread is thread 0 inside step `step`.
-        unsafe { shared.run_range(0) };
+        unsafe { shared.run_range(0, step) };
         for k in 1..self.bounds.len() - 1 {
             wait_for(&shared.done[k], step);
         }

@@ -33,6 +33,7 @@ pub mod config;
 pub mod contact;
 pub mod coupling;
 pub mod error;
+pub mod frequency;
 pub mod integrate;
 pub mod output;
 pub mod run;

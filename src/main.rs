@@ -38,6 +38,22 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Frequency-domain response of the beam track to a harmonic point force (receptance,
+    /// mobility, accelerance; track alone, with the wheel mass, with the wheel on the Hertz
+    /// spring), deflection shapes and plots.
+    Receptance {
+        /// Case config (TOML). Without it the embedded default case.
+        config: Option<PathBuf>,
+        /// Output folder (default runs/<name>-receptance-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a config field (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// No summary on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
     Config {
         /// Case config (TOML). Without it the embedded default case.
@@ -152,6 +168,42 @@ fn real_main(cli: Cli) -> Result<i32> {
                     dir.display()
                 );
                 return Ok(130);
+            }
+            Ok(0)
+        }
+        Command::Receptance {
+            config,
+            out,
+            overrides,
+            quiet,
+        } => {
+            let cfg = load(&config, &overrides)?;
+            let dir = out.unwrap_or_else(|| {
+                let mut c = cfg.clone();
+                c.name = format!("{}-receptance", cfg.name);
+                default_run_dir(&c)
+            });
+            let sweep = railvib::frequency::sweep(&cfg)?;
+            let summary = railvib::frequency::write(&cfg, &sweep, &dir).with_context(|| {
+                format!("cannot write the receptance outputs to {}", dir.display())
+            })?;
+            if !quiet {
+                println!(
+                    "railvib: receptance → {} ({} frequencies × {} cases in {:.2} s, load at x = {:.3} m)",
+                    dir.display(),
+                    summary.frequencies,
+                    summary.cases.len(),
+                    summary.wall_time,
+                    summary.load_x
+                );
+                for c in &summary.cases {
+                    let peaks: Vec<String> = c
+                        .magnitude_peaks
+                        .iter()
+                        .map(|p| format!("{:.0} Hz", p.frequency))
+                        .collect();
+                    println!("  {:<10} |a| peaks at {}", c.case, peaks.join(", "));
+                }
             }
             Ok(0)
         }

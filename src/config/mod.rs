@@ -43,6 +43,8 @@ pub struct RunConfig {
     pub analysis: AnalysisConfig,
     /// What is written to the run folder.
     pub output: OutputConfig,
+    /// Frequency-domain response of the track (`railvib receptance`).
+    pub receptance: ReceptanceConfig,
 }
 
 impl Default for RunConfig {
@@ -57,6 +59,7 @@ impl Default for RunConfig {
             integration: IntegrationConfig::default(),
             analysis: AnalysisConfig::default(),
             output: OutputConfig::default(),
+            receptance: ReceptanceConfig::default(),
         }
     }
 }
@@ -388,7 +391,101 @@ impl Default for OutputConfig {
     }
 }
 
+/// Where the harmonic force acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadPosition {
+    /// Mid-span of the central bay.
+    MidSpan,
+    /// Above the sleeper nearest the track centre.
+    Sleeper,
+}
+
+/// What is attached at the loading point in a receptance case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReceptanceCase {
+    /// The track alone.
+    Track,
+    /// The wheel mass rigidly attached at the loading point.
+    WheelMass,
+    /// The wheel mass on the Hertz spring linearised at the static wheel load.
+    Hertz,
+}
+
+impl ReceptanceCase {
+    /// File-name tag of the case.
+    pub fn tag(self) -> &'static str {
+        match self {
+            ReceptanceCase::Track => "track",
+            ReceptanceCase::WheelMass => "wheel_mass",
+            ReceptanceCase::Hertz => "hertz",
+        }
+    }
+}
+
+/// Frequency-domain analysis of the beam track under a harmonic point force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReceptanceConfig {
+    /// Lowest frequency [Hz], ≥ 0 (default 0).
+    pub frequency_min: f64,
+    /// Highest frequency [Hz], > frequency_min, ≤ 100000 (default 1200).
+    pub frequency_max: f64,
+    /// Frequency step [Hz], > 0, at most 10⁶ steps (default 1).
+    pub frequency_step: f64,
+    /// Loading point, `"mid_span"` of the central bay or above the central `"sleeper"` (default
+    /// `"mid_span"`).
+    pub load_position: LoadPosition,
+    /// Further response points x [m] on the rail (default none).
+    pub response_points: Vec<f64>,
+    /// Cases, any of `"track"`, `"wheel_mass"`, `"hertz"` (default all three). The wheel mass is
+    /// `vehicle.wheel_mass`; the Hertz spring is linearised at `vehicle.dead_force` (plus weights
+    /// with gravity).
+    pub cases: Vec<ReceptanceCase>,
+    /// Amplitude of the harmonic force for the "acceleration under a force" output [N], > 0
+    /// (default 1e5).
+    pub force_amplitude: f64,
+    /// Frequencies [Hz] at which deflection shapes are written, each in [frequency_min,
+    /// frequency_max] (default 65, 340, 935: the study's peaks of the beam model). Shapes at
+    /// every peak of |acceleration| found in the sweep are written as well.
+    pub shape_frequencies: Vec<f64>,
+    /// Half-width of the plotted window of the deflection shapes, in sleeper bays, ≥ 1
+    /// (default 6; the CSV covers the whole rail).
+    pub shape_plot_bays: usize,
+}
+
+impl Default for ReceptanceConfig {
+    fn default() -> Self {
+        Self {
+            frequency_min: 0.0,
+            frequency_max: 1200.0,
+            frequency_step: 1.0,
+            load_position: LoadPosition::MidSpan,
+            response_points: Vec::new(),
+            cases: vec![
+                ReceptanceCase::Track,
+                ReceptanceCase::WheelMass,
+                ReceptanceCase::Hertz,
+            ],
+            force_amplitude: 1.0e5,
+            shape_frequencies: vec![65.0, 340.0, 935.0],
+            shape_plot_bays: 6,
+        }
+    }
+}
+
 impl RunConfig {
+    /// Loading point of the receptance analysis [m].
+    pub fn receptance_load_x(&self) -> f64 {
+        let d = self.track.support.sleeper_spacing;
+        let bays = self.track.support.bays;
+        match self.receptance.load_position {
+            LoadPosition::MidSpan => ((bays / 2) as f64 + 0.5) * d,
+            LoadPosition::Sleeper => bays.div_ceil(2) as f64 * d,
+        }
+    }
+
     /// Parses TOML text, applies `key=value` overrides (dotted paths, TOML values; a value that
     /// is not valid TOML is taken as a string), and validates the result.
     pub fn from_toml_with_overrides(

@@ -228,6 +228,61 @@ impl RunConfig {
             ));
         }
 
+        let rc = &self.receptance;
+        non_negative("receptance.frequency_min", rc.frequency_min)?;
+        if !(rc.frequency_max.is_finite()
+            && rc.frequency_max > rc.frequency_min
+            && rc.frequency_max <= 1e5)
+        {
+            return Err(ConfigError::range(
+                "receptance.frequency_max",
+                rc.frequency_max,
+                format!(
+                    "(receptance.frequency_min = {}, 100000] Hz",
+                    rc.frequency_min
+                ),
+            ));
+        }
+        positive("receptance.frequency_step", rc.frequency_step)?;
+        let n_freq = (rc.frequency_max - rc.frequency_min) / rc.frequency_step;
+        if n_freq > 1e6 {
+            return Err(ConfigError::range(
+                "receptance.frequency_step",
+                rc.frequency_step,
+                format!("a step giving at most 10^6 frequencies (this gives {n_freq:.0})"),
+            ));
+        }
+        let length = s.bays as f64 * s.sleeper_spacing;
+        for (i, &x) in rc.response_points.iter().enumerate() {
+            if !(x.is_finite() && (-s.overhang..=length + s.overhang).contains(&x)) {
+                return Err(ConfigError::range(
+                    &format!("receptance.response_points[{i}]"),
+                    x,
+                    format!("[{}, {}] m (on the rail)", -s.overhang, length + s.overhang),
+                ));
+            }
+        }
+        if rc.cases.is_empty() {
+            return Err(ConfigError::range(
+                "receptance.cases",
+                "[]",
+                "one or more of \"track\", \"wheel_mass\", \"hertz\"",
+            ));
+        }
+        positive("receptance.force_amplitude", rc.force_amplitude)?;
+        for (i, &f) in rc.shape_frequencies.iter().enumerate() {
+            if !(f.is_finite() && f >= rc.frequency_min && f <= rc.frequency_max) {
+                return Err(ConfigError::range(
+                    &format!("receptance.shape_frequencies[{i}]"),
+                    f,
+                    format!("[{}, {}] Hz", rc.frequency_min, rc.frequency_max),
+                ));
+            }
+        }
+        if rc.shape_plot_bays == 0 {
+            return Err(ConfigError::range("receptance.shape_plot_bays", 0, ">= 1"));
+        }
+
         let o = &self.output;
         positive("output.timeseries_rate", o.timeseries_rate)?;
         positive("output.spectrum_max_frequency", o.spectrum_max_frequency)?;

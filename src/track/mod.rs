@@ -5,6 +5,7 @@
 //! contact.
 
 pub mod beam;
+pub mod receptance;
 
 /// A semi-discrete second-order system `M a + C v + K u = f_ext` with lumped (diagonal) `M`.
 ///

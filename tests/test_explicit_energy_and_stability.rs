@@ -83,6 +83,34 @@ fn undamped_track_conserves_the_discrete_energy_to_round_off() {
 
 #[test]
 fn undamped_coupled_system_with_hertz_contact_conserves_energy() {
+    // Thrown down at 0.1 m/s: the wheel stays in contact.
+    let (worst, energy_in, lost) = coupled_energy_deviation(-0.1);
+    assert_eq!(lost, 0);
+    assert!(
+        worst < 1e-3 * energy_in,
+        "energy deviation {worst:e} J of {energy_in:e} J"
+    );
+}
+
+#[test]
+fn energy_is_conserved_through_loss_of_contact_and_re_contact() {
+    // Thrown up at 1.5 m/s (it rises ≈ 6 mm against the 100 kN suspension preload, more than the
+    // rail rebounds): the wheel leaves the rail (F = 0), flies, and lands again; the
+    // Hertz law is conservative and C¹ at δ = 0, so no energy is lost or made at the jumps.
+    let (worst, energy_in, lost) = coupled_energy_deviation(1.5);
+    assert!(
+        lost > 100,
+        "the wheel never left the rail ({lost} steps without contact)"
+    );
+    assert!(
+        worst < 2e-3 * energy_in,
+        "energy deviation {worst:e} J of {energy_in:e} J"
+    );
+}
+
+/// Largest energy deviation [J], energy put in [J], and steps without contact when the wheel
+/// starts from static equilibrium with vertical velocity `v0` [m/s].
+fn coupled_energy_deviation(v0: f64) -> (f64, f64, usize) {
     let track = undamped_track(10, 8.75e-3);
     let n = track.ndofs();
     let m = track.lumped_mass().to_vec();
@@ -107,8 +135,8 @@ fn undamped_coupled_system_with_hertz_contact_conserves_energy() {
     let mut ws = cd.workspace(&veh);
     let mut st = ExplicitState::zeros(2);
     st.u.copy_from_slice(&veh.static_state(z_rail - hertz.penetration(w)));
-    st.v[WHEEL] = -0.1;
-    let energy_in = 0.5 * veh.lumped_mass()[WHEEL] * 0.01;
+    st.v[WHEEL] = v0;
+    let energy_in = 0.5 * veh.lumped_mass()[WHEEL] * v0 * v0;
 
     let (mut u, mut v_prev, mut v) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     s.state_into(&mut u, &mut v_prev);
@@ -144,11 +172,8 @@ fn undamped_coupled_system_with_hertz_contact_conserves_energy() {
         }
         std::mem::swap(&mut v_prev, &mut v);
     }
-    println!("energy in {energy_in:.4e} J, largest deviation {worst:.3e} J, steps without contact {lost}");
-    assert!(
-        worst < 1e-3 * energy_in,
-        "energy deviation {worst:e} J of {energy_in:e} J"
-    );
+    println!("v0 = {v0} m/s: energy in {energy_in:.4e} J, largest deviation {worst:.3e} J, steps without contact {lost}");
+    (worst, energy_in, lost)
 }
 
 fn grows(track: &BeamTrack, dt: f64, steps: usize) -> f64 {

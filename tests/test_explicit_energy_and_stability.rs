@@ -103,7 +103,7 @@ fn energy_is_conserved_through_loss_of_contact_and_re_contact() {
         "the wheel never left the rail ({lost} steps without contact)"
     );
     assert!(
-        worst < 2e-3 * energy_in,
+        worst < 1e-4 * energy_in,
         "energy deviation {worst:e} J of {energy_in:e} J"
     );
 }

@@ -20,20 +20,36 @@ struct Cli {
     command: Command,
 }
 
+/// The case a command works on: a config file (or the embedded default) and overrides.
+#[derive(clap::Args)]
+struct CaseArgs {
+    /// Case config (TOML). Without it the embedded default case,
+    /// launch_configs/beam_single_21.toml.
+    config: Option<PathBuf>,
+    /// Override a config field, e.g. --set motion.speed=42 (repeatable; dotted path, TOML
+    /// value).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+impl CaseArgs {
+    fn load(&self) -> Result<RunConfig> {
+        Ok(match &self.config {
+            Some(p) => RunConfig::from_file_with_overrides(p, &self.overrides)?,
+            None => RunConfig::default_case(&self.overrides)?,
+        })
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case and write its run folder (default case: launch_configs/beam_single_21.toml,
-    /// embedded in the binary).
+    /// Run a case and write its run folder.
     Run {
-        /// Case config (TOML). Without it the embedded default case runs.
-        config: Option<PathBuf>,
+        #[command(flatten)]
+        case: CaseArgs,
         /// Run folder (default runs/<name>-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override a config field, e.g. --set motion.speed=42 (repeatable; dotted path, TOML
-        /// value).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
         /// No progress bar or summary.
         #[arg(long)]
         quiet: bool,
@@ -42,25 +58,19 @@ enum Command {
     /// mobility, accelerance; track alone, with the wheel mass, with the wheel on the Hertz
     /// spring), deflection shapes and plots.
     Receptance {
-        /// Case config (TOML). Without it the embedded default case.
-        config: Option<PathBuf>,
+        #[command(flatten)]
+        case: CaseArgs,
         /// Output folder (default runs/<name>-receptance-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override a config field (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
         /// No summary on stdout.
         #[arg(long)]
         quiet: bool,
     },
     /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
     Config {
-        /// Case config (TOML). Without it the embedded default case.
-        config: Option<PathBuf>,
-        /// Override a config field (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
+        #[command(flatten)]
+        case: CaseArgs,
     },
 }
 
@@ -78,13 +88,6 @@ impl Progress for Bar {
     }
 }
 
-fn load(config: &Option<PathBuf>, overrides: &[String]) -> Result<RunConfig> {
-    Ok(match config {
-        Some(p) => RunConfig::from_file_with_overrides(p, overrides)?,
-        None => RunConfig::default_case(overrides)?,
-    })
-}
-
 fn main() {
     let cli = Cli::parse();
     match real_main(cli) {
@@ -100,13 +103,8 @@ fn main() {
 /// Runs the command; returns the exit status.
 fn real_main(cli: Cli) -> Result<i32> {
     match cli.command {
-        Command::Run {
-            config,
-            out,
-            overrides,
-            quiet,
-        } => {
-            let cfg = load(&config, &overrides)?;
+        Command::Run { case, out, quiet } => {
+            let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
             let interrupt = Arc::new(AtomicBool::new(false));
             {
@@ -171,13 +169,8 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
-        Command::Receptance {
-            config,
-            out,
-            overrides,
-            quiet,
-        } => {
-            let cfg = load(&config, &overrides)?;
+        Command::Receptance { case, out, quiet } => {
+            let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| {
                 let mut c = cfg.clone();
                 c.name = format!("{}-receptance", cfg.name);
@@ -207,8 +200,8 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
-        Command::Config { config, overrides } => {
-            let cfg = load(&config, &overrides)?;
+        Command::Config { case } => {
+            let cfg = case.load()?;
             let prepared = railvib::run::Prepared::new(&cfg)?;
             print!("{}", cfg.to_toml());
             println!(

@@ -234,10 +234,9 @@ impl Simulated {
         };
         folder.write_with("spectrum.csv", |w| {
             writeln!(w, "frequency [Hz],contact_force_amplitude [N]")?;
-            for k in 0..=kmax.min(s.amplitude.len().saturating_sub(1)) {
-                if k < s.amplitude.len() {
-                    writeln!(w, "{:.6e},{:.9e}", s.frequency(k), s.amplitude[k])?;
-                }
+            // Empty when the run stopped before the analysis window.
+            for k in 0..(kmax + 1).min(s.amplitude.len()) {
+                writeln!(w, "{:.6e},{:.9e}", s.frequency(k), s.amplitude[k])?;
             }
             Ok(())
         })?;

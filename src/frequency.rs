@@ -16,6 +16,7 @@ use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::run_folder::RunFolder;
 use crate::track::beam::BeamTrack;
 use crate::track::receptance::{wheel_stiffness, HarmonicSolver};
+use crate::vehicle::SingleWheelVehicle;
 
 /// The response of one case over the sweep.
 #[derive(Debug, Clone)]
@@ -41,6 +42,8 @@ pub struct Sweep {
     pub cases: Vec<CaseSweep>,
     /// Wall time of the sweep [s].
     pub wall_time: f64,
+    /// The track that was solved.
+    pub track: BeamTrack,
 }
 
 /// A local extremum of a curve.
@@ -94,13 +97,7 @@ fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Option<f64>)>
         ReceptanceCase::Track => None,
         ReceptanceCase::WheelMass => Some((m, None)),
         ReceptanceCase::Hertz => {
-            let g = if cfg.integration.gravity {
-                cfg.integration.gravity_acceleration
-            } else {
-                0.0
-            };
-            let load =
-                cfg.vehicle.dead_force + (cfg.vehicle.wheel_mass + cfg.vehicle.sprung_mass) * g;
+            let load = SingleWheelVehicle::new(&cfg.vehicle, cfg.gravity()).static_wheel_load();
             let h = Hertz {
                 constant: cfg.contact.hertz_constant,
             };
@@ -191,6 +188,7 @@ pub fn sweep(cfg: &RunConfig) -> Result<Sweep, RunError> {
         load_x,
         cases,
         wall_time: t0.elapsed().as_secs_f64(),
+        track,
     })
 }
 
@@ -265,7 +263,7 @@ fn polar(z: C) -> (f64, f64, f64, f64) {
 pub fn write(cfg: &RunConfig, sw: &Sweep, dir: &Path) -> Result<ReceptanceSummary, RunError> {
     let folder = RunFolder::create(dir)?;
     folder.write("config.toml", cfg.to_toml().as_bytes())?;
-    let track = BeamTrack::from_run_config(cfg)?;
+    let track = &sw.track;
     let f0 = cfg.receptance.force_amplitude;
     for (k, cs) in sw.cases.iter().enumerate() {
         let tag = cs.case.tag();
@@ -352,7 +350,7 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
                 fs.push(p.frequency);
             }
         }
-        write_shapes(cfg, &track, sw, cs, &fs, &folder)?;
+        write_shapes(cfg, track, sw, cs, &fs, &folder)?;
     }
     let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Serialise {
         path: folder.path("summary.json"),

@@ -476,6 +476,16 @@ impl Default for ReceptanceConfig {
 }
 
 impl RunConfig {
+    /// Gravitational acceleration applied to the masses [m/s²]: `integration.gravity_acceleration`
+    /// with `integration.gravity = true`, else 0.
+    pub fn gravity(&self) -> f64 {
+        if self.integration.gravity {
+            self.integration.gravity_acceleration
+        } else {
+            0.0
+        }
+    }
+
     /// Loading point of the receptance analysis [m].
     pub fn receptance_load_x(&self) -> f64 {
         let d = self.track.support.sleeper_spacing;

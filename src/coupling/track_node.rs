@@ -44,11 +44,7 @@ impl TrackNode {
     /// Builds the track of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Result<Self, RunError> {
         let track = BeamTrack::from_run_config(cfg)?;
-        let gravity = if cfg.integration.gravity {
-            cfg.integration.gravity_acceleration
-        } else {
-            0.0
-        };
+        let gravity = cfg.gravity();
         Ok(Self {
             cfg: cfg.clone(),
             track: Some(track),

@@ -29,11 +29,7 @@ pub struct VehicleNode {
 impl VehicleNode {
     /// Builds the vehicle of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Self {
-        let g = if cfg.integration.gravity {
-            cfg.integration.gravity_acceleration
-        } else {
-            0.0
-        };
+        let g = cfg.gravity();
         Self {
             vehicle: SingleWheelVehicle::new(&cfg.vehicle, g),
             motion: Motion::from_config(&cfg.motion, cfg.start_x()),

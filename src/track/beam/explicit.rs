@@ -384,11 +384,7 @@ impl BeamExplicit {
     #[inline]
     pub fn rail_point(&self, x: f64) -> RailPoint {
         let (e, xi) = self.track.locate(x);
-        let w = &self.w[self.cur];
-        RailPoint {
-            z: (1.0 - xi) * w[e] + xi * w[e + 1],
-            vz: (1.0 - xi) * self.node_velocity(e) + xi * self.node_velocity(e + 1),
-        }
+        self.rail_point_weighted(&[(e, 1.0 - xi), (e + 1, xi)])
     }
 
     /// Rail deflection at step n and velocity at n−½ seen through contact weights (see
@@ -436,11 +432,7 @@ impl BeamExplicit {
     #[inline]
     pub fn add_vertical_load(&mut self, x: f64, load: f64) {
         let (e, xi) = self.track.locate(x);
-        for (i, f) in [(e, (1.0 - xi) * load), (e + 1, xi * load)] {
-            let k = self.owner(i);
-            // SAFETY: between steps the main thread owns every job (workers wait for `go`).
-            unsafe { (*self.shared.jobs[k].loads.get()).push((i, f)) };
-        }
+        self.add_weighted_load(&[(e, 1.0 - xi), (e + 1, xi)], load);
     }
 
     /// Advances the track by one step with the loads added since the last step.

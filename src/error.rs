@@ -81,8 +81,71 @@ pub enum CouplingError {
     #[error("handshake refused: {0}")]
     Handshake(String),
     /// The peer aborted the run.
-    #[error("peer aborted: {0}")]
-    PeerAborted(String),
+    #[error("the {peer} aborted the run: {reason}")]
+    PeerAborted {
+        /// "track" or "vehicle".
+        peer: &'static str,
+        /// The peer's reason.
+        reason: String,
+    },
+    /// The peer stopped because it was interrupted.
+    #[error("the {peer} was interrupted (SIGINT/SIGTERM) after {step} steps")]
+    PeerInterrupted {
+        /// "track" or "vehicle".
+        peer: &'static str,
+        /// Steps the peer completed.
+        step: u64,
+    },
+    /// The peer's process died (its iceoryx2 node is dead).
+    #[error("lost the {peer}: its process (pid {pid}) died while this side waited for {waiting_for} at step {step}; its shared memory has been cleaned up")]
+    PeerDied {
+        /// "track" or "vehicle".
+        peer: &'static str,
+        /// Process id of the dead peer.
+        pid: u32,
+        /// What this side was waiting for.
+        waiting_for: &'static str,
+        /// Step this side is at.
+        step: u64,
+    },
+    /// The peer left without saying goodbye (its node is gone: it exited, or it died and
+    /// another process already removed its resources).
+    #[error("lost the {peer}: its process (pid {pid}) ended without a finish or abort message while this side waited for {waiting_for} at step {step}")]
+    PeerGone {
+        /// "track" or "vehicle".
+        peer: &'static str,
+        /// Process id of the peer (0 if unknown).
+        pid: u32,
+        /// What this side was waiting for.
+        waiting_for: &'static str,
+        /// Step this side is at.
+        step: u64,
+    },
+    /// Nothing arrived from the peer in time.
+    #[error("timed out after {seconds} s waiting for {waiting_for} from the {peer} at step {step}{hint}")]
+    Timeout {
+        /// "track" or "vehicle".
+        peer: &'static str,
+        /// What this side was waiting for.
+        waiting_for: &'static str,
+        /// Step this side is at.
+        step: u64,
+        /// The timeout [s].
+        seconds: f64,
+        /// What to check.
+        hint: String,
+    },
+    /// This side was interrupted while waiting.
+    #[error("interrupted while waiting for {waiting_for} at step {step}")]
+    Interrupted {
+        /// What this side was waiting for.
+        waiting_for: &'static str,
+        /// Step this side is at.
+        step: u64,
+    },
+    /// The shared-memory transport failed.
+    #[error("iceoryx2 transport: {0}")]
+    Transport(String),
 }
 
 /// Failure of a whole run.

@@ -1,16 +1,21 @@
 //! `railvib` command line: thin wrapper over the library.
 
-use std::path::PathBuf;
+mod launch;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use railvib::config::RunConfig;
+use railvib::config::{RunConfig, TransportKind};
 use railvib::coupling::in_process::RunEnd;
-use railvib::run::{default_run_dir, execute, Progress};
+use railvib::coupling::ipc::{service_name, IpcOptions};
+use railvib::coupling::messages::PROTOCOL_VERSION;
+use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 /// Rail-wheel vibration co-simulator.
 #[derive(Parser)]
@@ -41,9 +46,55 @@ impl CaseArgs {
     }
 }
 
+/// The case of a node process: `--config FILE` (or `-` for stdin) and overrides.
+#[derive(clap::Args)]
+struct NodeArgs {
+    /// Case config (TOML file, or `-` to read it from stdin). Without it the embedded default
+    /// case.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override a config field, e.g. --set motion.speed=42 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Run id: the iceoryx2 services are railvib/<RUN_ID>/…; track and vehicle must use the
+    /// same one. Default: the case name.
+    #[arg(long)]
+    run_id: Option<String>,
+}
+
+impl NodeArgs {
+    fn load(&self) -> Result<RunConfig> {
+        Ok(match &self.config {
+            Some(p) if p.as_os_str() == "-" => {
+                let mut text = String::new();
+                std::io::stdin()
+                    .read_to_string(&mut text)
+                    .context("cannot read the config from stdin")?;
+                RunConfig::from_toml_with_overrides(&text, "<stdin>", &self.overrides)?
+            }
+            Some(p) => RunConfig::from_file_with_overrides(p, &self.overrides)?,
+            None => RunConfig::default_case(&self.overrides)?,
+        })
+    }
+
+    fn run_id(&self, cfg: &RunConfig) -> String {
+        self.run_id.clone().unwrap_or_else(|| cfg.name.clone())
+    }
+}
+
+/// Who drives the vehicle side of `railvib run`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum VehicleSource {
+    /// railvib's own vehicle process.
+    Internal,
+    /// Start only the track and wait for an outside vehicle speaking the step protocol.
+    External,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case and write its run folder.
+    /// Run a case: start the track and vehicle processes, couple them over iceoryx2, and
+    /// write the run folder.
     Run {
         #[command(flatten)]
         case: CaseArgs,
@@ -51,6 +102,37 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// No progress bar or summary.
+        #[arg(long)]
+        quiet: bool,
+        /// `internal` (default): railvib's own vehicle process; `external`: start only the
+        /// track and wait (coupling.connect_timeout) for an outside vehicle on the run's
+        /// services.
+        #[arg(long, value_enum, default_value = "internal")]
+        vehicle: VehicleSource,
+        /// Run id of the iceoryx2 services railvib/<RUN_ID>/… (default: unique per run).
+        #[arg(long)]
+        run_id: Option<String>,
+    },
+    /// The track node alone (server side of the lockstep): waits for a vehicle, steps, and
+    /// writes the run folder.
+    Track {
+        #[command(flatten)]
+        node: NodeArgs,
+        /// Run folder (default runs/<name>-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar or summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The vehicle node alone (client side of the lockstep).
+    Vehicle {
+        #[command(flatten)]
+        node: NodeArgs,
+        /// Folder to write vehicle.csv into (normally the track's run folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No messages on success.
         #[arg(long)]
         quiet: bool,
     },
@@ -90,82 +172,174 @@ impl Progress for Bar {
 
 fn main() {
     let cli = Cli::parse();
+    let who = match cli.command {
+        Command::Track { .. } => "railvib track",
+        Command::Vehicle { .. } => "railvib vehicle",
+        _ => "railvib",
+    };
     match real_main(cli) {
         Ok(code) => std::process::exit(code),
         Err(e) => {
             // `{:#}` prints the whole cause chain on one line, without a backtrace.
-            eprintln!("railvib: error: {e:#}");
+            eprintln!("{who}: error: {e:#}");
             std::process::exit(2);
         }
     }
 }
 
+/// A flag raised by SIGINT, SIGTERM or SIGHUP.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&interrupt);
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    Ok(interrupt)
+}
+
+fn progress_bar(quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(0);
+    b.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({eta} left)",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b
+}
+
+/// Prints the run's key figures; returns the exit status (130 if interrupted).
+fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
+    let s = &sim.summary;
+    if !quiet {
+        let w = &s.wheels[0];
+        let cf = &w.contact_force;
+        println!("railvib: case {} → {}", cfg.name, dir.display());
+        println!(
+            "  {} steps of {:.4e} s (stable limit {:.4e} s), {} DOFs, {} thread(s), {} kernel, {}",
+            s.run.steps,
+            s.run.time_step,
+            s.run.stable_time_step,
+            s.run.track.dofs,
+            s.run.track.threads,
+            s.run.track.kernel,
+            s.run.transport
+        );
+        println!(
+            "  wall {:.2} s (+{:.2} s set-up), real-time factor {:.4}",
+            s.run.wall_time, s.run.setup_time, s.run.real_time_factor
+        );
+        println!(
+            "  window {:.3}–{:.3} s at {:.2} m/s: contact force mean {:.3} kN ({:+.4} % of static), p-p {:.3} kN, RMS dyn {:.3} kN",
+            s.run.analysis_window[0],
+            s.run.analysis_window[1],
+            s.run.speed_in_window,
+            cf.stats.mean * 1e-3,
+            cf.mean_relative_to_static * 100.0,
+            cf.stats.peak_to_peak * 1e-3,
+            cf.stats.rms_dynamic * 1e-3
+        );
+        println!(
+            "  dominant {:.1} Hz ({:.3} kN), sleeper passing {:.1} Hz; wheel z mean {:.4} mm, p-p {:.4} mm",
+            cf.dominant_frequency,
+            cf.dominant_amplitude * 1e-3,
+            s.run.sleeper_passing_frequency,
+            w.wheel_displacement.mean * 1e3,
+            w.wheel_displacement.peak_to_peak * 1e3
+        );
+    }
+    if sim.end == RunEnd::Interrupted {
+        eprintln!(
+            "railvib: interrupted after {} of {} steps; outputs in {} are marked incomplete",
+            s.run.steps,
+            s.run.steps_planned,
+            dir.display()
+        );
+        return 130;
+    }
+    0
+}
+
 /// Runs the command; returns the exit status.
 fn real_main(cli: Cli) -> Result<i32> {
     match cli.command {
-        Command::Run { case, out, quiet } => {
+        Command::Run {
+            case,
+            out,
+            quiet,
+            vehicle,
+            run_id,
+        } => {
             let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
-            let interrupt = Arc::new(AtomicBool::new(false));
+            let interrupt = interrupt_flag()?;
+            if cfg.coupling.transport == TransportKind::InProcess
+                && vehicle == VehicleSource::Internal
             {
-                let flag = Arc::clone(&interrupt);
-                ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-                    .context("cannot install the Ctrl-C handler")?;
+                let sim = execute(&cfg, &dir, &Bar(progress_bar(quiet)), &interrupt)
+                    .with_context(|| format!("case `{}` did not run", cfg.name))?;
+                return Ok(report(&cfg, &dir, &sim, quiet));
             }
-            let bar = if quiet {
-                ProgressBar::hidden()
-            } else {
-                let b = ProgressBar::new(0);
-                b.set_style(
-                    ProgressStyle::with_template(
-                        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({eta} left)",
-                    )
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-                );
-                b
+            let run_id = run_id.unwrap_or_else(|| launch::unique_run_id(&cfg.name));
+            railvib::coupling::ipc::check_run_id(&run_id)?;
+            launch::run_processes(&launch::Launch {
+                cfg: &cfg,
+                dir: &dir,
+                run_id: &run_id,
+                external_vehicle: vehicle == VehicleSource::External,
+                quiet,
+                interrupt: &interrupt,
+            })
+        }
+        Command::Track { node, out, quiet } => {
+            let cfg = node.load()?;
+            let run_id = node.run_id(&cfg);
+            let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
+            let interrupt = interrupt_flag()?;
+            let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
+            let announce = || {
+                if !quiet {
+                    eprintln!(
+                        "railvib track: waiting up to {} s for a vehicle on {}… (protocol v{PROTOCOL_VERSION})",
+                        cfg.coupling.connect_timeout,
+                        service_name(&run_id, "")
+                    );
+                }
             };
-            let sim = execute(&cfg, &dir, &Bar(bar), &interrupt)
-                .with_context(|| format!("case `{}` did not run", cfg.name))?;
-            let s = &sim.summary;
-            if !quiet {
-                let w = &s.wheels[0];
-                let cf = &w.contact_force;
-                println!("railvib: case {} → {}", cfg.name, dir.display());
-                println!(
-                    "  {} steps of {:.4e} s (stable limit {:.4e} s), {} DOFs, {} thread(s), {} kernel",
-                    s.run.steps, s.run.time_step, s.run.stable_time_step, s.run.track.dofs, s.run.track.threads, s.run.track.kernel
-                );
-                println!(
-                    "  wall {:.2} s (+{:.2} s set-up), real-time factor {:.4}",
-                    s.run.wall_time, s.run.setup_time, s.run.real_time_factor
-                );
-                println!(
-                    "  window {:.3}–{:.3} s at {:.2} m/s: contact force mean {:.3} kN ({:+.4} % of static), p-p {:.3} kN, RMS dyn {:.3} kN",
-                    s.run.analysis_window[0],
-                    s.run.analysis_window[1],
-                    s.run.speed_in_window,
-                    cf.stats.mean * 1e-3,
-                    cf.mean_relative_to_static * 100.0,
-                    cf.stats.peak_to_peak * 1e-3,
-                    cf.stats.rms_dynamic * 1e-3
-                );
-                println!(
-                    "  dominant {:.1} Hz ({:.3} kN), sleeper passing {:.1} Hz; wheel z mean {:.4} mm, p-p {:.4} mm",
-                    cf.dominant_frequency,
-                    cf.dominant_amplitude * 1e-3,
-                    s.run.sleeper_passing_frequency,
-                    w.wheel_displacement.mean * 1e3,
-                    w.wheel_displacement.peak_to_peak * 1e3
-                );
-            }
-            if sim.end == RunEnd::Interrupted {
+            let sim = railvib::processes::execute_track(
+                &cfg,
+                &opts,
+                &dir,
+                &Bar(progress_bar(quiet)),
+                Arc::clone(&interrupt),
+                &announce,
+            )
+            .with_context(|| format!("case `{}` did not run", cfg.name))?;
+            Ok(report(&cfg, &dir, &sim, quiet))
+        }
+        Command::Vehicle { node, out, quiet } => {
+            let cfg = node.load()?;
+            let run_id = node.run_id(&cfg);
+            let interrupt = interrupt_flag()?;
+            let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
+            let end = railvib::processes::execute_vehicle(
+                &cfg,
+                &opts,
+                out.as_deref(),
+                Arc::clone(&interrupt),
+            )
+            .with_context(|| format!("vehicle of case `{}` stopped", cfg.name))?;
+            if end.end == RunEnd::Interrupted {
                 eprintln!(
-                    "railvib: interrupted after {} of {} steps; outputs in {} are marked incomplete",
-                    s.run.steps,
-                    s.run.steps_planned,
-                    dir.display()
+                    "railvib vehicle: interrupted after {} of {} steps",
+                    end.steps, end.steps_planned
                 );
                 return Ok(130);
+            }
+            if !quiet {
+                eprintln!("railvib vehicle: {} steps in {:.2} s", end.steps, end.wall);
             }
             Ok(0)
         }

@@ -12,10 +12,11 @@ use std::time::Instant;
 
 use crate::config::RunConfig;
 use crate::coupling::in_process::{connect, run_lockstep, RunEnd};
+use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{OutputError, RunError};
 use crate::output::plot::{line_plot, PlotSpec, Series};
-use crate::output::recorder::{Recorder, TimeRow};
+use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder, VehicleRow};
 use crate::output::run_folder::RunFolder;
 use crate::output::spectrum::AmplitudeSpectrum;
 use crate::output::summary::{wheel_summary, RunFigures, Summary, TrackFigures};
@@ -45,8 +46,10 @@ pub struct Prepared {
 pub struct Simulated {
     /// The configuration that ran.
     pub cfg: RunConfig,
-    /// Signals.
+    /// Track-side signals.
     pub recorder: Recorder,
+    /// Vehicle signals, when the vehicle ran in this process.
+    pub vehicle: Option<VehicleRecorder>,
     /// Contact-force spectrum over the analysis window.
     pub spectrum: AmplitudeSpectrum,
     /// Summary figures.
@@ -56,7 +59,109 @@ pub struct Simulated {
 }
 
 /// Steps between progress updates.
-const PROGRESS_EVERY: u64 = 8192;
+pub(crate) const PROGRESS_EVERY: u64 = 8192;
+
+/// The vehicle's own signals in the run folder.
+pub const VEHICLE_CSV: &str = "vehicle.csv";
+
+/// Track-side recording of one step: the interface messages and the rail acceleration.
+#[inline]
+pub(crate) fn track_row(ws: &WheelState, f: &InterfaceForce, a_rail: f64) -> TimeRow {
+    TimeRow {
+        t: ws.time,
+        x: ws.x[0],
+        force: f.force[0],
+        z_wheel: ws.z[0],
+        z_rail: f.z_rail[0],
+        a_rail,
+        in_contact: f.in_contact[0] as u8,
+    }
+}
+
+/// What a track-side run knows about how it was run.
+pub(crate) struct RunContext {
+    pub(crate) end: RunEnd,
+    pub(crate) wall: f64,
+    pub(crate) setup_time: f64,
+    pub(crate) transport: String,
+}
+
+/// Spectrum and summary of a track-side recording.
+pub(crate) fn summarise(
+    cfg: &RunConfig,
+    track_node: &TrackNode,
+    rec: &Recorder,
+    ctx: &RunContext,
+) -> (AmplitudeSpectrum, Summary) {
+    let dt = track_node.dt();
+    let n_steps = track_node.n_steps();
+    let spectrum = AmplitudeSpectrum::of(&rec.window_force, dt, cfg.analysis.spectrum_window);
+    let steps = track_node.step();
+    let (w0, w1) = cfg.analysis_window();
+    let speed = if rec.window_force.len() > 1 {
+        (rec.window_x.1 - rec.window_x.0) / ((rec.window_force.len() - 1) as f64 * dt)
+    } else {
+        0.0
+    };
+    let solver = track_node.solver().expect("handshake done");
+    let track = solver.track();
+    let d = track.sleeper_spacing();
+    let h = track.element_size();
+    let static_load = track_node.static_load(0);
+    let wall = ctx.wall;
+    let figures = RunFigures {
+        status: match ctx.end {
+            RunEnd::Completed => "complete".into(),
+            RunEnd::Interrupted => "interrupted".into(),
+        },
+        case: cfg.name.clone(),
+        steps,
+        steps_planned: n_steps,
+        time_step: dt,
+        stable_time_step: track_node.dt_limit(),
+        simulated_time: steps as f64 * dt,
+        wall_time: wall,
+        setup_time: ctx.setup_time,
+        real_time_factor: if wall > 0.0 {
+            steps as f64 * dt / wall
+        } else {
+            0.0
+        },
+        track: TrackFigures {
+            nodes: track.n_nodes(),
+            elements: track.n_elements(),
+            sleepers: track.n_sleepers(),
+            dofs: track.ndofs(),
+            element_size: h,
+            threads: solver.threads(),
+            kernel: solver.kernel_isa().into(),
+        },
+        analysis_window: [w0, w1],
+        speed_in_window: speed,
+        sleeper_passing_frequency: speed / d,
+        mesh_passing_frequency: speed / h,
+        static_wheel_load: static_load,
+        spectrum_resolution: spectrum.df,
+        transport: ctx.transport.clone(),
+        vehicle_model: track_node.vehicle_model().to_string(),
+    };
+    let wheels = vec![wheel_summary(
+        0,
+        rec,
+        &spectrum,
+        static_load,
+        speed / d,
+        speed / h,
+        cfg.analysis.harmonics,
+    )];
+    (
+        spectrum,
+        Summary {
+            run: figures,
+            wheels,
+        },
+    )
+}
 
 impl Prepared {
     /// Builds the models of a validated configuration and performs the handshake (Δt,
@@ -109,24 +214,22 @@ impl Prepared {
         let cfg = self.cfg.clone();
         let dt = self.track.dt();
         let n_steps = self.track.n_steps();
-        let window = cfg.analysis_window();
-        let mut rec = Recorder::new(n_steps, dt, cfg.output.timeseries_rate, window);
+        let rate = cfg.output.timeseries_rate;
+        let mut rec = Recorder::new(n_steps, dt, rate, cfg.analysis_window());
+        let mut vrec = VehicleRecorder::new(n_steps, dt, rate);
         progress.start(n_steps);
         let t0 = Instant::now();
         let end = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
             let n = s.wheel.step;
-            rec.record(
+            rec.record(n, track_row(s.wheel, s.force, s.track.rail_acceleration(0)));
+            vrec.record(
                 n,
-                TimeRow {
+                VehicleRow {
                     t: s.wheel.time,
-                    x: s.wheel.x[0],
-                    force: s.force.force[0],
                     z_wheel: s.wheel.z[0],
-                    z_rail: s.force.z_rail[0],
-                    a_rail: s.track.rail_acceleration(0),
                     z_body: s.body_z,
                     primary_force: s.primary_force,
-                    in_contact: s.force.in_contact[0] as u8,
+                    contact_force: s.force.force[0],
                 },
             );
             if (n + 1) % PROGRESS_EVERY == 0 {
@@ -136,71 +239,19 @@ impl Prepared {
         let wall = t0.elapsed().as_secs_f64();
         progress.update(self.track.step());
         progress.finish();
-
-        let spectrum = AmplitudeSpectrum::of(&rec.window_force, dt, cfg.analysis.spectrum_window);
-        let steps = self.track.step();
-        let (w0, w1) = window;
-        let speed = if rec.window_force.len() > 1 {
-            (rec.window_x.1 - rec.window_x.0) / ((rec.window_force.len() - 1) as f64 * dt)
-        } else {
-            0.0
-        };
-        let solver = self.track.solver().expect("handshake done");
-        let track = solver.track();
-        let d = track.sleeper_spacing();
-        let h = track.element_size();
-        let static_load = self.vehicle.vehicle().static_wheel_load();
-        let figures = RunFigures {
-            status: match end {
-                RunEnd::Completed => "complete".into(),
-                RunEnd::Interrupted => "interrupted".into(),
-            },
-            case: cfg.name.clone(),
-            steps,
-            steps_planned: n_steps,
-            time_step: dt,
-            stable_time_step: self.track.dt_limit(),
-            simulated_time: steps as f64 * dt,
-            wall_time: wall,
+        let ctx = RunContext {
+            end,
+            wall,
             setup_time: self.setup_time,
-            real_time_factor: if wall > 0.0 {
-                steps as f64 * dt / wall
-            } else {
-                0.0
-            },
-            track: TrackFigures {
-                nodes: track.n_nodes(),
-                elements: track.n_elements(),
-                sleepers: track.n_sleepers(),
-                dofs: track.ndofs(),
-                element_size: h,
-                threads: solver.threads(),
-                kernel: solver.kernel_isa().into(),
-            },
-            analysis_window: [w0, w1],
-            speed_in_window: speed,
-            sleeper_passing_frequency: speed / d,
-            mesh_passing_frequency: speed / h,
-            static_wheel_load: static_load,
-            spectrum_resolution: spectrum.df,
+            transport: "in_process".into(),
         };
-        let wheels = vec![wheel_summary(
-            0,
-            &rec,
-            &spectrum,
-            static_load,
-            speed / d,
-            speed / h,
-            cfg.analysis.harmonics,
-        )];
+        let (spectrum, summary) = summarise(&cfg, &self.track, &rec, &ctx);
         Ok(Simulated {
             cfg,
             recorder: rec,
+            vehicle: Some(vrec),
             spectrum,
-            summary: Summary {
-                run: figures,
-                wheels,
-            },
+            summary,
             end,
         })
     }
@@ -214,17 +265,20 @@ impl Simulated {
         folder.write_with("timeseries.csv", |w| {
             writeln!(
                 w,
-                "time [s],wheel_x [m],contact_force [N],wheel_z [m],rail_z [m],rail_acceleration [m/s^2],sprung_mass_z [m],primary_force [N],in_contact [-]"
+                "time [s],wheel_x [m],contact_force [N],wheel_z [m],rail_z [m],rail_acceleration [m/s^2],in_contact [-]"
             )?;
             for r in rows {
                 writeln!(
                     w,
-                    "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
-                    r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.z_body, r.primary_force, r.in_contact
+                    "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
+                    r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.in_contact
                 )?;
             }
             Ok(())
         })?;
+        if let Some(v) = &self.vehicle {
+            folder.write_with(VEHICLE_CSV, |w| v.write_csv(w))?;
+        }
         let s = &self.spectrum;
         let kmax = if s.df > 0.0 {
             ((self.cfg.output.spectrum_max_frequency / s.df).floor() as usize)

@@ -87,10 +87,16 @@ fn run_writes_a_complete_run_folder_from_any_directory() {
         "contact_force [N]",
         "wheel_z [m]",
         "rail_z [m]",
-        "sprung_mass_z [m]",
     ] {
         assert!(header.contains(col), "column {col}");
     }
+    let vehicle = std::fs::read_to_string(out.join("vehicle.csv")).unwrap();
+    assert!(vehicle.starts_with("time [s],wheel_z [m],sprung_mass_z [m],primary_force [N]"));
+    assert_eq!(
+        vehicle.lines().count(),
+        ts.lines().count(),
+        "vehicle rows = track rows"
+    );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
         .collect();

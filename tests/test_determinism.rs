@@ -14,10 +14,13 @@ fn short(threads: usize) -> railvib::config::RunConfig {
 }
 
 fn bits(sim: &railvib::run::Simulated) -> Vec<u64> {
+    let vehicle = &sim.vehicle.as_ref().expect("in-process vehicle").rows;
+    assert_eq!(vehicle.len(), sim.recorder.rows.len());
     sim.recorder
         .rows
         .iter()
-        .flat_map(|r| {
+        .zip(vehicle)
+        .flat_map(|(r, v)| {
             [
                 r.t,
                 r.x,
@@ -25,8 +28,8 @@ fn bits(sim: &railvib::run::Simulated) -> Vec<u64> {
                 r.z_wheel,
                 r.z_rail,
                 r.a_rail,
-                r.z_body,
-                r.primary_force,
+                v.z_body,
+                v.primary_force,
             ]
         })
         .map(f64::to_bits)
@@ -73,7 +76,7 @@ fn cli_outputs_are_byte_identical_for_every_kernel() {
         assert!(st.success());
         outs.push(out);
     }
-    for f in ["timeseries.csv", "spectrum.csv"] {
+    for f in ["timeseries.csv", "vehicle.csv", "spectrum.csv"] {
         let a = std::fs::read(outs[0].join(f)).unwrap();
         assert!(!a.is_empty());
         for other in &outs[1..] {

@@ -105,6 +105,7 @@ fn a_standing_wheel_stays_in_static_equilibrium() {
     let delta = rows[0].z_rail - rows[0].z_wheel;
     assert!((delta - (1.0e5f64 / 9.37e10).powf(2.0 / 3.0)).abs() < 1e-12);
     // The primary suspension is compressed by W/k₁ = 150.4 mm.
-    let stroke = rows[0].z_wheel - rows[0].z_body;
+    let body = &sim.vehicle.as_ref().expect("in-process vehicle").rows[0];
+    let stroke = body.z_wheel - body.z_body;
     assert!((stroke - 1.0e5 / 6.65e5).abs() < 1e-12);
 }

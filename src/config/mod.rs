@@ -45,6 +45,8 @@ pub struct RunConfig {
     pub output: OutputConfig,
     /// Frequency-domain response of the track (`railvib receptance`).
     pub receptance: ReceptanceConfig,
+    /// How track and vehicle are coupled (processes, waiting, timeouts).
+    pub coupling: CouplingConfig,
 }
 
 impl Default for RunConfig {
@@ -60,6 +62,69 @@ impl Default for RunConfig {
             analysis: AnalysisConfig::default(),
             output: OutputConfig::default(),
             receptance: ReceptanceConfig::default(),
+            coupling: CouplingConfig::default(),
+        }
+    }
+}
+
+/// Where track and vehicle run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransportKind {
+    /// Two child processes (`railvib track`, `railvib vehicle`) over iceoryx2 shared memory.
+    Processes,
+    /// Both nodes in one process, exchanging the same messages by direct calls.
+    InProcess,
+}
+
+/// How a node waits for its peer's next message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WaitStrategy {
+    /// Spin on the subscriber (lowest latency; needs a free core per process).
+    Busy,
+    /// Sleep on an iceoryx2 event until the peer notifies (no CPU while waiting).
+    Event,
+    /// Spin for `spin_time`, then sleep on the event.
+    Hybrid,
+}
+
+/// Track-vehicle coupling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CouplingConfig {
+    /// `"processes"` (default: track and vehicle as two child processes over iceoryx2) or
+    /// `"in_process"`. Results are bit-identical.
+    pub transport: TransportKind,
+    /// Waiting strategy of both nodes, `"busy"`, `"event"` or `"hybrid"` (default `"hybrid"`).
+    pub wait: WaitStrategy,
+    /// Spin budget of the hybrid strategy before sleeping [s], 0 ≤ spin_time ≤ 0.1 (default
+    /// 2e-4; a step of the default case takes about 1e-5 s, so a running peer never lets the
+    /// other side fall asleep).
+    pub spin_time: f64,
+    /// A peer that sends nothing for this long ends the run with a timeout error [s],
+    /// 0.1 ≤ peer_timeout ≤ 3600 (default 10). A peer that dies is noticed within 0.2 s
+    /// whatever this is.
+    pub peer_timeout: f64,
+    /// Time the track waits for a vehicle to say hello, and a vehicle for the track's welcome
+    /// [s], 0.1 ≤ connect_timeout ≤ 3600 (default 60).
+    pub connect_timeout: f64,
+    /// Track solver threads when the nodes run as separate processes, 1 ≤ threads ≤ 64
+    /// (default 1: the vehicle process needs the other core of a 2-core machine). The
+    /// in-process transport uses `integration.threads`. Results are bit-identical for every
+    /// thread count.
+    pub track_threads: usize,
+}
+
+impl Default for CouplingConfig {
+    fn default() -> Self {
+        Self {
+            transport: TransportKind::Processes,
+            wait: WaitStrategy::Hybrid,
+            spin_time: 2e-4,
+            peer_timeout: 10.0,
+            connect_timeout: 60.0,
+            track_threads: 1,
         }
     }
 }

@@ -201,6 +201,30 @@ impl RunConfig {
             ));
         }
 
+        let c = &self.coupling;
+        if !(c.spin_time.is_finite() && (0.0..=0.1).contains(&c.spin_time)) {
+            return Err(ConfigError::range(
+                "coupling.spin_time",
+                c.spin_time,
+                "[0, 0.1] s",
+            ));
+        }
+        for (field, v) in [
+            ("coupling.peer_timeout", c.peer_timeout),
+            ("coupling.connect_timeout", c.connect_timeout),
+        ] {
+            if !(v.is_finite() && (0.1..=3600.0).contains(&v)) {
+                return Err(ConfigError::range(field, v, "[0.1, 3600] s"));
+            }
+        }
+        if !(1..=64).contains(&c.track_threads) {
+            return Err(ConfigError::range(
+                "coupling.track_threads",
+                c.track_threads,
+                "1 ..= 64",
+            ));
+        }
+
         let a = &self.analysis;
         let (w0, w1) = self.analysis_window();
         if !(w0.is_finite() && w0 >= 0.0 && w0 < m.end_time) {

@@ -1,14 +1,22 @@
 //! Step-protocol messages. Fixed-size `#[repr(C)]` payloads with no heap, so the same bytes can
-//! travel through shared memory; `msgs/PROTOCOL.md` documents every field with its unit.
+//! travel through shared memory; `msgs/PROTOCOL.md` documents every field with its unit,
+//! `msgs/railvib_protocol.h` and `tools/railvib_protocol.py` mirror the layouts for C and
+//! Python peers. Each payload carries an explicit iceoryx2 type name (`railvib::<Type>`), so a
+//! peer built against another layout cannot even open the service.
+
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Protocol version; a peer with another version is refused at the handshake.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Largest number of wheels a message carries.
 pub const MAX_WHEELS: usize = 8;
 
-/// Length of fixed text fields (model identity, reasons) [bytes], NUL-padded UTF-8.
+/// Length of the model-identity text fields [bytes], NUL-padded UTF-8.
 pub const TEXT_LEN: usize = 64;
+
+/// Length of the reason text fields (refusal, abort) [bytes], NUL-padded UTF-8.
+pub const REASON_LEN: usize = 128;
 
 /// What the interface point of a wheel is.
 #[repr(u32)]
@@ -20,10 +28,36 @@ pub enum InterfaceKind {
     Axle = 2,
 }
 
-/// Copies `s` into a NUL-padded fixed field (truncated at a character boundary).
-pub fn text_field(s: &str) -> [u8; TEXT_LEN] {
-    let mut out = [0u8; TEXT_LEN];
-    let mut end = s.len().min(TEXT_LEN - 1);
+/// How a side waits for the peer's next message. Each side announces its own in the handshake;
+/// a sender wakes the peer through its event service unless the peer busy-polls.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitCode {
+    /// Spins on the subscriber; never sleeps.
+    Busy = 0,
+    /// Sleeps on an event listener until notified.
+    Event = 1,
+    /// Spins for a bounded time, then sleeps on the event listener.
+    Hybrid = 2,
+}
+
+impl WaitCode {
+    /// The code of a raw `u32`, `None` if unknown.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Busy),
+            1 => Some(Self::Event),
+            2 => Some(Self::Hybrid),
+            _ => None,
+        }
+    }
+}
+
+/// Copies `s` into a NUL-padded fixed field of `N` bytes (truncated at a character boundary,
+/// at least one NUL kept).
+pub fn text_field<const N: usize>(s: &str) -> [u8; N] {
+    let mut out = [0u8; N];
+    let mut end = s.len().min(N.saturating_sub(1));
     while !s.is_char_boundary(end) {
         end -= 1;
     }
@@ -32,14 +66,15 @@ pub fn text_field(s: &str) -> [u8; TEXT_LEN] {
 }
 
 /// Reads a NUL-padded fixed text field.
-pub fn field_text(f: &[u8; TEXT_LEN]) -> String {
-    let end = f.iter().position(|&b| b == 0).unwrap_or(TEXT_LEN);
+pub fn field_text<const N: usize>(f: &[u8; N]) -> String {
+    let end = f.iter().position(|&b| b == 0).unwrap_or(N);
     String::from_utf8_lossy(&f[..end]).into_owned()
 }
 
 /// Vehicle → track, once before stepping: who the vehicle is and the static wheel loads.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("railvib::VehicleHello")]
 pub struct VehicleHello {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol_version: u32,
@@ -47,8 +82,16 @@ pub struct VehicleHello {
     pub interface_kind: u32,
     /// Wheels in use, 1 ..= [`MAX_WHEELS`].
     pub n_wheels: u32,
+    /// [`WaitCode`] of the vehicle, as u32.
+    pub wait_strategy: u32,
     /// Size of [`WheelState`] on the sender [bytes] (layout check).
     pub wheel_state_size: u32,
+    /// Size of [`InterfaceForce`] on the sender [bytes] (layout check).
+    pub interface_force_size: u32,
+    /// Size of [`Control`] on the sender [bytes] (layout check).
+    pub control_size: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
     /// Stable central-difference step of the vehicle alone [s] (`f64::INFINITY` if none).
     pub dt_limit: f64,
     /// Mass of the body that carries each interface point [kg] (for the contact's share of the
@@ -65,7 +108,8 @@ pub struct VehicleHello {
 /// Track → vehicle, answer to [`VehicleHello`]: acceptance and the static interface
 /// displacement of each wheel.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("railvib::TrackWelcome")]
 pub struct TrackWelcome {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol_version: u32,
@@ -73,8 +117,12 @@ pub struct TrackWelcome {
     pub accepted: u32,
     /// Wheels in use.
     pub n_wheels: u32,
+    /// [`WaitCode`] of the track, as u32.
+    pub wait_strategy: u32,
     /// Size of [`InterfaceForce`] on the sender [bytes] (layout check).
     pub interface_force_size: u32,
+    /// Reserved, 0.
+    pub reserved: u32,
     /// Time step Δt both sides integrate with [s], ≤ the vehicle's `dt_limit`.
     pub dt: f64,
     /// Steps to run.
@@ -84,12 +132,13 @@ pub struct TrackWelcome {
     /// Track model identity, NUL-padded UTF-8.
     pub model_id: [u8; TEXT_LEN],
     /// Why the vehicle was refused (empty when accepted).
-    pub reason: [u8; TEXT_LEN],
+    pub reason: [u8; REASON_LEN],
 }
 
 /// Vehicle → track, every step n: the interface kinematics at t_n.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("railvib::WheelState")]
 pub struct WheelState {
     /// Step index n.
     pub step: u64,
@@ -123,7 +172,8 @@ impl Default for WheelState {
 
 /// Track → vehicle, every step n: the interface force computed from the track state at t_n.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("railvib::InterfaceForce")]
 pub struct InterfaceForce {
     /// Step index n (must echo the [`WheelState`]).
     pub step: u64,
@@ -158,6 +208,73 @@ impl Default for InterfaceForce {
     }
 }
 
+/// Who sent a [`Control`] message.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sender {
+    /// The track process.
+    Track = 1,
+    /// The vehicle process.
+    Vehicle = 2,
+}
+
+/// What a [`Control`] message says.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlKind {
+    /// The sender has taken all steps (and, for the vehicle, written its outputs). The track
+    /// answers the vehicle's `Finish` with its own.
+    Finish = 1,
+    /// The sender stops because of an error described in `reason`.
+    Abort = 2,
+    /// The sender stops because it was asked to (SIGINT/SIGTERM).
+    Interrupted = 3,
+}
+
+impl ControlKind {
+    /// The kind of a raw `u32`, `None` if unknown.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            1 => Some(Self::Finish),
+            2 => Some(Self::Abort),
+            3 => Some(Self::Interrupted),
+            _ => None,
+        }
+    }
+}
+
+/// Either direction, at the end of a run: finish, abort or interruption, with a reason.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("railvib::Control")]
+pub struct Control {
+    /// [`Sender`] as u32.
+    pub sender: u32,
+    /// [`ControlKind`] as u32.
+    pub kind: u32,
+    /// Steps the sender has completed.
+    pub step: u64,
+    /// Why (abort, interruption), NUL-padded UTF-8; empty for finish.
+    pub reason: [u8; REASON_LEN],
+}
+
+impl Control {
+    /// A control message.
+    pub fn new(sender: Sender, kind: ControlKind, step: u64, reason: &str) -> Self {
+        Self {
+            sender: sender as u32,
+            kind: kind as u32,
+            step,
+            reason: text_field(reason),
+        }
+    }
+
+    /// The reason as text.
+    pub fn reason_text(&self) -> String {
+        field_text(&self.reason)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,15 +288,21 @@ mod tests {
         assert_eq!(offset_of!(WheelState, x), 24);
         assert_eq!(offset_of!(WheelState, vz), 24 + 2 * 64);
         assert_eq!(offset_of!(InterfaceForce, in_contact), 24 + 3 * 64);
-        assert_eq!(offset_of!(VehicleHello, dt_limit), 16);
-        assert_eq!(offset_of!(TrackWelcome, static_z), 32);
+        assert_eq!(offset_of!(VehicleHello, dt_limit), 32);
+        assert_eq!(size_of::<VehicleHello>(), 296);
+        assert_eq!(offset_of!(TrackWelcome, static_z), 40);
+        assert_eq!(size_of::<TrackWelcome>(), 296);
+        assert_eq!(size_of::<Control>(), 144);
     }
 
     #[test]
     fn text_fields_round_trip_and_truncate_on_char_boundaries() {
-        assert_eq!(field_text(&text_field("railvib beam")), "railvib beam");
+        assert_eq!(
+            field_text(&text_field::<64>("railvib beam")),
+            "railvib beam"
+        );
         let long = "é".repeat(40);
-        let t = field_text(&text_field(&long));
+        let t = field_text(&text_field::<TEXT_LEN>(&long));
         assert!(t.len() < TEXT_LEN && long.starts_with(&t));
     }
 }

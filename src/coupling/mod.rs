@@ -9,6 +9,7 @@
 //! [`InterfaceForce`]: messages::InterfaceForce
 
 pub mod in_process;
+pub mod ipc;
 pub mod messages;
 pub mod track_node;
 pub mod vehicle_node;

@@ -3,8 +3,8 @@
 //! [`WheelState`] into an [`InterfaceForce`].
 
 use super::messages::{
-    field_text, text_field, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WheelState,
-    MAX_WHEELS, PROTOCOL_VERSION,
+    field_text, text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello,
+    WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION, REASON_LEN,
 };
 use crate::config::RunConfig;
 use crate::contact::Hertz;
@@ -38,6 +38,10 @@ pub struct TrackNode {
     patch: f64,
     /// Contact weights of each wheel at the current step.
     weights: Vec<Vec<(usize, f64)>>,
+    /// Static wheel loads from the handshake [N].
+    static_load: [f64; MAX_WHEELS],
+    /// The vehicle's model identity from the handshake.
+    vehicle_model: String,
 }
 
 impl TrackNode {
@@ -62,6 +66,8 @@ impl TrackNode {
             rail_acc: [0.0; MAX_WHEELS],
             patch: cfg.contact.patch_length,
             weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(256)).collect(),
+            static_load: [0.0; MAX_WHEELS],
+            vehicle_model: String::new(),
         })
     }
 
@@ -83,12 +89,15 @@ impl TrackNode {
             protocol_version: PROTOCOL_VERSION,
             accepted: 0,
             n_wheels: hello.n_wheels,
+            // The transport announces its own wait strategy.
+            wait_strategy: WaitCode::Busy as u32,
             interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
+            reserved: 0,
             dt: 0.0,
             n_steps: 0,
             static_z: [0.0; MAX_WHEELS],
             model_id: text_field(&self.model_id()),
-            reason: [0; 64],
+            reason: [0; REASON_LEN],
         };
         let refuse = |w: &mut TrackWelcome, why: String| {
             w.reason = text_field(&why);
@@ -114,6 +123,27 @@ impl TrackNode {
                 ),
             )
             .into());
+        }
+        let sizes = [
+            (
+                "InterfaceForce",
+                hello.interface_force_size,
+                std::mem::size_of::<InterfaceForce>(),
+            ),
+            (
+                "Control",
+                hello.control_size,
+                std::mem::size_of::<Control>(),
+            ),
+        ];
+        for (name, theirs, ours) in sizes {
+            if theirs as usize != ours {
+                return Err(refuse(
+                    &mut welcome,
+                    format!("{name} is {theirs} bytes on the vehicle, {ours} on the track"),
+                )
+                .into());
+            }
         }
         if hello.interface_kind != InterfaceKind::ContactPoint as u32 {
             return Err(refuse(
@@ -182,10 +212,39 @@ impl TrackNode {
         solver.set_state(&u, &v);
         self.solver = Some(solver);
         self.n_wheels = n;
+        self.static_load = hello.static_load;
+        self.vehicle_model = field_text(&hello.model_id);
         welcome.accepted = 1;
         welcome.dt = self.dt;
         welcome.n_steps = self.n_steps;
         Ok(welcome)
+    }
+
+    /// The welcome that refuses `hello` for `reason`.
+    pub fn refusal(&self, hello: &VehicleHello, reason: &str) -> TrackWelcome {
+        TrackWelcome {
+            protocol_version: PROTOCOL_VERSION,
+            accepted: 0,
+            n_wheels: hello.n_wheels,
+            wait_strategy: WaitCode::Busy as u32,
+            interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
+            reserved: 0,
+            dt: 0.0,
+            n_steps: 0,
+            static_z: [0.0; MAX_WHEELS],
+            model_id: text_field(&self.model_id()),
+            reason: text_field(reason),
+        }
+    }
+
+    /// Static load of wheel `i` from the handshake [N].
+    pub fn static_load(&self, i: usize) -> f64 {
+        self.static_load[i]
+    }
+
+    /// The vehicle's model identity from the handshake.
+    pub fn vehicle_model(&self) -> &str {
+        &self.vehicle_model
     }
 
     /// Computes the interface forces of step n from the track state at t_n and applies them to

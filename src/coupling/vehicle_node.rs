@@ -2,8 +2,8 @@
 //! sends [`WheelState`]s and applies [`InterfaceForce`]s.
 
 use super::messages::{
-    text_field, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WheelState, MAX_WHEELS,
-    PROTOCOL_VERSION,
+    text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WaitCode,
+    WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
 use crate::config::RunConfig;
 use crate::error::CouplingError;
@@ -55,7 +55,12 @@ impl VehicleNode {
             protocol_version: PROTOCOL_VERSION,
             interface_kind: InterfaceKind::ContactPoint as u32,
             n_wheels: 1,
+            // The transport announces its own wait strategy.
+            wait_strategy: WaitCode::Busy as u32,
             wheel_state_size: std::mem::size_of::<WheelState>() as u32,
+            interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
+            control_size: std::mem::size_of::<Control>() as u32,
+            reserved: 0,
             dt_limit: critical_step(self.vehicle.max_eigenvalue_bound()),
             interface_mass,
             static_load,

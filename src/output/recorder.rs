@@ -17,12 +17,72 @@ pub struct TimeRow {
     pub z_rail: f64,
     /// Rail acceleration at the contact point [m/s²].
     pub a_rail: f64,
+    /// 1 in contact, 0 if contact is lost.
+    pub in_contact: u8,
+}
+
+/// One row of `vehicle.csv`: the vehicle's own signals at t_n, recorded by the vehicle node.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VehicleRow {
+    /// Time [s].
+    pub t: f64,
+    /// Wheel contact-point displacement [m] (z up).
+    pub z_wheel: f64,
     /// Sprung-mass displacement [m].
     pub z_body: f64,
     /// Primary suspension force [N] (compression positive).
     pub primary_force: f64,
-    /// 1 in contact, 0 if contact is lost.
-    pub in_contact: u8,
+    /// Contact force applied to the wheel [N].
+    pub contact_force: f64,
+}
+
+/// Decimated vehicle signals (same sampling as [`Recorder::rows`]).
+#[derive(Debug, Clone, Default)]
+pub struct VehicleRecorder {
+    /// Every `decimation`-th step goes into `rows`.
+    pub decimation: u64,
+    /// Decimated rows.
+    pub rows: Vec<VehicleRow>,
+}
+
+impl VehicleRecorder {
+    /// A recorder for `n_steps` steps of size `dt` [s], sampling at `rate` [Hz].
+    pub fn new(n_steps: u64, dt: f64, rate: f64) -> Self {
+        let decimation = decimation(dt, rate);
+        Self {
+            decimation,
+            rows: Vec::with_capacity((n_steps / decimation + 1) as usize),
+        }
+    }
+
+    /// Records step `n`.
+    #[inline]
+    pub fn record(&mut self, n: u64, row: VehicleRow) {
+        if n.is_multiple_of(self.decimation) {
+            self.rows.push(row);
+        }
+    }
+
+    /// Writes the rows as CSV with units in the header.
+    pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        writeln!(
+            w,
+            "time [s],wheel_z [m],sprung_mass_z [m],primary_force [N],contact_force [N]"
+        )?;
+        for r in &self.rows {
+            writeln!(
+                w,
+                "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                r.t, r.z_wheel, r.z_body, r.primary_force, r.contact_force
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Steps between samples for `rate` [Hz] at step `dt` [s] (at least 1).
+fn decimation(dt: f64, rate: f64) -> u64 {
+    ((1.0 / (rate * dt)).round() as u64).max(1)
 }
 
 /// Signal store of one wheel.
@@ -50,7 +110,7 @@ impl Recorder {
     /// A recorder for `n_steps` steps of size `dt` [s], sampling rows at `rate` [Hz], keeping
     /// every step in `window`.
     pub fn new(n_steps: u64, dt: f64, rate: f64, window: (f64, f64)) -> Self {
-        let decimation = ((1.0 / (rate * dt)).round() as u64).max(1);
+        let decimation = decimation(dt, rate);
         let n_rows = (n_steps / decimation + 1) as usize;
         let n_win = (((window.1 - window.0) / dt).ceil() as usize).saturating_add(2);
         Self {

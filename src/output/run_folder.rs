@@ -36,6 +36,15 @@ impl RunFolder {
         Ok(f)
     }
 
+    /// Opens `dir` (creating it if needed) to add files to a folder another process owns;
+    /// leaves its marker alone.
+    pub fn open_existing(dir: &Path) -> Result<Self, OutputError> {
+        fs::create_dir_all(dir).map_err(io_err(dir))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+        })
+    }
+
     /// The folder.
     pub fn dir(&self) -> &Path {
         &self.dir

@@ -132,6 +132,10 @@ pub struct RunFigures {
     pub static_wheel_load: f64,
     /// Frequency resolution of the spectra [Hz].
     pub spectrum_resolution: f64,
+    /// How track and vehicle were coupled, e.g. `"iceoryx2 processes (hybrid wait)"`.
+    pub transport: String,
+    /// The vehicle model's identity from the handshake.
+    pub vehicle_model: String,
 }
 
 /// Size of the track model.

@@ -1,0 +1,721 @@
+//! iceoryx2 shared-memory transport of the step protocol between two processes.
+//!
+//! Services of a run `R` (all with iceoryx2's default QoS, opened or created by either side):
+//!
+//! ```text
+//!   pub-sub railvib/R/hello            VehicleHello    vehicle → track (resent every 100 ms
+//!                                                                       until the welcome)
+//!   pub-sub railvib/R/welcome          TrackWelcome    track → vehicle
+//!   pub-sub railvib/R/wheel_state      WheelState      vehicle → track, every step
+//!   pub-sub railvib/R/interface_force  InterfaceForce  track → vehicle, every step
+//!   pub-sub railvib/R/control          Control         both ways (finish, abort, interrupted)
+//!   event   railvib/R/to_track         wakes the track after each vehicle message
+//!   event   railvib/R/to_vehicle       wakes the vehicle after each track message
+//! ```
+//!
+//! A waiting side polls its subscribers, then (event or hybrid strategy) sleeps on its event
+//! listener. Every [`CHECK_INTERVAL`] of silence it checks its interrupt flag and the peer's
+//! iceoryx2 node: a dead peer (its process gone) is reported at once, a silent one after the
+//! peer timeout. Stale shared memory of crashed runs is removed by iceoryx2 when the next node
+//! starts and when a dead peer is found.
+
+use std::fmt::Debug;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use iceoryx2::identifiers::UniqueNodeId;
+use iceoryx2::node::NodeView;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use super::messages::{
+    Control, ControlKind, InterfaceForce, Sender, TrackWelcome, VehicleHello, WaitCode, WheelState,
+};
+use crate::config::{CouplingConfig, WaitStrategy};
+use crate::error::CouplingError;
+
+/// Silence after which a waiting side checks its interrupt flag and the peer's liveness.
+pub const CHECK_INTERVAL: Duration = Duration::from_millis(100);
+
+/// Interval at which the vehicle repeats its hello until the track answers.
+pub const HELLO_INTERVAL: Duration = Duration::from_millis(100);
+
+/// Longest run id [characters].
+pub const MAX_RUN_ID_LEN: usize = 64;
+
+/// Transport settings of one side.
+#[derive(Debug, Clone)]
+pub struct IpcOptions {
+    /// Run id: the services live under `railvib/<run_id>/`.
+    pub run_id: String,
+    /// How this side waits.
+    pub wait: WaitStrategy,
+    /// Spin budget of the hybrid strategy.
+    pub spin: Duration,
+    /// Longest silence of a live peer during stepping.
+    pub peer_timeout: Duration,
+    /// Longest wait for the handshake.
+    pub connect_timeout: Duration,
+}
+
+impl IpcOptions {
+    /// Options from the coupling config for run `run_id`.
+    pub fn from_config(c: &CouplingConfig, run_id: &str) -> Self {
+        Self {
+            run_id: run_id.to_string(),
+            wait: c.wait,
+            spin: Duration::from_secs_f64(c.spin_time),
+            peer_timeout: Duration::from_secs_f64(c.peer_timeout),
+            connect_timeout: Duration::from_secs_f64(c.connect_timeout),
+        }
+    }
+}
+
+/// Checks a run id: 1 ..= 64 characters of letters, digits, `_`, `-`, `.`.
+pub fn check_run_id(id: &str) -> Result<(), CouplingError> {
+    if !id.is_empty()
+        && id.len() <= MAX_RUN_ID_LEN
+        && id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+    {
+        Ok(())
+    } else {
+        Err(CouplingError::Transport(format!(
+            "run id {id:?} must be 1 ..= {MAX_RUN_ID_LEN} characters of letters, digits, '_', '-', '.'"
+        )))
+    }
+}
+
+/// Full iceoryx2 service name of `leaf` in run `run_id`.
+pub fn service_name(run_id: &str, leaf: &str) -> String {
+    format!("railvib/{run_id}/{leaf}")
+}
+
+fn code_of(w: WaitStrategy) -> WaitCode {
+    match w {
+        WaitStrategy::Busy => WaitCode::Busy,
+        WaitStrategy::Event => WaitCode::Event,
+        WaitStrategy::Hybrid => WaitCode::Hybrid,
+    }
+}
+
+fn terr(what: impl std::fmt::Display) -> CouplingError {
+    CouplingError::Transport(what.to_string())
+}
+
+type PubSub<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+/// A message or the peer's control message, whichever came first.
+enum Got<T> {
+    Msg(T),
+    Control(Control),
+}
+
+/// What both sides share: the node, the control channel and the wake-up events.
+struct Link {
+    run_id: String,
+    iox: Config,
+    node: Node<ipc::Service>,
+    me: Sender,
+    peer_name: &'static str,
+    peer: Option<UniqueNodeId>,
+    peer_pid: u32,
+    wait: WaitStrategy,
+    spin: Duration,
+    peer_timeout: Duration,
+    connect_timeout: Duration,
+    /// Notify the peer after each send (false when it busy-polls).
+    notify_peer: bool,
+    interrupt: Arc<AtomicBool>,
+    control_pub: Publisher<ipc::Service, Control, ()>,
+    control_sub: Subscriber<ipc::Service, Control, ()>,
+    listener: Listener<ipc::Service>,
+    notifier: Notifier<ipc::Service>,
+    _control: PubSub<Control>,
+    _inbox: EventService,
+    _outbox: EventService,
+}
+
+fn open_pubsub<T: Debug + ZeroCopySend + Copy>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<PubSub<T>, CouplingError> {
+    let sn: ServiceName = name
+        .try_into()
+        .map_err(|e| terr(format!("invalid service name {name}: {e:?}")))?;
+    node.service_builder(&sn)
+        .publish_subscribe::<T>()
+        .open_or_create()
+        .map_err(|e| {
+            terr(format!(
+                "cannot open service {name} ({e:?}); if the error is IncompatibleTypes, the peer \
+                 was built against another payload layout of protocol v{}: rebuild it from \
+                 msgs/railvib_protocol.h or tools/railvib_protocol.py",
+                super::messages::PROTOCOL_VERSION
+            ))
+        })
+}
+
+fn open_event(node: &Node<ipc::Service>, name: &str) -> Result<EventService, CouplingError> {
+    let sn: ServiceName = name
+        .try_into()
+        .map_err(|e| terr(format!("invalid service name {name}: {e:?}")))?;
+    node.service_builder(&sn)
+        .event()
+        .open_or_create()
+        .map_err(|e| terr(format!("cannot open event service {name}: {e:?}")))
+}
+
+impl Link {
+    fn open(
+        me: Sender,
+        opts: &IpcOptions,
+        interrupt: Arc<AtomicBool>,
+    ) -> Result<Self, CouplingError> {
+        check_run_id(&opts.run_id)?;
+        // An explicit default config: no search for config files, no warning about them.
+        let iox = Config::default();
+        let (my_name, peer_name, inbox, outbox) = match me {
+            Sender::Track => ("railvib-track", "vehicle", "to_track", "to_vehicle"),
+            Sender::Vehicle => ("railvib-vehicle", "track", "to_vehicle", "to_track"),
+        };
+        let node_name: NodeName = my_name
+            .try_into()
+            .map_err(|e| terr(format!("invalid node name: {e:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&iox)
+            // The process handles SIGINT/SIGTERM itself (interrupt flag).
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| terr(format!("cannot create the iceoryx2 node: {e:?}")))?;
+        let control = open_pubsub::<Control>(&node, &service_name(&opts.run_id, "control"))?;
+        let control_pub = control
+            .publisher_builder()
+            .create()
+            .map_err(|e| terr(format!("control publisher: {e:?}")))?;
+        let control_sub = control
+            .subscriber_builder()
+            .create()
+            .map_err(|e| terr(format!("control subscriber: {e:?}")))?;
+        let inbox_svc = open_event(&node, &service_name(&opts.run_id, inbox))?;
+        let outbox_svc = open_event(&node, &service_name(&opts.run_id, outbox))?;
+        let listener = inbox_svc
+            .listener_builder()
+            .create()
+            .map_err(|e| terr(format!("event listener: {e:?}")))?;
+        let notifier = outbox_svc
+            .notifier_builder()
+            .create()
+            .map_err(|e| terr(format!("event notifier: {e:?}")))?;
+        Ok(Self {
+            run_id: opts.run_id.clone(),
+            iox,
+            node,
+            me,
+            peer_name,
+            peer: None,
+            peer_pid: 0,
+            wait: opts.wait,
+            spin: opts.spin,
+            peer_timeout: opts.peer_timeout,
+            connect_timeout: opts.connect_timeout,
+            notify_peer: true,
+            interrupt,
+            control_pub,
+            control_sub,
+            listener,
+            notifier,
+            _control: control,
+            _inbox: inbox_svc,
+            _outbox: outbox_svc,
+        })
+    }
+
+    /// Remembers the peer's node (the first publisher of `svc` that is not this node).
+    fn learn_peer<T: Debug + ZeroCopySend + Copy>(&mut self, svc: &PubSub<T>) {
+        let own = *self.node.id();
+        let mut peer = None;
+        svc.dynamic_config().list_publishers(|d| {
+            if d.node_id != own {
+                peer = Some(d.node_id);
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        });
+        self.peer = peer;
+        if let Some(id) = peer {
+            if let Ok(Some(NodeState::Alive(view))) = Node::<ipc::Service>::state_of(&self.iox, id)
+            {
+                if let Some(d) = view.details() {
+                    self.peer_pid = d.process_id().value() as u32;
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn wake_peer(&self) -> Result<(), CouplingError> {
+        if self.notify_peer {
+            self.notifier
+                .notify()
+                .map_err(|e| terr(format!("notify the {}: {e:?}", self.peer_name)))?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn send<T: Debug + ZeroCopySend + Copy>(
+        &self,
+        publisher: &Publisher<ipc::Service, T, ()>,
+        value: T,
+        what: &str,
+    ) -> Result<(), CouplingError> {
+        publisher
+            .send_copy(value)
+            .map_err(|e| terr(format!("send {what} to the {}: {e:?}", self.peer_name)))?;
+        self.wake_peer()
+    }
+
+    fn send_control(
+        &self,
+        kind: ControlKind,
+        step: u64,
+        reason: &str,
+    ) -> Result<(), CouplingError> {
+        self.send(
+            &self.control_pub,
+            Control::new(self.me, kind, step, reason),
+            "a control message",
+        )
+    }
+
+    /// The peer's control message, if one is waiting (own messages are skipped).
+    #[inline]
+    fn poll_control(&self) -> Result<Option<Control>, CouplingError> {
+        while let Some(s) = self
+            .control_sub
+            .receive()
+            .map_err(|e| terr(format!("receive control: {e:?}")))?
+        {
+            if s.sender != self.me as u32 {
+                return Ok(Some(*s));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Checks the interrupt flag and the peer's node.
+    fn check(&self, waiting_for: &'static str, step: u64) -> Result<(), CouplingError> {
+        if self.interrupt.load(Ordering::Relaxed) {
+            return Err(CouplingError::Interrupted { waiting_for, step });
+        }
+        let Some(id) = self.peer else {
+            return Ok(());
+        };
+        match Node::<ipc::Service>::state_of(&self.iox, id) {
+            Ok(Some(NodeState::Dead(view))) => {
+                let pid = view
+                    .details()
+                    .as_ref()
+                    .map(|d| d.process_id().value() as u32)
+                    .unwrap_or(self.peer_pid);
+                // Frees the dead peer's shared memory now rather than at the next start.
+                let _ = view.try_remove_stale_resources();
+                Err(CouplingError::PeerDied {
+                    peer: self.peer_name,
+                    pid,
+                    waiting_for,
+                    step,
+                })
+            }
+            Ok(None) => Err(CouplingError::PeerGone {
+                peer: self.peer_name,
+                pid: self.peer_pid,
+                waiting_for,
+                step,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// Waits for the next sample of `sub` or a control message from the peer. `tick` runs at
+    /// every check interval (the vehicle resends its hello there).
+    fn wait_for<T, F>(
+        &self,
+        sub: &Subscriber<ipc::Service, T, ()>,
+        waiting_for: &'static str,
+        step: u64,
+        timeout: Duration,
+        mut tick: F,
+    ) -> Result<Got<T>, CouplingError>
+    where
+        T: Debug + ZeroCopySend + Copy,
+        F: FnMut() -> Result<(), CouplingError>,
+    {
+        let start = Instant::now();
+        let mut next_check = start + CHECK_INTERVAL;
+        let mut spins: u32 = 0;
+        loop {
+            if let Some(s) = sub
+                .receive()
+                .map_err(|e| terr(format!("receive {waiting_for}: {e:?}")))?
+            {
+                return Ok(Got::Msg(*s));
+            }
+            if let Some(c) = self.poll_control()? {
+                return Ok(Got::Control(c));
+            }
+            spins = spins.wrapping_add(1);
+            let sleep = match self.wait {
+                WaitStrategy::Busy => false,
+                WaitStrategy::Event => true,
+                // Reading the clock costs ~20 ns: only every 16th spin.
+                WaitStrategy::Hybrid => spins.is_multiple_of(16) && start.elapsed() >= self.spin,
+            };
+            if sleep {
+                let now = Instant::now();
+                let slice = next_check
+                    .saturating_duration_since(now)
+                    .max(Duration::from_micros(50));
+                // A signal ends the wait early (InterruptSignal); the check below sees the flag.
+                match self.listener.timed_wait(|_| {}, slice) {
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                    Err(e) => return Err(terr(format!("event wait: {e:?}"))),
+                }
+            } else {
+                std::hint::spin_loop();
+                if !spins.is_multiple_of(1024) {
+                    continue;
+                }
+            }
+            let now = Instant::now();
+            if now >= next_check {
+                next_check = now + CHECK_INTERVAL;
+                self.check(waiting_for, step)?;
+                tick()?;
+                if now.duration_since(start) >= timeout {
+                    let hint = if self.peer.is_some() {
+                        format!(
+                            "; the {} process is alive but silent (stopped or stuck?); \
+                             coupling.peer_timeout sets this limit",
+                            self.peer_name
+                        )
+                    } else {
+                        format!(
+                            "; no {} connected to the services {}* (coupling.connect_timeout sets this limit)",
+                            self.peer_name,
+                            service_name(&self.run_id, "")
+                        )
+                    };
+                    return Err(CouplingError::Timeout {
+                        peer: self.peer_name,
+                        waiting_for,
+                        step,
+                        seconds: timeout.as_secs_f64(),
+                        hint,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Maps a peer's control message that arrived instead of a step message.
+    fn control_error(&self, c: &Control, expected: &'static str, step: u64) -> CouplingError {
+        match ControlKind::from_u32(c.kind) {
+            Some(ControlKind::Interrupted) => CouplingError::PeerInterrupted {
+                peer: self.peer_name,
+                step: c.step,
+            },
+            Some(ControlKind::Abort) => CouplingError::PeerAborted {
+                peer: self.peer_name,
+                reason: c.reason_text(),
+            },
+            Some(ControlKind::Finish) => CouplingError::PeerAborted {
+                peer: self.peer_name,
+                reason: format!(
+                    "it finished after {} steps while this side expected {expected} at step {step}",
+                    c.step
+                ),
+            },
+            None => CouplingError::PeerAborted {
+                peer: self.peer_name,
+                reason: format!("unknown control kind {}", c.kind),
+            },
+        }
+    }
+}
+
+/// The track's end of the transport (the server side of the lockstep).
+pub struct IpcTrack {
+    link: Link,
+    run_id: String,
+    hello: PubSub<VehicleHello>,
+    hello_sub: Subscriber<ipc::Service, VehicleHello, ()>,
+    welcome_pub: Publisher<ipc::Service, TrackWelcome, ()>,
+    ws_sub: Subscriber<ipc::Service, WheelState, ()>,
+    force_pub: Publisher<ipc::Service, InterfaceForce, ()>,
+    _services: (
+        PubSub<TrackWelcome>,
+        PubSub<WheelState>,
+        PubSub<InterfaceForce>,
+    ),
+}
+
+impl IpcTrack {
+    /// Opens (or creates) the run's services and all track-side ports.
+    pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
+        let link = Link::open(Sender::Track, opts, interrupt)?;
+        let id = &opts.run_id;
+        let hello = open_pubsub::<VehicleHello>(&link.node, &service_name(id, "hello"))?;
+        let welcome = open_pubsub::<TrackWelcome>(&link.node, &service_name(id, "welcome"))?;
+        let ws = open_pubsub::<WheelState>(&link.node, &service_name(id, "wheel_state"))?;
+        let force =
+            open_pubsub::<InterfaceForce>(&link.node, &service_name(id, "interface_force"))?;
+        let port = |e: &dyn Debug| terr(format!("cannot create a track port: {e:?}"));
+        Ok(Self {
+            hello_sub: hello.subscriber_builder().create().map_err(|e| port(&e))?,
+            welcome_pub: welcome.publisher_builder().create().map_err(|e| port(&e))?,
+            ws_sub: ws.subscriber_builder().create().map_err(|e| port(&e))?,
+            force_pub: force.publisher_builder().create().map_err(|e| port(&e))?,
+            hello,
+            link,
+            run_id: id.clone(),
+            _services: (welcome, ws, force),
+        })
+    }
+
+    /// The run id.
+    pub fn run_id(&self) -> &str {
+        &self.run_id
+    }
+
+    /// Waits (up to the connect timeout) for a vehicle's hello.
+    pub fn wait_hello(&mut self) -> Result<VehicleHello, CouplingError> {
+        match self.link.wait_for(
+            &self.hello_sub,
+            "a vehicle hello",
+            0,
+            self.link.connect_timeout,
+            || Ok(()),
+        )? {
+            Got::Msg(h) => {
+                self.link.learn_peer(&self.hello);
+                Ok(h)
+            }
+            Got::Control(c) => Err(self.link.control_error(&c, "a hello", 0)),
+        }
+    }
+
+    /// Sends the welcome (accepted or refused), announcing this side's wait strategy.
+    pub fn send_welcome(
+        &mut self,
+        mut w: TrackWelcome,
+        hello: &VehicleHello,
+    ) -> Result<(), CouplingError> {
+        w.wait_strategy = code_of(self.link.wait) as u32;
+        self.link.notify_peer = hello.wait_strategy != WaitCode::Busy as u32;
+        self.link.send(&self.welcome_pub, w, "the welcome")
+    }
+
+    /// Receives the wheel state of step `step`.
+    #[inline]
+    pub fn receive_wheel_state(&mut self, step: u64) -> Result<WheelState, CouplingError> {
+        match self.link.wait_for(
+            &self.ws_sub,
+            "the wheel state",
+            step,
+            self.link.peer_timeout,
+            || Ok(()),
+        )? {
+            Got::Msg(ws) => Ok(ws),
+            Got::Control(c) => Err(self.link.control_error(&c, "a wheel state", step)),
+        }
+    }
+
+    /// Sends the interface force of a step.
+    #[inline]
+    pub fn send_force(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
+        self.link.send(&self.force_pub, *f, "the interface force")
+    }
+
+    /// After the last step: waits for the vehicle's finish and answers it.
+    pub fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
+        let deadline = Instant::now() + self.link.peer_timeout;
+        loop {
+            if let Some(c) = self.link.poll_control()? {
+                if c.kind == ControlKind::Finish as u32 {
+                    return self.link.send_control(ControlKind::Finish, steps, "");
+                }
+                return Err(self.link.control_error(&c, "the finish", steps));
+            }
+            // A wheel state beyond the last step is a protocol error.
+            if let Some(ws) = self
+                .ws_sub
+                .receive()
+                .map_err(|e| terr(format!("receive: {e:?}")))?
+            {
+                return Err(CouplingError::StepMismatch {
+                    expected: steps,
+                    found: ws.step,
+                });
+            }
+            if Instant::now() >= deadline {
+                return Err(CouplingError::Timeout {
+                    peer: "vehicle",
+                    waiting_for: "the finish message",
+                    step: steps,
+                    seconds: self.link.peer_timeout.as_secs_f64(),
+                    hint: String::new(),
+                });
+            }
+            self.link.check("the finish message", steps)?;
+            let _ = self
+                .link
+                .listener
+                .timed_wait(|_| {}, Duration::from_millis(5));
+        }
+    }
+
+    /// Tells the vehicle that the track stops (abort or interruption), best effort.
+    pub fn stop(&self, kind: ControlKind, step: u64, reason: &str) {
+        let _ = self.link.send_control(kind, step, reason);
+    }
+}
+
+/// The vehicle's end of the transport (the client side of the lockstep).
+pub struct IpcVehicle {
+    link: Link,
+    hello_pub: Publisher<ipc::Service, VehicleHello, ()>,
+    welcome: PubSub<TrackWelcome>,
+    welcome_sub: Subscriber<ipc::Service, TrackWelcome, ()>,
+    ws_pub: Publisher<ipc::Service, WheelState, ()>,
+    force_sub: Subscriber<ipc::Service, InterfaceForce, ()>,
+    _services: (
+        PubSub<VehicleHello>,
+        PubSub<WheelState>,
+        PubSub<InterfaceForce>,
+    ),
+}
+
+impl IpcVehicle {
+    /// Opens (or creates) the run's services and all vehicle-side ports.
+    pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
+        let link = Link::open(Sender::Vehicle, opts, interrupt)?;
+        let id = &opts.run_id;
+        let hello = open_pubsub::<VehicleHello>(&link.node, &service_name(id, "hello"))?;
+        let welcome = open_pubsub::<TrackWelcome>(&link.node, &service_name(id, "welcome"))?;
+        let ws = open_pubsub::<WheelState>(&link.node, &service_name(id, "wheel_state"))?;
+        let force =
+            open_pubsub::<InterfaceForce>(&link.node, &service_name(id, "interface_force"))?;
+        let port = |e: &dyn Debug| terr(format!("cannot create a vehicle port: {e:?}"));
+        Ok(Self {
+            hello_pub: hello.publisher_builder().create().map_err(|e| port(&e))?,
+            welcome_sub: welcome
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            ws_pub: ws.publisher_builder().create().map_err(|e| port(&e))?,
+            force_sub: force.subscriber_builder().create().map_err(|e| port(&e))?,
+            welcome,
+            link,
+            _services: (hello, ws, force),
+        })
+    }
+
+    /// Sends the hello (repeated every 100 ms) until the track's welcome arrives, up to the
+    /// connect timeout.
+    pub fn handshake(&mut self, mut hello: VehicleHello) -> Result<TrackWelcome, CouplingError> {
+        hello.wait_strategy = code_of(self.link.wait) as u32;
+        self.link.send(&self.hello_pub, hello, "the hello")?;
+        let mut last = Instant::now();
+        let got = {
+            let link = &self.link;
+            let hello_pub = &self.hello_pub;
+            link.wait_for(
+                &self.welcome_sub,
+                "the track's welcome",
+                0,
+                link.connect_timeout,
+                || {
+                    if last.elapsed() >= HELLO_INTERVAL {
+                        last = Instant::now();
+                        link.send(hello_pub, hello, "the hello")?;
+                    }
+                    Ok(())
+                },
+            )?
+        };
+        match got {
+            Got::Msg(w) => {
+                self.link.learn_peer(&self.welcome);
+                self.link.notify_peer = w.wait_strategy != WaitCode::Busy as u32;
+                Ok(w)
+            }
+            Got::Control(c) => Err(self.link.control_error(&c, "the welcome", 0)),
+        }
+    }
+
+    /// Sends the wheel state of a step.
+    #[inline]
+    pub fn send_wheel_state(&mut self, ws: &WheelState) -> Result<(), CouplingError> {
+        self.link.send(&self.ws_pub, *ws, "the wheel state")
+    }
+
+    /// Receives the interface force of step `step`.
+    #[inline]
+    pub fn receive_force(&mut self, step: u64) -> Result<InterfaceForce, CouplingError> {
+        match self.link.wait_for(
+            &self.force_sub,
+            "the interface force",
+            step,
+            self.link.peer_timeout,
+            || Ok(()),
+        )? {
+            Got::Msg(f) => Ok(f),
+            Got::Control(c) => Err(self.link.control_error(&c, "an interface force", step)),
+        }
+    }
+
+    /// After the last step: sends the finish and waits (up to the peer timeout) for the
+    /// track's answer, so the track has read it before this process leaves.
+    pub fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
+        self.link.send_control(ControlKind::Finish, steps, "")?;
+        let deadline = Instant::now() + self.link.peer_timeout;
+        loop {
+            if let Some(c) = self.link.poll_control()? {
+                if c.kind == ControlKind::Finish as u32 {
+                    return Ok(());
+                }
+                return Err(self.link.control_error(&c, "the finish", steps));
+            }
+            if Instant::now() >= deadline {
+                return Err(CouplingError::Timeout {
+                    peer: "track",
+                    waiting_for: "the finish answer",
+                    step: steps,
+                    seconds: self.link.peer_timeout.as_secs_f64(),
+                    hint: String::new(),
+                });
+            }
+            self.link.check("the finish answer", steps)?;
+            let _ = self
+                .link
+                .listener
+                .timed_wait(|_| {}, Duration::from_millis(5));
+        }
+    }
+
+    /// Tells the track that the vehicle stops (abort or interruption), best effort.
+    pub fn stop(&self, kind: ControlKind, step: u64, reason: &str) {
+        let _ = self.link.send_control(kind, step, reason);
+    }
+}

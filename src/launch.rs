@@ -1,0 +1,202 @@
+//! `railvib run` over processes: starts `railvib track` (and `railvib vehicle`) as children of
+//! the same binary, feeds them the resolved config on stdin, forwards SIGINT/SIGTERM, and
+//! turns their exit statuses into one.
+
+use std::io::Write;
+use std::os::unix::process::ExitStatusExt;
+use std::path::Path;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+use railvib::config::RunConfig;
+use railvib::coupling::ipc::service_name;
+
+/// How long a child may outlive its failed sibling before it is killed: it notices the lost
+/// peer within about 0.2 s on its own.
+const SIBLING_GRACE: Duration = Duration::from_secs(5);
+
+/// How long children may take to finalise their outputs after an interrupt.
+const INTERRUPT_GRACE: Duration = Duration::from_secs(20);
+
+/// What `railvib run` starts.
+pub struct Launch<'a> {
+    /// The resolved case.
+    pub cfg: &'a RunConfig,
+    /// Run folder.
+    pub dir: &'a Path,
+    /// Run id of the services.
+    pub run_id: &'a str,
+    /// Start only the track.
+    pub external_vehicle: bool,
+    /// Children print no progress or summary.
+    pub quiet: bool,
+    /// Raised by SIGINT/SIGTERM to this process.
+    pub interrupt: &'a AtomicBool,
+}
+
+/// A run id unique on this machine: case name, process id, and the time.
+pub fn unique_run_id(name: &str) -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    let mut id = format!(
+        "{}-{}-{:x}",
+        name,
+        std::process::id(),
+        nanos & 0xffff_ffff_ffff
+    );
+    id.truncate(railvib::coupling::ipc::MAX_RUN_ID_LEN);
+    id
+}
+
+struct Node {
+    role: &'static str,
+    child: Child,
+    status: Option<ExitStatus>,
+}
+
+impl Node {
+    fn spawn(role: &'static str, l: &Launch<'_>) -> Result<Self> {
+        let exe = std::env::current_exe().context("cannot find the railvib executable")?;
+        let mut cmd = Command::new(exe);
+        cmd.arg(role)
+            .args(["--config", "-", "--run-id", l.run_id, "--out"])
+            .arg(l.dir)
+            .stdin(Stdio::piped());
+        if l.quiet || role == "vehicle" {
+            cmd.arg("--quiet");
+        }
+        let mut child = cmd
+            .spawn()
+            .with_context(|| format!("cannot start the {role} process"))?;
+        let toml = l.cfg.to_toml();
+        if let Some(mut stdin) = child.stdin.take() {
+            stdin
+                .write_all(toml.as_bytes())
+                .with_context(|| format!("cannot pass the config to the {role} process"))?;
+        }
+        Ok(Self {
+            role,
+            child,
+            status: None,
+        })
+    }
+
+    fn poll(&mut self) -> Result<Option<ExitStatus>> {
+        if self.status.is_none() {
+            self.status = self
+                .child
+                .try_wait()
+                .with_context(|| format!("cannot wait for the {} process", self.role))?;
+        }
+        Ok(self.status)
+    }
+
+    fn signal(&self, sig: libc::c_int) {
+        if self.status.is_none() {
+            // SAFETY: kill(2) on our own child's pid; no memory is touched.
+            unsafe {
+                libc::kill(self.child.id() as libc::pid_t, sig);
+            }
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self.status {
+            Some(s) => match (s.code(), s.signal()) {
+                (Some(c), _) => format!("the {} process exited with status {c}", self.role),
+                (None, Some(sig)) => {
+                    format!("the {} process was killed by signal {sig}", self.role)
+                }
+                _ => format!("the {} process ended ({s})", self.role),
+            },
+            None => format!("the {} process is still running", self.role),
+        }
+    }
+}
+
+/// Runs the children to their end; returns the exit status of `railvib run`.
+pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
+    if l.external_vehicle {
+        eprintln!(
+            "railvib: run id {}: waiting up to {} s for an external vehicle on the iceoryx2 services {}… (see msgs/PROTOCOL.md)",
+            l.run_id,
+            l.cfg.coupling.connect_timeout,
+            service_name(l.run_id, "")
+        );
+    }
+    let mut nodes = vec![Node::spawn("track", l)?];
+    if !l.external_vehicle {
+        match Node::spawn("vehicle", l) {
+            Ok(v) => nodes.push(v),
+            Err(e) => {
+                nodes[0].signal(libc::SIGKILL);
+                let _ = nodes[0].child.wait();
+                return Err(e);
+            }
+        }
+    }
+    let mut interrupted_at: Option<Instant> = None;
+    let mut failed_at: Option<Instant> = None;
+    loop {
+        let mut running = 0;
+        for n in nodes.iter_mut() {
+            match n.poll()? {
+                None => running += 1,
+                Some(s) if !s.success() && failed_at.is_none() => failed_at = Some(Instant::now()),
+                Some(_) => {}
+            }
+        }
+        if running == 0 {
+            break;
+        }
+        if interrupted_at.is_none() && l.interrupt.load(Ordering::Relaxed) {
+            interrupted_at = Some(Instant::now());
+            // The children finalise their outputs and exit 130.
+            nodes.iter().for_each(|n| n.signal(libc::SIGINT));
+        }
+        let overdue = |t: Option<Instant>, d: Duration| t.is_some_and(|t| t.elapsed() > d);
+        if overdue(failed_at, SIBLING_GRACE) || overdue(interrupted_at, INTERRUPT_GRACE) {
+            for n in &nodes {
+                if n.status.is_none() {
+                    eprintln!("railvib: {} did not stop in time; killing it", n.describe());
+                    n.signal(libc::SIGKILL);
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let all_ok = nodes.iter().all(|n| n.status.is_some_and(|s| s.success()));
+    if all_ok {
+        return Ok(0);
+    }
+    let interrupted = interrupted_at.is_some()
+        || nodes
+            .iter()
+            .any(|n| n.status.and_then(|s| s.code()) == Some(130));
+    let failures: Vec<String> = nodes
+        .iter()
+        .filter(|n| !n.status.is_some_and(|s| s.success()))
+        .map(Node::describe)
+        .collect();
+    if interrupted
+        && nodes.iter().all(|n| {
+            n.status
+                .and_then(|s| s.code())
+                .is_some_and(|c| c == 0 || c == 130)
+        })
+    {
+        return Ok(130);
+    }
+    eprintln!(
+        "railvib: run {} failed: {}; outputs in {} are marked incomplete",
+        l.run_id,
+        failures.join(", "),
+        l.dir.display()
+    );
+    Ok(if interrupted { 130 } else { 2 })
+}

@@ -1,0 +1,299 @@
+//! The two node processes of a run: `railvib track` (owns the run folder, records the interface
+//! signals, writes the summary) and `railvib vehicle` (records its own signals into
+//! `vehicle.csv`), coupled over the iceoryx2 transport of [`crate::coupling::ipc`].
+//!
+//! ```text
+//!   track                                       vehicle
+//!   open services, wait for hello  ◄──hello──   open services, hello every 100 ms
+//!   accept: Δt, static equilibrium
+//!   create the run folder, config.toml
+//!                                  ──welcome──► start from the static state
+//!   for n: receive WheelState{n}   ◄──────────  send WheelState{n}
+//!          contact, send force{n}  ──────────►  receive, advance
+//!          advance the rail
+//!   wait for the finish            ◄─finish───  write vehicle.csv, send finish
+//!   answer it, write the outputs   ──finish───► exit 0
+//! ```
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::config::RunConfig;
+use crate::coupling::in_process::RunEnd;
+use crate::coupling::ipc::{IpcOptions, IpcTrack, IpcVehicle};
+use crate::coupling::messages::{ControlKind, WheelState};
+use crate::coupling::{TrackNode, VehicleNode};
+use crate::error::{CouplingError, RunError};
+use crate::output::recorder::{Recorder, VehicleRecorder, VehicleRow};
+use crate::output::run_folder::RunFolder;
+use crate::run::{
+    summarise, track_row, Progress, RunContext, Simulated, PROGRESS_EVERY, VEHICLE_CSV,
+};
+
+/// Steps between checks of the interrupt flag inside the loops.
+const INTERRUPT_EVERY: u64 = 1024;
+
+/// True when the error comes from the peer (so this side must not send an abort back).
+fn peer_caused(e: &RunError) -> bool {
+    matches!(
+        e,
+        RunError::Coupling(
+            CouplingError::PeerAborted { .. }
+                | CouplingError::PeerDied { .. }
+                | CouplingError::PeerGone { .. }
+                | CouplingError::PeerInterrupted { .. }
+        )
+    )
+}
+
+/// How a receive ended when it did not deliver a message but the run should stop cleanly.
+fn interruption(e: &CouplingError) -> bool {
+    matches!(
+        e,
+        CouplingError::Interrupted { .. } | CouplingError::PeerInterrupted { .. }
+    )
+}
+
+/// Runs the track node of a two-process run: waits for a vehicle on the run's services
+/// (`announce` is called once the services are open), steps in lockstep, and writes the run
+/// folder `dir` (marked incomplete if the run does not finish).
+pub fn execute_track(
+    cfg: &RunConfig,
+    opts: &IpcOptions,
+    dir: &Path,
+    progress: &dyn Progress,
+    interrupt: Arc<AtomicBool>,
+    announce: &dyn Fn(),
+) -> Result<Simulated, RunError> {
+    cfg.validate()?;
+    let mut node_cfg = cfg.clone();
+    node_cfg.integration.threads = cfg.coupling.track_threads;
+    let mut track = TrackNode::new(&node_cfg)?;
+    let mut port = IpcTrack::open(opts, Arc::clone(&interrupt))?;
+    announce();
+    let hello = port.wait_hello()?;
+    let t0 = Instant::now();
+    let welcome = match track.accept(&hello) {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = port.send_welcome(track.refusal(&hello, &e.to_string()), &hello);
+            return Err(e);
+        }
+    };
+    let folder = RunFolder::create(dir)?;
+    folder.write("config.toml", cfg.to_toml().as_bytes())?;
+    port.send_welcome(welcome, &hello)?;
+    let setup_time = t0.elapsed().as_secs_f64();
+
+    let n_steps = track.n_steps();
+    let dt = track.dt();
+    let mut rec = Recorder::new(
+        n_steps,
+        dt,
+        cfg.output.timeseries_rate,
+        cfg.analysis_window(),
+    );
+    progress.start(n_steps);
+    let t_loop = Instant::now();
+    let stepped = track_loop(&mut track, &mut port, &mut rec, progress, &interrupt);
+    let wall = t_loop.elapsed().as_secs_f64();
+    progress.update(track.step());
+    progress.finish();
+    let end = match stepped {
+        Ok(end) => end,
+        Err(e) => {
+            if !peer_caused(&e) {
+                port.stop(ControlKind::Abort, track.step(), &e.to_string());
+            }
+            let _ = folder.finish(false, &format!("run failed: {e}"));
+            return Err(e);
+        }
+    };
+    let ctx = RunContext {
+        end,
+        wall,
+        setup_time,
+        transport: format!("iceoryx2 processes ({:?} wait)", cfg.coupling.wait).to_lowercase(),
+    };
+    let (spectrum, summary) = summarise(cfg, &track, &rec, &ctx);
+    let sim = Simulated {
+        cfg: cfg.clone(),
+        recorder: rec,
+        vehicle: None,
+        spectrum,
+        summary,
+        end,
+    };
+    sim.write(&folder)?;
+    Ok(sim)
+}
+
+fn track_loop(
+    track: &mut TrackNode,
+    port: &mut IpcTrack,
+    rec: &mut Recorder,
+    progress: &dyn Progress,
+    interrupt: &AtomicBool,
+) -> Result<RunEnd, RunError> {
+    let n_steps = track.n_steps();
+    for n in 0..n_steps {
+        if n % INTERRUPT_EVERY == 0 && interrupt.load(Ordering::Relaxed) {
+            port.stop(
+                ControlKind::Interrupted,
+                n,
+                "the track was interrupted (SIGINT/SIGTERM)",
+            );
+            return Ok(RunEnd::Interrupted);
+        }
+        let ws = match port.receive_wheel_state(n) {
+            Ok(ws) => ws,
+            Err(e @ CouplingError::Interrupted { .. }) => {
+                port.stop(ControlKind::Interrupted, n, &e.to_string());
+                return Ok(RunEnd::Interrupted);
+            }
+            Err(CouplingError::PeerInterrupted { .. }) => return Ok(RunEnd::Interrupted),
+            Err(e) => return Err(e.into()),
+        };
+        let f = track.contact(&ws)?;
+        port.send_force(&f)?;
+        track.advance();
+        if !f.force[0].is_finite() || !ws.z[0].is_finite() {
+            return Err(RunError::Diverged {
+                step: n,
+                time: ws.time,
+                what: "the contact force",
+            });
+        }
+        rec.record(n, track_row(&ws, &f, track.rail_acceleration(0)));
+        if (n + 1) % PROGRESS_EVERY == 0 {
+            progress.update(n + 1);
+        }
+    }
+    match port.finish(n_steps) {
+        Ok(()) => Ok(RunEnd::Completed),
+        Err(e) if interruption(&e) => Ok(RunEnd::Interrupted),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// How the vehicle node's run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleEnd {
+    /// Completed or interrupted.
+    pub end: RunEnd,
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps planned by the track.
+    pub steps_planned: u64,
+    /// Wall time of the stepping loop [s].
+    pub wall: f64,
+}
+
+/// Runs the vehicle node of a two-process run: handshakes with the track on the run's
+/// services, steps in lockstep, and writes `vehicle.csv` into `out` (if given) before saying
+/// finish.
+pub fn execute_vehicle(
+    cfg: &RunConfig,
+    opts: &IpcOptions,
+    out: Option<&Path>,
+    interrupt: Arc<AtomicBool>,
+) -> Result<VehicleEnd, RunError> {
+    cfg.validate()?;
+    let mut vehicle = VehicleNode::new(cfg);
+    let mut port = IpcVehicle::open(opts, Arc::clone(&interrupt))?;
+    let welcome = port.handshake(vehicle.hello())?;
+    vehicle.start(&welcome)?;
+    let n_steps = vehicle.n_steps();
+    let mut rec = VehicleRecorder::new(n_steps, welcome.dt, cfg.output.timeseries_rate);
+    let t0 = Instant::now();
+    let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt);
+    let wall = t0.elapsed().as_secs_f64();
+    // The vehicle's signals so far, whatever happened (the track marks the folder).
+    let written = match out {
+        Some(dir) => RunFolder::open_existing(dir)
+            .and_then(|f| f.write_with(VEHICLE_CSV, |w| rec.write_csv(w)))
+            .map_err(RunError::from),
+        None => Ok(()),
+    };
+    let end = match stepped {
+        Ok(end) => end,
+        Err(e) => {
+            if !peer_caused(&e) {
+                port.stop(ControlKind::Abort, vehicle.step(), &e.to_string());
+            }
+            return Err(e);
+        }
+    };
+    if let Err(e) = written {
+        port.stop(ControlKind::Abort, vehicle.step(), &e.to_string());
+        return Err(e);
+    }
+    let steps = vehicle.step();
+    match end {
+        RunEnd::Completed => match port.finish(steps) {
+            Ok(()) => {}
+            Err(e) if interruption(&e) => {
+                return Ok(VehicleEnd {
+                    end: RunEnd::Interrupted,
+                    steps,
+                    steps_planned: n_steps,
+                    wall,
+                })
+            }
+            Err(e) => return Err(e.into()),
+        },
+        RunEnd::Interrupted => {}
+    }
+    Ok(VehicleEnd {
+        end,
+        steps,
+        steps_planned: n_steps,
+        wall,
+    })
+}
+
+fn vehicle_loop(
+    vehicle: &mut VehicleNode,
+    port: &mut IpcVehicle,
+    rec: &mut VehicleRecorder,
+    interrupt: &AtomicBool,
+) -> Result<RunEnd, RunError> {
+    let n_steps = vehicle.n_steps();
+    for n in 0..n_steps {
+        if n % INTERRUPT_EVERY == 0 && interrupt.load(Ordering::Relaxed) {
+            port.stop(
+                ControlKind::Interrupted,
+                n,
+                "the vehicle was interrupted (SIGINT/SIGTERM)",
+            );
+            return Ok(RunEnd::Interrupted);
+        }
+        let ws: WheelState = vehicle.wheel_state();
+        port.send_wheel_state(&ws)?;
+        let z_body = vehicle.body_z();
+        let primary_force = vehicle.primary_force();
+        let f = match port.receive_force(n) {
+            Ok(f) => f,
+            Err(e @ CouplingError::Interrupted { .. }) => {
+                port.stop(ControlKind::Interrupted, n, &e.to_string());
+                return Ok(RunEnd::Interrupted);
+            }
+            Err(CouplingError::PeerInterrupted { .. }) => return Ok(RunEnd::Interrupted),
+            Err(e) => return Err(e.into()),
+        };
+        vehicle.advance(&f)?;
+        rec.record(
+            n,
+            VehicleRow {
+                t: ws.time,
+                z_wheel: ws.z[0],
+                z_body,
+                primary_force,
+                contact_force: f.force[0],
+            },
+        );
+    }
+    Ok(RunEnd::Completed)
+}

@@ -1,0 +1,486 @@
+//! Track and vehicle as separate processes over iceoryx2: bit-identical results, concurrent
+//! runs, and the faults of a co-simulation (killed, interrupted, stopped and incompatible
+//! peers, stale shared memory).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus, Output, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use railvib::config::WaitStrategy;
+use railvib::coupling::ipc::{IpcOptions, IpcVehicle};
+use railvib::coupling::messages::{field_text, PROTOCOL_VERSION};
+use railvib::coupling::VehicleNode;
+
+/// A short case: 0.01 s at 21 m/s on the default mesh (13 158 steps).
+const SHORT: &[&str] = &[
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.end_time=0.01",
+    "--set",
+    "output.plots=false",
+];
+
+/// A long case for the fault tests: 1 m/s for 5 s (about 6.6 million steps); it never ends on
+/// its own within a test.
+const LONG: &[&str] = &[
+    "--set",
+    "motion.end_time=5.0",
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.speed=1.0",
+    "--set",
+    "output.plots=false",
+];
+
+fn unique(tag: &str) -> String {
+    format!(
+        "t{tag}-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .subsec_nanos()
+    )
+}
+
+fn run_ok(args: &[&str], out: &Path) -> Output {
+    let o = common::railvib()
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "railvib run {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn read(p: PathBuf) -> Vec<u8> {
+    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn assert_same_outputs(a: &Path, b: &Path) {
+    for f in ["timeseries.csv", "vehicle.csv", "spectrum.csv"] {
+        let (x, y) = (read(a.join(f)), read(b.join(f)));
+        assert!(x.len() > 1000, "{f} has data");
+        assert!(
+            x == y,
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+fn signal(pid: u32, sig: i32) {
+    // SAFETY: kill(2) on a process this test started.
+    unsafe {
+        libc::kill(pid as i32, sig);
+    }
+}
+
+/// Waits for a child with a deadline; kills it and fails if it does not end.
+fn wait_within(child: &mut Child, limit: Duration, what: &str) -> (ExitStatus, Duration) {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return (s, t0.elapsed());
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            panic!("{what} did not end within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn stderr_of(child: &mut Child) -> String {
+    use std::io::Read;
+    let mut s = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut s);
+    }
+    s
+}
+
+/// Waits until the track has written config.toml (it does so just before stepping) and then
+/// a little longer, so that both sides are in the stepping loop.
+fn wait_until_stepping(out: &Path) {
+    let t0 = Instant::now();
+    while !out.join("config.toml").exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(400));
+}
+
+fn node(role: &str, run_id: &str, out: &Path, extra: &[&str]) -> Child {
+    common::railvib()
+        .args([role, "--quiet", "--run-id", run_id, "--out"])
+        .arg(out)
+        .args(extra)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Pids of the live processes whose command line contains every word of `words`.
+fn pids_with(words: &[&str]) -> Vec<u32> {
+    let mut pids = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmd
+            .split(|&b| b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if words.iter().all(|w| args.iter().any(|a| a == w)) {
+            pids.push(pid);
+        }
+    }
+    pids
+}
+
+#[test]
+fn two_processes_give_results_bit_identical_to_one_process() {
+    let dir = common::temp_dir("bitident");
+    let (a, b) = (dir.join("processes"), dir.join("in_process"));
+    run_ok(SHORT, &a);
+    let mut args = SHORT.to_vec();
+    args.extend(["--set", "coupling.transport=\"in_process\""]);
+    run_ok(&args, &b);
+    assert_same_outputs(&a, &b);
+    let s: serde_json::Value = serde_json::from_slice(&read(a.join("summary.json"))).unwrap();
+    assert_eq!(s["transport"], "iceoryx2 processes (hybrid wait)");
+    assert!(!a.join("INCOMPLETE").exists());
+    // Every waiting strategy moves the same bytes.
+    for wait in ["busy", "event"] {
+        let c = dir.join(wait);
+        let mut args = SHORT.to_vec();
+        let set = format!("coupling.wait=\"{wait}\"");
+        args.extend(["--set", &set]);
+        run_ok(&args, &c);
+        assert_same_outputs(&a, &c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_runs_at_the_same_time_do_not_interfere() {
+    let dir = common::temp_dir("concurrent");
+    let speeds = ["21.0", "42.0"];
+    let mut children: Vec<(Child, PathBuf)> = speeds
+        .iter()
+        .map(|v| {
+            let out = dir.join(format!("v{v}"));
+            let set = format!("motion.speed={v}");
+            let child = common::railvib()
+                .args(["run", "--quiet", "--out"])
+                .arg(&out)
+                .args(SHORT)
+                .args(["--set", &set])
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap();
+            (child, out)
+        })
+        .collect();
+    for (child, _) in children.iter_mut() {
+        let (status, _) = wait_within(child, Duration::from_secs(300), "a concurrent run");
+        assert!(status.success(), "{}", stderr_of(child));
+    }
+    // Each matches its own in-process reference: nothing crossed between the runs.
+    for (v, (_, out)) in speeds.iter().zip(&children) {
+        let reference = dir.join(format!("ref{v}"));
+        let set = format!("motion.speed={v}");
+        let mut args = SHORT.to_vec();
+        args.extend(["--set", &set, "--set", "coupling.transport=\"in_process\""]);
+        run_ok(&args, &reference);
+        assert_same_outputs(out, &reference);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_vehicle_is_noticed_by_the_track_within_two_seconds() {
+    let dir = common::temp_dir("killveh");
+    let out = dir.join("run");
+    let id = unique("kv");
+    let mut track = node("track", &id, &out, LONG);
+    let mut vehicle = node("vehicle", &id, &out, LONG);
+    wait_until_stepping(&out);
+    signal(vehicle.id(), libc::SIGKILL);
+    let (status, took) = wait_within(&mut track, Duration::from_secs(10), "the track");
+    let _ = vehicle.wait();
+    let err = stderr_of(&mut track);
+    assert!(!status.success(), "the track fails");
+    assert!(took < Duration::from_secs(2), "noticed after {took:?}");
+    assert!(
+        err.contains("lost the vehicle: its process (pid")
+            && (err.contains("died") || err.contains("ended")),
+        "message names the lost peer: {err}"
+    );
+    let marker = std::fs::read_to_string(out.join("INCOMPLETE")).unwrap();
+    assert!(marker.contains("lost the vehicle"), "{marker}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_track_is_noticed_by_the_vehicle_within_two_seconds() {
+    let dir = common::temp_dir("killtrack");
+    let out = dir.join("run");
+    let id = unique("kt");
+    let mut track = node("track", &id, &out, LONG);
+    let mut vehicle = node("vehicle", &id, &out, LONG);
+    wait_until_stepping(&out);
+    signal(track.id(), libc::SIGKILL);
+    let (status, took) = wait_within(&mut vehicle, Duration::from_secs(10), "the vehicle");
+    let _ = track.wait();
+    let err = stderr_of(&mut vehicle);
+    assert!(!status.success());
+    assert!(took < Duration::from_secs(2), "noticed after {took:?}");
+    // "died" if this side finds the dead node, "ended" if another process cleaned it first.
+    assert!(
+        err.contains("lost the track: its process (pid")
+            && (err.contains("died") || err.contains("ended")),
+        "message names the lost peer: {err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn railvib_run_fails_naming_the_vehicle_when_its_child_is_killed() {
+    let dir = common::temp_dir("runkill");
+    let out = dir.join("run");
+    let id = unique("rk");
+    let mut run = common::railvib()
+        .args(["run", "--quiet", "--run-id", &id, "--out"])
+        .arg(&out)
+        .args(LONG)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_until_stepping(&out);
+    let vehicles = pids_with(&["vehicle", &id]);
+    assert_eq!(vehicles.len(), 1, "one vehicle child");
+    signal(vehicles[0], libc::SIGKILL);
+    let (status, took) = wait_within(&mut run, Duration::from_secs(10), "railvib run");
+    let err = stderr_of(&mut run);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(
+        took < Duration::from_secs(2),
+        "run ended {took:?} after the kill"
+    );
+    assert!(
+        err.contains("the vehicle process was killed by signal 9"),
+        "{err}"
+    );
+    assert!(err.contains("lost the vehicle"), "{err}");
+    assert!(out.join("INCOMPLETE").exists());
+    assert!(
+        pids_with(&[&id]).is_empty(),
+        "no process of the run is left"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sigint_and_sigterm_stop_both_children_and_finalise_the_outputs() {
+    for (sig, name) in [(libc::SIGINT, "sigint"), (libc::SIGTERM, "sigterm")] {
+        let dir = common::temp_dir(name);
+        let out = dir.join("run");
+        let id = unique(name);
+        let mut run = common::railvib()
+            .args(["run", "--quiet", "--run-id", &id, "--out"])
+            .arg(&out)
+            .args(LONG)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_until_stepping(&out);
+        signal(run.id(), sig);
+        let (status, _) = wait_within(&mut run, Duration::from_secs(30), "railvib run");
+        let err = stderr_of(&mut run);
+        assert_eq!(status.code(), Some(130), "{name}: {err}");
+        assert!(pids_with(&[&id]).is_empty(), "{name}: children are gone");
+        let marker = std::fs::read_to_string(out.join("INCOMPLETE")).unwrap();
+        assert!(marker.contains("interrupted"), "{name}: {marker}");
+        let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).unwrap();
+        assert_eq!(s["status"], "interrupted", "{name}");
+        let steps = s["steps"].as_u64().unwrap();
+        assert!(steps > 0 && steps < s["steps_planned"].as_u64().unwrap());
+        // Both sides' signals up to the interruption are in place.
+        for f in ["timeseries.csv", "vehicle.csv"] {
+            let rows = std::fs::read_to_string(out.join(f))
+                .unwrap()
+                .lines()
+                .count();
+            assert!(rows > 10, "{name}: {f} has {rows} lines");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn stale_shared_memory_of_a_killed_run_does_not_break_the_next_run() {
+    let dir = common::temp_dir("stale");
+    let id = unique("st");
+    let first = dir.join("first");
+    let mut track = node("track", &id, &first, LONG);
+    let mut vehicle = node("vehicle", &id, &first, LONG);
+    wait_until_stepping(&first);
+    // Both sides die at once: nobody cleans up.
+    signal(track.id(), libc::SIGKILL);
+    signal(vehicle.id(), libc::SIGKILL);
+    let _ = (track.wait(), vehicle.wait());
+    // Same run id, same services: the new nodes find the dead ones and remove their resources.
+    let second = dir.join("second");
+    let mut args = SHORT.to_vec();
+    args.extend(["--run-id", &id]);
+    run_ok(&args, &second);
+    let reference = dir.join("reference");
+    let mut args = SHORT.to_vec();
+    args.extend(["--set", "coupling.transport=\"in_process\""]);
+    run_ok(&args, &reference);
+    assert_same_outputs(&second, &reference);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Opens the vehicle side of run `id` in this process and sends `hello`; returns the reason
+/// the track gave.
+fn refused_hello(
+    tamper: impl Fn(&mut railvib::coupling::messages::VehicleHello),
+) -> (String, String) {
+    let dir = common::temp_dir("refuse");
+    let out = dir.join("run");
+    let id = unique("rf");
+    let mut track = node("track", &id, &out, SHORT);
+    let cfg = common::case(&[]);
+    let opts = IpcOptions {
+        run_id: id.clone(),
+        wait: WaitStrategy::Hybrid,
+        spin: Duration::from_micros(100),
+        peer_timeout: Duration::from_secs(10),
+        connect_timeout: Duration::from_secs(30),
+    };
+    let mut port = IpcVehicle::open(&opts, Arc::new(AtomicBool::new(false))).unwrap();
+    let mut hello = VehicleNode::new(&cfg).hello();
+    tamper(&mut hello);
+    let welcome = port.handshake(hello).unwrap();
+    assert_eq!(welcome.accepted, 0, "refused");
+    assert_eq!(welcome.protocol_version, PROTOCOL_VERSION);
+    let (status, _) = wait_within(&mut track, Duration::from_secs(10), "the refusing track");
+    assert!(!status.success());
+    let err = stderr_of(&mut track);
+    let _ = std::fs::remove_dir_all(&dir);
+    (field_text(&welcome.reason), err)
+}
+
+#[test]
+fn a_peer_with_another_protocol_version_is_refused_at_the_handshake() {
+    let (reason, err) = refused_hello(|h| h.protocol_version = 1);
+    assert!(
+        reason.contains("protocol version 1 (track speaks 2)"),
+        "{reason}"
+    );
+    assert!(
+        err.contains("handshake refused: protocol version 1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_peer_with_another_payload_layout_is_refused_at_the_handshake() {
+    let (reason, err) = refused_hello(|h| h.wheel_state_size = 200);
+    assert!(
+        reason.contains("WheelState is 200 bytes on the vehicle, 216 on the track"),
+        "{reason}"
+    );
+    assert!(err.contains("WheelState is 200 bytes"), "{err}");
+    let (reason, _) = refused_hello(|h| h.control_size = 80);
+    assert!(
+        reason.contains("Control is 80 bytes on the vehicle, 144 on the track"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn a_stopped_peer_ends_the_run_with_a_timeout_after_the_configured_time() {
+    let dir = common::temp_dir("sigstop");
+    let out = dir.join("run");
+    let id = unique("ss");
+    let mut args = LONG.to_vec();
+    args.extend(["--set", "coupling.peer_timeout=1.0"]);
+    let mut track = node("track", &id, &out, &args);
+    let mut vehicle = node("vehicle", &id, &out, &args);
+    wait_until_stepping(&out);
+    signal(vehicle.id(), libc::SIGSTOP);
+    let (status, took) = wait_within(&mut track, Duration::from_secs(20), "the track");
+    signal(vehicle.id(), libc::SIGKILL);
+    signal(vehicle.id(), libc::SIGCONT);
+    let _ = vehicle.wait();
+    let err = stderr_of(&mut track);
+    assert!(!status.success());
+    assert!(
+        took >= Duration::from_millis(1000) && took < Duration::from_millis(2500),
+        "timed out after {took:?} with peer_timeout = 1 s"
+    );
+    assert!(
+        err.contains("timed out after 1 s waiting for the wheel state from the vehicle"),
+        "{err}"
+    );
+    assert!(err.contains("alive but silent"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_million_steps_pass_without_a_lost_or_duplicated_step() {
+    // Both sides check the step number of every message (a gap or a repeat is a
+    // StepMismatch error); a complete run of 10^6 steps is the proof. A coarse mesh keeps the
+    // wall time short.
+    let dir = common::temp_dir("million");
+    let out = dir.join("run");
+    let o = run_ok(
+        &[
+            "--set",
+            "track.mesh.element_size=0.0875",
+            "--set",
+            "integration.time_step=1e-7",
+            "--set",
+            "motion.profile=\"constant\"",
+            "--set",
+            "motion.end_time=0.1",
+            "--set",
+            "output.plots=false",
+        ],
+        &out,
+    );
+    drop(o);
+    let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).unwrap();
+    assert_eq!(s["steps"].as_u64(), Some(1_000_000));
+    assert_eq!(s["status"], "complete");
+    // Vehicle and track recorded the same steps.
+    let t = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let v = std::fs::read_to_string(out.join("vehicle.csv")).unwrap();
+    assert_eq!(t.lines().count(), v.lines().count());
+    for (a, b) in t.lines().zip(v.lines()).skip(1) {
+        assert_eq!(a.split(',').next(), b.split(',').next(), "same time stamps");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -109,11 +109,21 @@ pub struct CouplingConfig {
     /// Time the track waits for a vehicle to say hello, and a vehicle for the track's welcome
     /// [s], 0.1 ≤ connect_timeout ≤ 3600 (default 60).
     pub connect_timeout: f64,
-    /// Track solver threads when the nodes run as separate processes, 1 ≤ threads ≤ 64
-    /// (default 1: the vehicle process needs the other core of a 2-core machine). The
-    /// in-process transport uses `integration.threads`. Results are bit-identical for every
-    /// thread count.
-    pub track_threads: usize,
+    /// Track solver threads when the nodes run as separate processes, 1 ≤ track_threads ≤
+    /// 64. Default: one core is left to the vehicle process, so min(integration.threads,
+    /// available cores − 1), at least 1 (1 on a 2-core machine). The in-process transport uses
+    /// `integration.threads`. Results are bit-identical for every thread count.
+    pub track_threads: Option<usize>,
+}
+
+impl CouplingConfig {
+    /// Track solver threads of a two-process run (see [`CouplingConfig::track_threads`]).
+    pub fn resolved_track_threads(&self, integration_threads: usize) -> usize {
+        self.track_threads.unwrap_or_else(|| {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            integration_threads.min(cores.saturating_sub(1)).max(1)
+        })
+    }
 }
 
 impl Default for CouplingConfig {
@@ -124,7 +134,7 @@ impl Default for CouplingConfig {
             spin_time: 2e-4,
             peer_timeout: 10.0,
             connect_timeout: 60.0,
-            track_threads: 1,
+            track_threads: None,
         }
     }
 }

@@ -217,12 +217,10 @@ impl RunConfig {
                 return Err(ConfigError::range(field, v, "[0.1, 3600] s"));
             }
         }
-        if !(1..=64).contains(&c.track_threads) {
-            return Err(ConfigError::range(
-                "coupling.track_threads",
-                c.track_threads,
-                "1 ..= 64",
-            ));
+        if let Some(t) = c.track_threads {
+            if !(1..=64).contains(&t) {
+                return Err(ConfigError::range("coupling.track_threads", t, "1 ..= 64"));
+            }
         }
 
         let a = &self.analysis;

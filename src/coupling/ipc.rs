@@ -44,6 +44,9 @@ pub const CHECK_INTERVAL: Duration = Duration::from_millis(100);
 /// Interval at which the vehicle repeats its hello until the track answers.
 pub const HELLO_INTERVAL: Duration = Duration::from_millis(100);
 
+/// Longest time a side waits for its peer to read an abort or interruption before leaving.
+pub const LINGER: Duration = Duration::from_secs(1);
+
 /// Longest run id [characters].
 pub const MAX_RUN_ID_LEN: usize = 64;
 
@@ -283,6 +286,30 @@ impl Link {
             .send_copy(value)
             .map_err(|e| terr(format!("send {what} to the {}: {e:?}", self.peer_name)))?;
         self.wake_peer()
+    }
+
+    /// Sends an abort or interruption and lingers until the peer has read it: samples of a
+    /// publisher whose process has exited are gone, so leaving at once could make the peer
+    /// see a vanished node instead of the reason. Ends when the peer's node is no longer
+    /// alive, when the peer's own control message arrives, or after [`LINGER`].
+    fn send_goodbye(&self, kind: ControlKind, step: u64, reason: &str) {
+        if self.send_control(kind, step, reason).is_err() {
+            return;
+        }
+        let Some(id) = self.peer else {
+            return;
+        };
+        let t0 = Instant::now();
+        while t0.elapsed() < LINGER {
+            if matches!(self.poll_control(), Ok(Some(_))) {
+                return;
+            }
+            match Node::<ipc::Service>::state_of(&self.iox, id) {
+                Ok(Some(NodeState::Alive(_))) => {}
+                _ => return,
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
     }
 
     fn send_control(
@@ -585,9 +612,10 @@ impl IpcTrack {
         }
     }
 
-    /// Tells the vehicle that the track stops (abort or interruption), best effort.
+    /// Tells the vehicle that the track stops (abort or interruption), best effort, and
+    /// waits (up to [`LINGER`]) until it has read it.
     pub fn stop(&self, kind: ControlKind, step: u64, reason: &str) {
-        let _ = self.link.send_control(kind, step, reason);
+        self.link.send_goodbye(kind, step, reason);
     }
 }
 
@@ -714,8 +742,9 @@ impl IpcVehicle {
         }
     }
 
-    /// Tells the track that the vehicle stops (abort or interruption), best effort.
+    /// Tells the track that the vehicle stops (abort or interruption), best effort, and
+    /// waits (up to [`LINGER`]) until it has read it.
     pub fn stop(&self, kind: ControlKind, step: u64, reason: &str) {
-        let _ = self.link.send_control(kind, step, reason);
+        self.link.send_goodbye(kind, step, reason);
     }
 }

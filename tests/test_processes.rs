@@ -484,3 +484,44 @@ fn a_million_steps_pass_without_a_lost_or_duplicated_step() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_vehicle_abort_reaches_the_track_with_its_reason() {
+    let dir = common::temp_dir("abort");
+    let out = dir.join("run");
+    let id = unique("ab");
+    let mut track = node("track", &id, &out, SHORT);
+    let cfg = common::case(&[]);
+    let opts = IpcOptions {
+        run_id: id.clone(),
+        wait: WaitStrategy::Hybrid,
+        spin: Duration::from_micros(100),
+        peer_timeout: Duration::from_secs(10),
+        connect_timeout: Duration::from_secs(30),
+    };
+    let mut port = IpcVehicle::open(&opts, Arc::new(AtomicBool::new(false))).unwrap();
+    let mut vehicle = VehicleNode::new(&cfg);
+    let welcome = port.handshake(vehicle.hello()).unwrap();
+    vehicle.start(&welcome).unwrap();
+    // Three honest steps, then an abort.
+    for n in 0..3 {
+        port.send_wheel_state(&vehicle.wheel_state()).unwrap();
+        let f = port.receive_force(n).unwrap();
+        vehicle.advance(&f).unwrap();
+    }
+    port.stop(
+        railvib::coupling::messages::ControlKind::Abort,
+        3,
+        "wheel flat detected by the outside model",
+    );
+    let (status, _) = wait_within(&mut track, Duration::from_secs(10), "the track");
+    let err = stderr_of(&mut track);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("the vehicle aborted the run: wheel flat detected by the outside model"),
+        "{err}"
+    );
+    let marker = std::fs::read_to_string(out.join("INCOMPLETE")).unwrap();
+    assert!(marker.contains("wheel flat"), "{marker}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

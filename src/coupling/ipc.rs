@@ -481,48 +481,67 @@ impl Link {
     }
 }
 
+/// The four step-protocol services of a run, opened (or created) by either side.
+struct StepServices {
+    hello: PubSub<VehicleHello>,
+    welcome: PubSub<TrackWelcome>,
+    ws: PubSub<WheelState>,
+    force: PubSub<InterfaceForce>,
+}
+
+impl StepServices {
+    fn open(link: &Link) -> Result<Self, CouplingError> {
+        let (node, id) = (&link.node, &link.run_id);
+        Ok(Self {
+            hello: open_pubsub(node, &service_name(id, "hello"))?,
+            welcome: open_pubsub(node, &service_name(id, "welcome"))?,
+            ws: open_pubsub(node, &service_name(id, "wheel_state"))?,
+            force: open_pubsub(node, &service_name(id, "interface_force"))?,
+        })
+    }
+}
+
 /// The track's end of the transport (the server side of the lockstep).
 pub struct IpcTrack {
     link: Link,
-    run_id: String,
-    hello: PubSub<VehicleHello>,
+    services: StepServices,
     hello_sub: Subscriber<ipc::Service, VehicleHello, ()>,
     welcome_pub: Publisher<ipc::Service, TrackWelcome, ()>,
     ws_sub: Subscriber<ipc::Service, WheelState, ()>,
     force_pub: Publisher<ipc::Service, InterfaceForce, ()>,
-    _services: (
-        PubSub<TrackWelcome>,
-        PubSub<WheelState>,
-        PubSub<InterfaceForce>,
-    ),
 }
 
 impl IpcTrack {
     /// Opens (or creates) the run's services and all track-side ports.
     pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
         let link = Link::open(Sender::Track, opts, interrupt)?;
-        let id = &opts.run_id;
-        let hello = open_pubsub::<VehicleHello>(&link.node, &service_name(id, "hello"))?;
-        let welcome = open_pubsub::<TrackWelcome>(&link.node, &service_name(id, "welcome"))?;
-        let ws = open_pubsub::<WheelState>(&link.node, &service_name(id, "wheel_state"))?;
-        let force =
-            open_pubsub::<InterfaceForce>(&link.node, &service_name(id, "interface_force"))?;
+        let sv = StepServices::open(&link)?;
         let port = |e: &dyn Debug| terr(format!("cannot create a track port: {e:?}"));
         Ok(Self {
-            hello_sub: hello.subscriber_builder().create().map_err(|e| port(&e))?,
-            welcome_pub: welcome.publisher_builder().create().map_err(|e| port(&e))?,
-            ws_sub: ws.subscriber_builder().create().map_err(|e| port(&e))?,
-            force_pub: force.publisher_builder().create().map_err(|e| port(&e))?,
-            hello,
+            hello_sub: sv
+                .hello
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            welcome_pub: sv
+                .welcome
+                .publisher_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            ws_sub: sv.ws.subscriber_builder().create().map_err(|e| port(&e))?,
+            force_pub: sv
+                .force
+                .publisher_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            services: sv,
             link,
-            run_id: id.clone(),
-            _services: (welcome, ws, force),
         })
     }
 
     /// The run id.
     pub fn run_id(&self) -> &str {
-        &self.run_id
+        &self.link.run_id
     }
 
     /// Waits (up to the connect timeout) for a vehicle's hello.
@@ -535,7 +554,7 @@ impl IpcTrack {
             || Ok(()),
         )? {
             Got::Msg(h) => {
-                self.link.learn_peer(&self.hello);
+                self.link.learn_peer(&self.services.hello);
                 Ok(h)
             }
             Got::Control(c) => Err(self.link.control_error(&c, "a hello", 0)),
@@ -622,40 +641,38 @@ impl IpcTrack {
 /// The vehicle's end of the transport (the client side of the lockstep).
 pub struct IpcVehicle {
     link: Link,
+    services: StepServices,
     hello_pub: Publisher<ipc::Service, VehicleHello, ()>,
-    welcome: PubSub<TrackWelcome>,
     welcome_sub: Subscriber<ipc::Service, TrackWelcome, ()>,
     ws_pub: Publisher<ipc::Service, WheelState, ()>,
     force_sub: Subscriber<ipc::Service, InterfaceForce, ()>,
-    _services: (
-        PubSub<VehicleHello>,
-        PubSub<WheelState>,
-        PubSub<InterfaceForce>,
-    ),
 }
 
 impl IpcVehicle {
     /// Opens (or creates) the run's services and all vehicle-side ports.
     pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
         let link = Link::open(Sender::Vehicle, opts, interrupt)?;
-        let id = &opts.run_id;
-        let hello = open_pubsub::<VehicleHello>(&link.node, &service_name(id, "hello"))?;
-        let welcome = open_pubsub::<TrackWelcome>(&link.node, &service_name(id, "welcome"))?;
-        let ws = open_pubsub::<WheelState>(&link.node, &service_name(id, "wheel_state"))?;
-        let force =
-            open_pubsub::<InterfaceForce>(&link.node, &service_name(id, "interface_force"))?;
+        let sv = StepServices::open(&link)?;
         let port = |e: &dyn Debug| terr(format!("cannot create a vehicle port: {e:?}"));
         Ok(Self {
-            hello_pub: hello.publisher_builder().create().map_err(|e| port(&e))?,
-            welcome_sub: welcome
+            hello_pub: sv
+                .hello
+                .publisher_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            welcome_sub: sv
+                .welcome
                 .subscriber_builder()
                 .create()
                 .map_err(|e| port(&e))?,
-            ws_pub: ws.publisher_builder().create().map_err(|e| port(&e))?,
-            force_sub: force.subscriber_builder().create().map_err(|e| port(&e))?,
-            welcome,
+            ws_pub: sv.ws.publisher_builder().create().map_err(|e| port(&e))?,
+            force_sub: sv
+                .force
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port(&e))?,
+            services: sv,
             link,
-            _services: (hello, ws, force),
         })
     }
 
@@ -684,7 +701,7 @@ impl IpcVehicle {
         };
         match got {
             Got::Msg(w) => {
-                self.link.learn_peer(&self.welcome);
+                self.link.learn_peer(&self.services.welcome);
                 self.link.notify_peer = w.wait_strategy != WaitCode::Busy as u32;
                 Ok(w)
             }

@@ -4,7 +4,7 @@
 
 use super::messages::{
     field_text, text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello,
-    WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION, REASON_LEN,
+    WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
 use crate::config::RunConfig;
 use crate::contact::Hertz;
@@ -85,20 +85,8 @@ impl TrackNode {
     /// equilibrium under the vehicle's static loads, and returns the welcome. On refusal the
     /// welcome carries the reason and an error is returned as well.
     pub fn accept(&mut self, hello: &VehicleHello) -> Result<TrackWelcome, RunError> {
-        let mut welcome = TrackWelcome {
-            protocol_version: PROTOCOL_VERSION,
-            accepted: 0,
-            n_wheels: hello.n_wheels,
-            // The transport announces its own wait strategy.
-            wait_strategy: WaitCode::Busy as u32,
-            interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
-            reserved: 0,
-            dt: 0.0,
-            n_steps: 0,
-            static_z: [0.0; MAX_WHEELS],
-            model_id: text_field(&self.model_id()),
-            reason: [0; REASON_LEN],
-        };
+        // Starts as a refusal without reason; filled in and accepted at the end.
+        let mut welcome = self.refusal(hello, "");
         let refuse = |w: &mut TrackWelcome, why: String| {
             w.reason = text_field(&why);
             CouplingError::Handshake(why)
@@ -220,7 +208,8 @@ impl TrackNode {
         Ok(welcome)
     }
 
-    /// The welcome that refuses `hello` for `reason`.
+    /// The welcome that refuses `hello` for `reason`. The transport fills in its own wait
+    /// strategy.
     pub fn refusal(&self, hello: &VehicleHello, reason: &str) -> TrackWelcome {
         TrackWelcome {
             protocol_version: PROTOCOL_VERSION,

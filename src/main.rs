@@ -187,6 +187,14 @@ fn main() {
     }
 }
 
+/// True for an interruption (SIGINT/SIGTERM) during the handshake: nothing ran, exit 130.
+fn interrupted_before_start(e: &railvib::error::RunError) -> bool {
+    matches!(
+        e,
+        railvib::error::RunError::Coupling(railvib::error::CouplingError::Interrupted { .. })
+    )
+}
+
 /// A flag raised by SIGINT, SIGTERM or SIGHUP.
 fn interrupt_flag() -> Result<Arc<AtomicBool>> {
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -308,15 +316,20 @@ fn real_main(cli: Cli) -> Result<i32> {
                     );
                 }
             };
-            let sim = railvib::processes::execute_track(
+            let sim = match railvib::processes::execute_track(
                 &cfg,
                 &opts,
                 &dir,
                 &Bar(progress_bar(quiet)),
                 Arc::clone(&interrupt),
                 &announce,
-            )
-            .with_context(|| format!("case `{}` did not run", cfg.name))?;
+            ) {
+                Err(e) if interrupted_before_start(&e) => {
+                    eprintln!("railvib track: interrupted before a vehicle connected ({e})");
+                    return Ok(130);
+                }
+                r => r.with_context(|| format!("case `{}` did not run", cfg.name))?,
+            };
             Ok(report(&cfg, &dir, &sim, quiet))
         }
         Command::Vehicle { node, out, quiet } => {
@@ -324,13 +337,18 @@ fn real_main(cli: Cli) -> Result<i32> {
             let run_id = node.run_id(&cfg);
             let interrupt = interrupt_flag()?;
             let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
-            let end = railvib::processes::execute_vehicle(
+            let end = match railvib::processes::execute_vehicle(
                 &cfg,
                 &opts,
                 out.as_deref(),
                 Arc::clone(&interrupt),
-            )
-            .with_context(|| format!("vehicle of case `{}` stopped", cfg.name))?;
+            ) {
+                Err(e) if interrupted_before_start(&e) => {
+                    eprintln!("railvib vehicle: interrupted before the track answered ({e})");
+                    return Ok(130);
+                }
+                r => r.with_context(|| format!("vehicle of case `{}` stopped", cfg.name))?,
+            };
             if end.end == RunEnd::Interrupted {
                 eprintln!(
                     "railvib vehicle: interrupted after {} of {} steps",

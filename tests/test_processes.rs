@@ -525,3 +525,27 @@ fn a_vehicle_abort_reaches_the_track_with_its_reason() {
     assert!(marker.contains("wheel flat"), "{marker}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn sigint_while_the_track_waits_for_a_vehicle_exits_130() {
+    let dir = common::temp_dir("waitint");
+    let out = dir.join("run");
+    let id = unique("wi");
+    let mut track = node("track", &id, &out, SHORT);
+    // No vehicle comes; the track waits for a hello.
+    std::thread::sleep(Duration::from_millis(500));
+    signal(track.id(), libc::SIGINT);
+    let (status, took) = wait_within(&mut track, Duration::from_secs(5), "the waiting track");
+    let err = stderr_of(&mut track);
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(
+        took < Duration::from_millis(500),
+        "stopped {took:?} after SIGINT"
+    );
+    assert!(
+        err.contains("interrupted before a vehicle connected"),
+        "{err}"
+    );
+    assert!(!out.exists(), "no run folder without a vehicle");
+    let _ = std::fs::remove_dir_all(&dir);
+}

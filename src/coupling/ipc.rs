@@ -455,6 +455,40 @@ impl Link {
         }
     }
 
+    /// Waits (up to the peer timeout) for the peer's finish; `poll` runs on every round and
+    /// may end the wait with an error.
+    fn wait_finish<F>(
+        &self,
+        waiting_for: &'static str,
+        steps: u64,
+        mut poll: F,
+    ) -> Result<(), CouplingError>
+    where
+        F: FnMut() -> Result<(), CouplingError>,
+    {
+        let deadline = Instant::now() + self.peer_timeout;
+        loop {
+            if let Some(c) = self.poll_control()? {
+                if c.kind == ControlKind::Finish as u32 {
+                    return Ok(());
+                }
+                return Err(self.control_error(&c, "the finish", steps));
+            }
+            poll()?;
+            if Instant::now() >= deadline {
+                return Err(CouplingError::Timeout {
+                    peer: self.peer_name,
+                    waiting_for,
+                    step: steps,
+                    seconds: self.peer_timeout.as_secs_f64(),
+                    hint: String::new(),
+                });
+            }
+            self.check(waiting_for, steps)?;
+            let _ = self.listener.timed_wait(|_| {}, Duration::from_millis(5));
+        }
+    }
+
     /// Maps a peer's control message that arrived instead of a step message.
     fn control_error(&self, c: &Control, expected: &'static str, step: u64) -> CouplingError {
         match ControlKind::from_u32(c.kind) {
@@ -595,40 +629,21 @@ impl IpcTrack {
 
     /// After the last step: waits for the vehicle's finish and answers it.
     pub fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
-        let deadline = Instant::now() + self.link.peer_timeout;
-        loop {
-            if let Some(c) = self.link.poll_control()? {
-                if c.kind == ControlKind::Finish as u32 {
-                    return self.link.send_control(ControlKind::Finish, steps, "");
-                }
-                return Err(self.link.control_error(&c, "the finish", steps));
-            }
+        let ws_sub = &self.ws_sub;
+        self.link.wait_finish("the finish message", steps, || {
             // A wheel state beyond the last step is a protocol error.
-            if let Some(ws) = self
-                .ws_sub
+            match ws_sub
                 .receive()
                 .map_err(|e| terr(format!("receive: {e:?}")))?
             {
-                return Err(CouplingError::StepMismatch {
+                Some(ws) => Err(CouplingError::StepMismatch {
                     expected: steps,
                     found: ws.step,
-                });
+                }),
+                None => Ok(()),
             }
-            if Instant::now() >= deadline {
-                return Err(CouplingError::Timeout {
-                    peer: "vehicle",
-                    waiting_for: "the finish message",
-                    step: steps,
-                    seconds: self.link.peer_timeout.as_secs_f64(),
-                    hint: String::new(),
-                });
-            }
-            self.link.check("the finish message", steps)?;
-            let _ = self
-                .link
-                .listener
-                .timed_wait(|_| {}, Duration::from_millis(5));
-        }
+        })?;
+        self.link.send_control(ControlKind::Finish, steps, "")
     }
 
     /// Tells the vehicle that the track stops (abort or interruption), best effort, and
@@ -734,29 +749,7 @@ impl IpcVehicle {
     /// track's answer, so the track has read it before this process leaves.
     pub fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
         self.link.send_control(ControlKind::Finish, steps, "")?;
-        let deadline = Instant::now() + self.link.peer_timeout;
-        loop {
-            if let Some(c) = self.link.poll_control()? {
-                if c.kind == ControlKind::Finish as u32 {
-                    return Ok(());
-                }
-                return Err(self.link.control_error(&c, "the finish", steps));
-            }
-            if Instant::now() >= deadline {
-                return Err(CouplingError::Timeout {
-                    peer: "track",
-                    waiting_for: "the finish answer",
-                    step: steps,
-                    seconds: self.link.peer_timeout.as_secs_f64(),
-                    hint: String::new(),
-                });
-            }
-            self.link.check("the finish answer", steps)?;
-            let _ = self
-                .link
-                .listener
-                .timed_wait(|_| {}, Duration::from_millis(5));
-        }
+        self.link.wait_finish("the finish answer", steps, || Ok(()))
     }
 
     /// Tells the track that the vehicle stops (abort or interruption), best effort, and

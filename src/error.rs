@@ -173,6 +173,9 @@ pub enum RunError {
     /// Output files could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// Telemetry could not start.
+    #[error(transparent)]
+    Telemetry(#[from] crate::telemetry::TelemetryError),
 }
 
 /// Failure while writing the run folder.

@@ -38,5 +38,6 @@ pub mod integrate;
 pub mod output;
 pub mod processes;
 pub mod run;
+pub mod telemetry;
 pub mod track;
 pub mod vehicle;

@@ -60,6 +60,9 @@ struct NodeArgs {
     /// same one. Default: the case name.
     #[arg(long)]
     run_id: Option<String>,
+    /// Do not publish to ROS 2 (telemetry.ros.enabled = false); the MCAP log is still written.
+    #[arg(long)]
+    no_ros: bool,
 }
 
 impl NodeArgs {
@@ -75,11 +78,20 @@ impl NodeArgs {
             Some(p) => RunConfig::from_file_with_overrides(p, &self.overrides)?,
             None => RunConfig::default_case(&self.overrides)?,
         })
+        .map(|c| without_ros(c, self.no_ros))
     }
 
     fn run_id(&self, cfg: &RunConfig) -> String {
         self.run_id.clone().unwrap_or_else(|| cfg.name.clone())
     }
+}
+
+/// `cfg` with ROS 2 publishing switched off when `no_ros` is set.
+fn without_ros(mut cfg: RunConfig, no_ros: bool) -> RunConfig {
+    if no_ros {
+        cfg.telemetry.ros.enabled = false;
+    }
+    cfg
 }
 
 /// Who drives the vehicle side of `railvib run`.
@@ -112,6 +124,10 @@ enum Command {
         /// Run id of the iceoryx2 services railvib/<RUN_ID>/… (default: unique per run).
         #[arg(long)]
         run_id: Option<String>,
+        /// Do not publish to ROS 2 (telemetry.ros.enabled = false); the MCAP log is still
+        /// written.
+        #[arg(long)]
+        no_ros: bool,
     },
     /// The track node alone (server side of the lockstep): waits for a vehicle, steps, and
     /// writes the run folder.
@@ -153,6 +169,11 @@ enum Command {
     Config {
         #[command(flatten)]
         case: CaseArgs,
+    },
+    /// Describe an MCAP log: channels, message counts, time range, the stored config.
+    Inspect {
+        /// The MCAP file, e.g. runs/<run>/telemetry.mcap.
+        file: PathBuf,
     },
 }
 
@@ -279,8 +300,9 @@ fn real_main(cli: Cli) -> Result<i32> {
             quiet,
             vehicle,
             run_id,
+            no_ros,
         } => {
-            let cfg = case.load()?;
+            let cfg = without_ros(case.load()?, no_ros);
             let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
             let interrupt = interrupt_flag()?;
             if cfg.coupling.transport == TransportKind::InProcess
@@ -390,6 +412,12 @@ fn real_main(cli: Cli) -> Result<i32> {
                     println!("  {:<10} |a| peaks at {}", c.case, peaks.join(", "));
                 }
             }
+            Ok(0)
+        }
+        Command::Inspect { file } => {
+            let info = railvib::telemetry::inspect::inspect(&file)
+                .with_context(|| format!("cannot inspect {}", file.display()))?;
+            print!("{info}");
             Ok(0)
         }
         Command::Config { case } => {

@@ -31,6 +31,10 @@ use crate::output::run_folder::RunFolder;
 use crate::run::{
     summarise, track_row, Progress, RunContext, Simulated, PROGRESS_EVERY, VEHICLE_CSV,
 };
+use crate::telemetry::inspect::merge_into;
+use crate::telemetry::msgs::RunStatus;
+use crate::telemetry::sample::TrackSampler;
+use crate::telemetry::{Record, Role, Telemetry, VehicleLayout, TELEMETRY_MCAP, VEHICLE_MCAP};
 
 /// Steps between checks of the interrupt flag inside the loops.
 const INTERRUPT_EVERY: u64 = 1024;
@@ -84,6 +88,22 @@ pub fn execute_track(
     };
     let folder = RunFolder::create(dir)?;
     folder.write("config.toml", cfg.to_toml().as_bytes())?;
+    let mcap = folder.path(TELEMETRY_MCAP);
+    let mut tel = match Telemetry::start(
+        cfg,
+        Role::Track,
+        track.dt(),
+        Some(&mcap),
+        &VehicleLayout::default(),
+    ) {
+        Ok(t) => t,
+        Err(e) => {
+            let msg = format!("the track's telemetry failed to start: {e}");
+            let _ = port.send_welcome(track.refusal(&hello, &msg), &hello);
+            let _ = folder.finish(false, &msg);
+            return Err(e.into());
+        }
+    };
     port.send_welcome(welcome, &hello)?;
     let setup_time = t0.elapsed().as_secs_f64();
 
@@ -96,11 +116,26 @@ pub fn execute_track(
         cfg.analysis_window(),
     );
     progress.start(n_steps);
+    let sampler = TrackSampler::new(n_steps, dt);
     let t_loop = Instant::now();
-    let stepped = track_loop(&mut track, &mut port, &mut rec, progress, &interrupt);
+    let stepped = track_loop(
+        &mut track,
+        &mut port,
+        &mut rec,
+        progress,
+        &interrupt,
+        (&sampler, &mut tel),
+    );
     let wall = t_loop.elapsed().as_secs_f64();
     progress.update(track.step());
     progress.finish();
+    let state = match &stepped {
+        Ok(RunEnd::Completed) => RunStatus::STATE_COMPLETE,
+        Ok(RunEnd::Interrupted) => RunStatus::STATE_INTERRUPTED,
+        Err(_) => RunStatus::STATE_FAILED,
+    };
+    sampler.finish(&mut tel, track.step(), state);
+    let mut report = tel.finish();
     let end = match stepped {
         Ok(end) => end,
         Err(e) => {
@@ -111,13 +146,16 @@ pub fn execute_track(
             return Err(e);
         }
     };
+    // The vehicle wrote its log before it said finish: fold it into the run's log.
+    report.merged_vehicle_messages = merge_vehicle_log(&folder).unwrap_or(0);
     let ctx = RunContext {
         end,
         wall,
         setup_time,
         transport: format!("iceoryx2 processes ({:?} wait)", cfg.coupling.wait).to_lowercase(),
     };
-    let (spectrum, summary) = summarise(cfg, &track, &rec, &ctx);
+    let (spectrum, mut summary) = summarise(cfg, &track, &rec, &ctx);
+    summary.telemetry = Some(report);
     let sim = Simulated {
         cfg: cfg.clone(),
         recorder: rec,
@@ -130,12 +168,31 @@ pub fn execute_track(
     Ok(sim)
 }
 
+/// Merges the vehicle process's MCAP log of `folder` (if it wrote a complete one) into the
+/// run's `telemetry.mcap`; returns the messages merged. A failure leaves both files as they
+/// are and is reported on stderr.
+pub fn merge_vehicle_log(folder: &RunFolder) -> Option<u64> {
+    let part = folder.path(VEHICLE_MCAP);
+    let target = folder.path(TELEMETRY_MCAP);
+    if !part.exists() || !target.exists() {
+        return None;
+    }
+    match merge_into(&target, &part) {
+        Ok(n) => Some(n),
+        Err(e) => {
+            eprintln!("railvib: could not merge {VEHICLE_MCAP} into {TELEMETRY_MCAP}: {e}");
+            None
+        }
+    }
+}
+
 fn track_loop(
     track: &mut TrackNode,
     port: &mut IpcTrack,
     rec: &mut Recorder,
     progress: &dyn Progress,
     interrupt: &AtomicBool,
+    (sampler, tel): (&TrackSampler, &mut Telemetry),
 ) -> Result<RunEnd, RunError> {
     let n_steps = track.n_steps();
     for n in 0..n_steps {
@@ -167,6 +224,7 @@ fn track_loop(
             });
         }
         rec.record(n, track_row(&ws, &f, track.rail_acceleration(0)));
+        sampler.after_step(tel, &ws, &f, track);
         if (n + 1) % PROGRESS_EVERY == 0 {
             progress.update(n + 1);
         }
@@ -206,10 +264,30 @@ pub fn execute_vehicle(
     let welcome = port.handshake(vehicle.hello())?;
     vehicle.start(&welcome)?;
     let n_steps = vehicle.n_steps();
+    let mcap = out.map(|d| d.join(VEHICLE_MCAP));
+    let mut tel = match Telemetry::start(
+        cfg,
+        Role::Vehicle,
+        welcome.dt,
+        mcap.as_deref(),
+        &vehicle.telemetry_layout(),
+    ) {
+        Ok(t) => t,
+        Err(e) => {
+            let msg = format!("the vehicle's telemetry failed to start: {e}");
+            port.stop(ControlKind::Abort, 0, &msg);
+            return Err(e.into());
+        }
+    };
     let mut rec = VehicleRecorder::new(n_steps, welcome.dt, cfg.output.timeseries_rate);
     let t0 = Instant::now();
-    let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt);
+    let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt, &mut tel);
     let wall = t0.elapsed().as_secs_f64();
+    // The log is complete before the track hears finish (it merges the log then).
+    let report = tel.finish();
+    if report.dropped > 0 || report.sinks.iter().any(|s| s.failed > 0) {
+        eprintln!("railvib vehicle: telemetry {report:?}");
+    }
     // The vehicle's signals so far, whatever happened (the track marks the folder).
     let written = match out {
         Some(dir) => RunFolder::open_existing(dir)
@@ -259,6 +337,7 @@ fn vehicle_loop(
     port: &mut IpcVehicle,
     rec: &mut VehicleRecorder,
     interrupt: &AtomicBool,
+    tel: &mut Telemetry,
 ) -> Result<RunEnd, RunError> {
     let n_steps = vehicle.n_steps();
     for n in 0..n_steps {
@@ -284,6 +363,9 @@ fn vehicle_loop(
             Err(e) => return Err(e.into()),
         };
         vehicle.advance(&f)?;
+        if Telemetry::due(n, tel.every.vehicle) {
+            tel.send(Record::Vehicle(vehicle.telemetry_sample()));
+        }
         rec.record(
             n,
             VehicleRow {

@@ -20,6 +20,9 @@ use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder, VehicleRow};
 use crate::output::run_folder::RunFolder;
 use crate::output::spectrum::AmplitudeSpectrum;
 use crate::output::summary::{wheel_summary, RunFigures, Summary, TrackFigures};
+use crate::telemetry::msgs::RunStatus;
+use crate::telemetry::sample::TrackSampler;
+use crate::telemetry::{Record, Role, Telemetry, TELEMETRY_MCAP};
 use crate::track::SecondOrderSystem;
 
 /// Progress reporting; `()` reports nothing.
@@ -159,6 +162,7 @@ pub(crate) fn summarise(
         Summary {
             run: figures,
             wheels,
+            telemetry: None,
         },
     )
 }
@@ -205,11 +209,23 @@ impl Prepared {
         &self.vehicle
     }
 
-    /// Steps the case to its end (or until `interrupt` is raised) and computes the summary.
+    /// Steps the case to its end (or until `interrupt` is raised) and computes the summary,
+    /// without telemetry.
     pub fn run(
+        self,
+        progress: &dyn Progress,
+        interrupt: &AtomicBool,
+    ) -> Result<Simulated, RunError> {
+        let mut tel = Telemetry::off();
+        self.run_with(progress, interrupt, &mut tel)
+    }
+
+    /// [`Prepared::run`] with telemetry samples handed to `tel` (which the caller finishes).
+    pub fn run_with(
         mut self,
         progress: &dyn Progress,
         interrupt: &AtomicBool,
+        tel: &mut Telemetry,
     ) -> Result<Simulated, RunError> {
         let cfg = self.cfg.clone();
         let dt = self.track.dt();
@@ -218,9 +234,14 @@ impl Prepared {
         let mut rec = Recorder::new(n_steps, dt, rate, cfg.analysis_window());
         let mut vrec = VehicleRecorder::new(n_steps, dt, rate);
         progress.start(n_steps);
+        let sampler = TrackSampler::new(n_steps, dt);
         let t0 = Instant::now();
-        let end = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
+        let stepped = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
             let n = s.wheel.step;
+            sampler.after_step(tel, s.wheel, s.force, s.track);
+            if Telemetry::due(n, tel.every.vehicle) {
+                tel.send(Record::Vehicle(s.vehicle.telemetry_sample()));
+            }
             rec.record(n, track_row(s.wheel, s.force, s.track.rail_acceleration(0)));
             vrec.record(
                 n,
@@ -235,8 +256,15 @@ impl Prepared {
             if (n + 1) % PROGRESS_EVERY == 0 {
                 progress.update(n + 1);
             }
-        })?;
+        });
         let wall = t0.elapsed().as_secs_f64();
+        let state = match &stepped {
+            Ok(RunEnd::Completed) => RunStatus::STATE_COMPLETE,
+            Ok(RunEnd::Interrupted) => RunStatus::STATE_INTERRUPTED,
+            Err(_) => RunStatus::STATE_FAILED,
+        };
+        sampler.finish(tel, self.track.step(), state);
+        let end = stepped?;
         progress.update(self.track.step());
         progress.finish();
         let ctx = RunContext {
@@ -421,13 +449,25 @@ pub fn execute(
     let prepared = Prepared::new(cfg)?;
     let folder = RunFolder::create(dir)?;
     folder.write("config.toml", cfg.to_toml().as_bytes())?;
-    let sim = match prepared.run(progress, interrupt) {
+    let layout = prepared.vehicle().telemetry_layout();
+    let mcap = folder.path(TELEMETRY_MCAP);
+    let mut tel = match Telemetry::start(cfg, Role::Combined, prepared.dt(), Some(&mcap), &layout) {
+        Ok(t) => t,
+        Err(e) => {
+            let _ = folder.finish(false, &format!("telemetry failed to start: {e}"));
+            return Err(e.into());
+        }
+    };
+    let stepped = prepared.run_with(progress, interrupt, &mut tel);
+    let report = tel.finish();
+    let mut sim = match stepped {
         Ok(sim) => sim,
         Err(e) => {
             let _ = folder.finish(false, &format!("run failed: {e}"));
             return Err(e);
         }
     };
+    sim.summary.telemetry = Some(report);
     sim.write(&folder)?;
     Ok(sim)
 }

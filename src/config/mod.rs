@@ -47,6 +47,8 @@ pub struct RunConfig {
     pub receptance: ReceptanceConfig,
     /// How track and vehicle are coupled (processes, waiting, timeouts).
     pub coupling: CouplingConfig,
+    /// Live telemetry (ROS 2) and the run's MCAP log.
+    pub telemetry: TelemetryConfig,
 }
 
 impl Default for RunConfig {
@@ -63,6 +65,7 @@ impl Default for RunConfig {
             output: OutputConfig::default(),
             receptance: ReceptanceConfig::default(),
             coupling: CouplingConfig::default(),
+            telemetry: TelemetryConfig::default(),
         }
     }
 }
@@ -462,6 +465,101 @@ impl Default for OutputConfig {
             timeseries_rate: 20_000.0,
             spectrum_max_frequency: 10_000.0,
             plots: true,
+        }
+    }
+}
+
+/// Telemetry: what is sampled, how often, and where it goes (ROS 2 topics, `telemetry.mcap`).
+///
+/// Rates are in simulation time: a signal at rate r is sampled every round(1/(r·Δt)) steps (at
+/// least every step). The solver hands samples to a telemetry thread through a bounded channel
+/// and never waits for it: a full channel drops the sample, and the summary counts the drops.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TelemetryConfig {
+    /// Write `telemetry.mcap` into the run folder (default true).
+    pub mcap: bool,
+    /// Contact signals (`ContactState`, one per wheel) [Hz], 1 ≤ rate ≤ 1e7 (default 10000).
+    pub contact_rate: f64,
+    /// Vehicle body states (`VehicleState`) [Hz], 1 ≤ rate ≤ 1e7 (default 10000).
+    pub vehicle_rate: f64,
+    /// Rail deflection profiles (`RailProfile`) [Hz], 1 ≤ rate ≤ 1e6 (default 500).
+    pub rail_profile_rate: f64,
+    /// Run status (`RunStatus`) [Hz], 1 ≤ rate ≤ 1e6 (default 100; one more at the end).
+    pub status_rate: f64,
+    /// Simulation clock on `/clock` [Hz], 1 ≤ rate ≤ 1e7 (default 1000).
+    pub clock_rate: f64,
+    /// Length of the rail profile window, centred on the wheels [m], 0 < length ≤ 100
+    /// (default 3); clipped to the rail.
+    pub rail_profile_length: f64,
+    /// Samples in a rail profile, 2 ≤ points ≤ 100000 (default 301).
+    pub rail_profile_points: usize,
+    /// Capacity of the channel to the telemetry thread [records], 16 ≤ capacity ≤ 1e6
+    /// (default 8192).
+    pub channel_capacity: usize,
+    /// ROS 2 publishing.
+    pub ros: RosConfig,
+}
+
+impl Default for TelemetryConfig {
+    fn default() -> Self {
+        Self {
+            mcap: true,
+            contact_rate: 10_000.0,
+            vehicle_rate: 10_000.0,
+            rail_profile_rate: 500.0,
+            status_rate: 100.0,
+            clock_rate: 1000.0,
+            rail_profile_length: 3.0,
+            rail_profile_points: 301,
+            channel_capacity: 8192,
+            ros: RosConfig::default(),
+        }
+    }
+}
+
+/// Reliability of the ROS 2 publishers. Neither can stall the solver: publishing happens on
+/// the telemetry thread, and a reliable writer with a full send window drops instead of
+/// waiting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RosReliability {
+    /// Best effort: lost samples are not resent.
+    BestEffort,
+    /// Reliable with `WhenFull::Fail`: resent while the window has room, dropped when full.
+    Reliable,
+}
+
+/// ROS 2 (DDS) publishing of the telemetry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RosConfig {
+    /// Publish to ROS 2 (default true; `--no-ros` turns it off).
+    pub enabled: bool,
+    /// Namespace of the topics, an absolute ROS name (default `"/railvib"`): topics
+    /// `<ns>/contact`, `<ns>/vehicle_state`, `<ns>/rail_profile`, `<ns>/status`; the clock is on
+    /// `/clock`.
+    pub namespace: String,
+    /// DDS domain (ROS_DOMAIN_ID), 0 ≤ domain_id ≤ 232 (default 0).
+    pub domain_id: u16,
+    /// IP addresses of the network interfaces DDS may use for discovery and data (default
+    /// `["127.0.0.1"]`: loopback only, nothing leaves the machine). Non-empty.
+    pub interfaces: Vec<String>,
+    /// `"best_effort"` (default) or `"reliable"`.
+    pub reliability: RosReliability,
+    /// History depth of each publisher [samples], 1 ≤ depth ≤ 10000 (default 100).
+    pub depth: usize,
+}
+
+impl Default for RosConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            namespace: "/railvib".into(),
+            domain_id: 0,
+            interfaces: vec!["127.0.0.1".into()],
+            reliability: RosReliability::BestEffort,
+            depth: 100,
         }
     }
 }

@@ -223,6 +223,8 @@ impl RunConfig {
             }
         }
 
+        self.validate_telemetry()?;
+
         let a = &self.analysis;
         let (w0, w1) = self.analysis_window();
         if !(w0.is_finite() && w0 >= 0.0 && w0 < m.end_time) {
@@ -310,4 +312,98 @@ impl RunConfig {
         positive("output.spectrum_max_frequency", o.spectrum_max_frequency)?;
         Ok(())
     }
+}
+
+impl RunConfig {
+    fn validate_telemetry(&self) -> Result<(), ConfigError> {
+        let t = &self.telemetry;
+        for (field, v, hi) in [
+            ("telemetry.contact_rate", t.contact_rate, 1e7),
+            ("telemetry.vehicle_rate", t.vehicle_rate, 1e7),
+            ("telemetry.rail_profile_rate", t.rail_profile_rate, 1e6),
+            ("telemetry.status_rate", t.status_rate, 1e6),
+            ("telemetry.clock_rate", t.clock_rate, 1e7),
+        ] {
+            if !(v.is_finite() && (1.0..=hi).contains(&v)) {
+                return Err(ConfigError::range(field, v, format!("[1, {hi:e}] Hz")));
+            }
+        }
+        let l = t.rail_profile_length;
+        if !(l.is_finite() && l > 0.0 && l <= 100.0) {
+            return Err(ConfigError::range(
+                "telemetry.rail_profile_length",
+                l,
+                "(0, 100] m",
+            ));
+        }
+        if !(2..=100_000).contains(&t.rail_profile_points) {
+            return Err(ConfigError::range(
+                "telemetry.rail_profile_points",
+                t.rail_profile_points,
+                "2 ..= 100000",
+            ));
+        }
+        if !(16..=1_000_000).contains(&t.channel_capacity) {
+            return Err(ConfigError::range(
+                "telemetry.channel_capacity",
+                t.channel_capacity,
+                "16 ..= 1000000",
+            ));
+        }
+        let r = &t.ros;
+        if !valid_ros_namespace(&r.namespace) {
+            return Err(ConfigError::range(
+                "telemetry.ros.namespace",
+                format!("{:?}", r.namespace),
+                "an absolute ROS name: '/' then tokens of letters, digits and '_' separated by '/', \
+                 no token starting with a digit, no trailing '/' (e.g. \"/railvib\")",
+            ));
+        }
+        if r.domain_id > 232 {
+            return Err(ConfigError::range(
+                "telemetry.ros.domain_id",
+                r.domain_id,
+                "0 ..= 232",
+            ));
+        }
+        if r.interfaces.is_empty() {
+            return Err(ConfigError::range(
+                "telemetry.ros.interfaces",
+                "[]",
+                "a non-empty list of IP addresses, e.g. [\"127.0.0.1\"]",
+            ));
+        }
+        for (k, a) in r.interfaces.iter().enumerate() {
+            if a.parse::<std::net::IpAddr>().is_err() {
+                return Err(ConfigError::range(
+                    format!("telemetry.ros.interfaces[{k}]").as_str(),
+                    format!("{a:?}"),
+                    "an IPv4 or IPv6 address such as \"127.0.0.1\"",
+                ));
+            }
+        }
+        if !(1..=10_000).contains(&r.depth) {
+            return Err(ConfigError::range(
+                "telemetry.ros.depth",
+                r.depth,
+                "1 ..= 10000",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// True for an absolute ROS 2 namespace such as `/railvib` or `/lab/run_1`.
+fn valid_ros_namespace(ns: &str) -> bool {
+    let Some(rest) = ns.strip_prefix('/') else {
+        return false;
+    };
+    if rest.is_empty() {
+        return true;
+    }
+    rest.split('/').all(|tok| {
+        !tok.is_empty()
+            && !tok.starts_with(|c: char| c.is_ascii_digit())
+            && tok.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+    })
 }

@@ -9,6 +9,7 @@ use crate::config::RunConfig;
 use crate::error::CouplingError;
 use crate::integrate::central_difference::{CentralDifference, ExplicitState, ExplicitWorkspace};
 use crate::integrate::stability::critical_step;
+use crate::telemetry::{VehicleLayout, VehicleSample};
 use crate::track::SecondOrderSystem;
 use crate::vehicle::motion::Motion;
 use crate::vehicle::single_wheel::{SingleWheelVehicle, BODY, WHEEL};
@@ -24,6 +25,8 @@ pub struct VehicleNode {
     step: u64,
     n_steps: u64,
     last_force: f64,
+    /// u_n, v_{n−½} and the primary force of the step before the last advance (telemetry).
+    before: ([f64; 2], [f64; 2], f64),
 }
 
 impl VehicleNode {
@@ -40,6 +43,7 @@ impl VehicleNode {
             step: 0,
             n_steps: 0,
             last_force: 0.0,
+            before: ([0.0; 2], [0.0; 2], 0.0),
         }
     }
 
@@ -129,6 +133,11 @@ impl VehicleNode {
                 found: f.step,
             });
         }
+        self.before = (
+            [self.state.u[0], self.state.u[1]],
+            [self.state.v[0], self.state.v[1]],
+            self.primary_force(),
+        );
         let ws = self
             .workspace
             .as_mut()
@@ -139,6 +148,34 @@ impl VehicleNode {
         self.last_force = f.force[0];
         self.step += 1;
         Ok(())
+    }
+
+    /// Names of the bodies and suspension elements in [`VehicleNode::telemetry_sample`].
+    pub fn telemetry_layout(&self) -> VehicleLayout {
+        VehicleLayout {
+            bodies: vec!["wheel_0".into(), "sprung_mass".into()],
+            suspensions: vec!["primary_0".into()],
+        }
+    }
+
+    /// The state of the step before the last [`advance`](Self::advance), n = step − 1:
+    /// displacement u_n, velocity (v_{n−½} + v_{n+½})/2, acceleration (v_{n+½} − v_{n−½})/Δt,
+    /// and the primary suspension force at n.
+    pub fn telemetry_sample(&self) -> VehicleSample {
+        let (u, v, primary) = self.before;
+        let dt = self.scheme.dt;
+        let mut s = VehicleSample {
+            step: self.step.saturating_sub(1),
+            time: self.step.saturating_sub(1) as f64 * dt,
+            ..VehicleSample::default()
+        };
+        for k in 0..2 {
+            s.displacement[k] = u[k];
+            s.velocity[k] = 0.5 * (v[k] + self.state.v[k]);
+            s.acceleration[k] = (self.state.v[k] - v[k]) / dt;
+        }
+        s.suspension_force[0] = primary;
+        s
     }
 
     /// Sprung-mass displacement at the current step [m].

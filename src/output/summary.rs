@@ -165,6 +165,9 @@ pub struct Summary {
     pub run: RunFigures,
     /// Per-wheel figures.
     pub wheels: Vec<WheelSummary>,
+    /// What the telemetry wrote and dropped (absent when telemetry was off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub telemetry: Option<crate::telemetry::TelemetryReport>,
 }
 
 /// Per-wheel figures from a recorder and the window's spectrum.

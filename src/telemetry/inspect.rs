@@ -1,0 +1,297 @@
+//! Reading railvib's MCAP logs back: `railvib inspect` (channels, message counts, time range,
+//! the stored config) and the merge of the vehicle process's log into the run's log.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+
+use super::mcap_sink::{temporary_name, write_options, CONFIG_ATTACHMENT, METADATA_NAME};
+use super::TelemetryError;
+
+/// One channel of an MCAP file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelInfo {
+    /// Topic.
+    pub topic: String,
+    /// Schema name (e.g. `railvib_msgs/msg/ContactState`), empty without schema.
+    pub schema: String,
+    /// Schema encoding (e.g. `ros2msg`).
+    pub schema_encoding: String,
+    /// Message encoding (e.g. `cdr`).
+    pub message_encoding: String,
+    /// Messages on the channel.
+    pub messages: u64,
+    /// First and last log time [ns].
+    pub time_range: Option<(u64, u64)>,
+}
+
+/// What `railvib inspect` reports about an MCAP file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McapInfo {
+    /// File size [bytes].
+    pub bytes: u64,
+    /// Profile from the header.
+    pub profile: String,
+    /// Writing library from the header.
+    pub library: String,
+    /// Channels, sorted by topic.
+    pub channels: Vec<ChannelInfo>,
+    /// Messages in all.
+    pub messages: u64,
+    /// First and last log time over all messages [ns].
+    pub time_range: Option<(u64, u64)>,
+    /// Chunk compressions seen (e.g. `zstd`).
+    pub compression: Vec<String>,
+    /// Metadata records: name → key/value pairs.
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// Attachment names.
+    pub attachments: Vec<String>,
+    /// The stored run config (attachment `config.toml`, else the metadata copy).
+    pub config: Option<String>,
+}
+
+fn read_err(path: &Path, e: impl fmt::Display) -> TelemetryError {
+    TelemetryError::Mcap {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Reads `path` and describes it. Every message is visited, so counts hold even for a file
+/// without a summary section.
+pub fn inspect(path: &Path) -> Result<McapInfo, TelemetryError> {
+    let buf = std::fs::read(path).map_err(|e| read_err(path, e))?;
+    let mut info = McapInfo {
+        bytes: buf.len() as u64,
+        profile: String::new(),
+        library: String::new(),
+        channels: Vec::new(),
+        messages: 0,
+        time_range: None,
+        compression: Vec::new(),
+        metadata: Vec::new(),
+        attachments: Vec::new(),
+        config: None,
+    };
+    let mut meta_config = None;
+    let reader = mcap::read::LinearReader::new(&buf)
+        .map_err(|e| read_err(path, format!("not an MCAP file: {e}")))?;
+    for rec in reader {
+        match rec.map_err(|e| read_err(path, e))? {
+            mcap::records::Record::Header(h) => {
+                info.profile = h.profile;
+                info.library = h.library;
+            }
+            mcap::records::Record::Chunk { header, .. } => {
+                let c = if header.compression.is_empty() {
+                    "none".to_string()
+                } else {
+                    header.compression
+                };
+                if !info.compression.contains(&c) {
+                    info.compression.push(c);
+                }
+            }
+            mcap::records::Record::Metadata(m) => {
+                if m.name == METADATA_NAME {
+                    meta_config = m.metadata.get("config_toml").cloned();
+                }
+                info.metadata.push((m.name, m.metadata));
+            }
+            mcap::records::Record::Attachment { header, data, .. } => {
+                if header.name == CONFIG_ATTACHMENT && info.config.is_none() {
+                    info.config = Some(String::from_utf8_lossy(&data).into_owned());
+                }
+                info.attachments.push(header.name);
+            }
+            _ => {}
+        }
+    }
+    if info.config.is_none() {
+        info.config = meta_config;
+    }
+    let mut by_channel: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
+    let stream = mcap::MessageStream::new(&buf).map_err(|e| read_err(path, e))?;
+    for m in stream {
+        let m = m.map_err(|e| read_err(path, e))?;
+        let c = by_channel
+            .entry(m.channel.id)
+            .or_insert_with(|| ChannelInfo {
+                topic: m.channel.topic.clone(),
+                schema: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.clone())
+                    .unwrap_or_default(),
+                schema_encoding: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map(|s| s.encoding.clone())
+                    .unwrap_or_default(),
+                message_encoding: m.channel.message_encoding.clone(),
+                messages: 0,
+                time_range: None,
+            });
+        c.messages += 1;
+        c.time_range = Some(widen(c.time_range, m.log_time));
+        info.messages += 1;
+        info.time_range = Some(widen(info.time_range, m.log_time));
+    }
+    info.channels = by_channel.into_values().collect();
+    info.channels.sort_by(|a, b| a.topic.cmp(&b.topic));
+    Ok(info)
+}
+
+fn widen(r: Option<(u64, u64)>, t: u64) -> (u64, u64) {
+    match r {
+        None => (t, t),
+        Some((a, b)) => (a.min(t), b.max(t)),
+    }
+}
+
+fn seconds(ns: u64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+impl fmt::Display for McapInfo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} bytes, profile {:?}, written by {:?}, chunks: {}",
+            self.bytes,
+            self.profile,
+            self.library,
+            if self.compression.is_empty() {
+                "none".to_string()
+            } else {
+                self.compression.join(", ")
+            }
+        )?;
+        match self.time_range {
+            Some((a, b)) => writeln!(
+                f,
+                "{} messages from t = {:.6} s to {:.6} s (simulation time)",
+                self.messages,
+                seconds(a),
+                seconds(b)
+            )?,
+            None => writeln!(f, "no messages")?,
+        }
+        writeln!(f, "channels:")?;
+        let w = self
+            .channels
+            .iter()
+            .map(|c| c.topic.len())
+            .max()
+            .unwrap_or(5);
+        for c in &self.channels {
+            let range = c
+                .time_range
+                .map(|(a, b)| format!("{:.6} .. {:.6} s", seconds(a), seconds(b)))
+                .unwrap_or_default();
+            writeln!(
+                f,
+                "  {:<w$}  {:>8} msgs  {}  {} ({}/{})",
+                c.topic, c.messages, range, c.schema, c.schema_encoding, c.message_encoding
+            )?;
+        }
+        if !self.attachments.is_empty() {
+            writeln!(f, "attachments: {}", self.attachments.join(", "))?;
+        }
+        for (name, m) in &self.metadata {
+            let keys: Vec<String> = m
+                .iter()
+                .filter(|(k, _)| k.as_str() != "config_toml")
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect();
+            writeln!(f, "metadata {name}: {}", keys.join(", "))?;
+        }
+        match &self.config {
+            Some(c) => write!(f, "stored config:\n{c}"),
+            None => writeln!(f, "no stored config"),
+        }
+    }
+}
+
+/// Copies every message of `part` (with its channels and schemas) into `target`, rewriting
+/// `target` atomically; metadata and attachments of `target` are kept. `part` is removed
+/// afterwards. Used to fold the vehicle process's log into the run's `telemetry.mcap`.
+pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
+    let a = std::fs::read(target).map_err(|e| read_err(target, e))?;
+    let b = std::fs::read(part).map_err(|e| read_err(part, e))?;
+    let tmp = temporary_name(target);
+    let file = std::fs::File::create(&tmp).map_err(|e| read_err(&tmp, e))?;
+    let mut w = write_options()
+        .create(std::io::BufWriter::new(file))
+        .map_err(|e| read_err(&tmp, e))?;
+    let reader = mcap::read::LinearReader::new(&a).map_err(|e| read_err(target, e))?;
+    for rec in reader {
+        match rec.map_err(|e| read_err(target, e))? {
+            mcap::records::Record::Metadata(m) => {
+                w.write_metadata(&m).map_err(|e| read_err(&tmp, e))?;
+            }
+            mcap::records::Record::Attachment { header, data, .. } => {
+                w.attach(&mcap::Attachment {
+                    log_time: header.log_time,
+                    create_time: header.create_time,
+                    name: header.name,
+                    media_type: header.media_type,
+                    data,
+                })
+                .map_err(|e| read_err(&tmp, e))?;
+            }
+            _ => {}
+        }
+    }
+    let mut copied = 0u64;
+    for (src, buf) in [(target, &a), (part, &b)] {
+        // Channel ids of this source → ids in the merged file.
+        let mut ids: BTreeMap<u16, u16> = BTreeMap::new();
+        for m in mcap::MessageStream::new(buf).map_err(|e| read_err(src, e))? {
+            let m = m.map_err(|e| read_err(src, e))?;
+            let id = match ids.get(&m.channel.id) {
+                Some(&id) => id,
+                None => {
+                    let sid = match &m.channel.schema {
+                        Some(s) => w
+                            .add_schema(&s.name, &s.encoding, &s.data)
+                            .map_err(|e| read_err(&tmp, e))?,
+                        None => 0,
+                    };
+                    let id = w
+                        .add_channel(
+                            sid,
+                            &m.channel.topic,
+                            &m.channel.message_encoding,
+                            &m.channel.metadata,
+                        )
+                        .map_err(|e| read_err(&tmp, e))?;
+                    ids.insert(m.channel.id, id);
+                    id
+                }
+            };
+            let header = mcap::records::MessageHeader {
+                channel_id: id,
+                sequence: m.sequence,
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+            };
+            w.write_to_known_channel(&header, &m.data)
+                .map_err(|e| read_err(&tmp, e))?;
+            if src == part {
+                copied += 1;
+            }
+        }
+    }
+    w.finish().map_err(|e| read_err(&tmp, e))?;
+    let file = w
+        .into_inner()
+        .into_inner()
+        .map_err(|e| read_err(&tmp, e.error()))?;
+    file.sync_all().map_err(|e| read_err(&tmp, e))?;
+    std::fs::rename(&tmp, target).map_err(|e| read_err(target, e))?;
+    std::fs::remove_file(part).map_err(|e| read_err(part, e))?;
+    Ok(copied)
+}

@@ -1,0 +1,179 @@
+//! The run's MCAP log: `ros2msg` schemas (with their dependencies), CDR messages, zstd chunks,
+//! and the resolved config stored in the file (attachment `config.toml` and metadata
+//! `railvib`). The log is written to a hidden temporary name and renamed into place by
+//! [`TelemetrySink::finish`], so an interrupted run's log is finalised and a killed run
+//! leaves no file that looks complete.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use super::msgs::{encode_cdr, Clock, ContactState, MsgType, RailProfile, RunStatus, VehicleState};
+use super::{topic_name, Msg, Role, TelemetryError, TelemetrySink, TOPICS};
+use crate::config::RunConfig;
+
+/// Name of the MCAP metadata record that describes the run.
+pub const METADATA_NAME: &str = "railvib";
+/// Name of the attachment that holds the resolved config.
+pub const CONFIG_ATTACHMENT: &str = "config.toml";
+
+/// MCAP writer of the telemetry.
+pub struct McapSink {
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    tmp: PathBuf,
+    path: PathBuf,
+    namespace: String,
+    channels: [Option<u16>; TOPICS.len()],
+    sequence: [u32; TOPICS.len()],
+    buf: Vec<u8>,
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> TelemetryError {
+    TelemetryError::Mcap {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// The hidden temporary name of `path` while it is written.
+pub fn temporary_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// MCAP writer options railvib uses: ros2 profile, zstd chunks, compression on the writing
+/// thread only (no extra threads competing with the solver).
+pub fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .profile("ros2")
+        .library(format!("railvib {}", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_threads(0)
+        .chunk_size(Some(1 << 20))
+}
+
+impl McapSink {
+    /// Creates the log at `path` (written as a temporary until finished), with the resolved
+    /// config of `cfg` stored in it.
+    pub fn create(path: &Path, cfg: &RunConfig, role: Role) -> Result<Self, TelemetryError> {
+        let tmp = temporary_name(path);
+        let file = File::create(&tmp).map_err(|e| err(&tmp, e))?;
+        let mut w = write_options()
+            .create(BufWriter::new(file))
+            .map_err(|e| err(&tmp, e))?;
+        let toml = cfg.to_toml();
+        let mut meta = BTreeMap::new();
+        meta.insert("case".to_string(), cfg.name.clone());
+        meta.insert("railvib_version".into(), env!("CARGO_PKG_VERSION").into());
+        meta.insert("role".into(), role.node_name().into());
+        meta.insert("namespace".into(), cfg.telemetry.ros.namespace.clone());
+        meta.insert("config_toml".into(), toml.clone());
+        w.write_metadata(&mcap::records::Metadata {
+            name: METADATA_NAME.into(),
+            metadata: meta,
+        })
+        .map_err(|e| err(&tmp, e))?;
+        w.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: CONFIG_ATTACHMENT.into(),
+            media_type: "application/toml".into(),
+            data: toml.into_bytes().into(),
+        })
+        .map_err(|e| err(&tmp, e))?;
+        Ok(Self {
+            writer: Some(w),
+            tmp,
+            path: path.to_path_buf(),
+            namespace: cfg.telemetry.ros.namespace.clone(),
+            channels: [None; TOPICS.len()],
+            sequence: [0; TOPICS.len()],
+            buf: Vec::with_capacity(4096),
+        })
+    }
+
+    fn channel<M: MsgType>(&mut self, k: usize) -> Result<u16, TelemetryError> {
+        if let Some(c) = self.channels[k] {
+            return Ok(c);
+        }
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| err(&self.tmp, "already finished"))?;
+        let sid = w
+            .add_schema(&M::schema_name(), "ros2msg", M::schema_text().as_bytes())
+            .map_err(|e| err(&self.tmp, e))?;
+        let c = w
+            .add_channel(
+                sid,
+                &topic_name(&self.namespace, k),
+                "cdr",
+                &BTreeMap::new(),
+            )
+            .map_err(|e| err(&self.tmp, e))?;
+        self.channels[k] = Some(c);
+        Ok(c)
+    }
+
+    fn put<M: MsgType>(&mut self, k: usize, m: &M, t: u64) -> Result<(), TelemetryError> {
+        let ch = self.channel::<M>(k)?;
+        encode_cdr(m, &mut self.buf).map_err(|e| err(&self.tmp, e))?;
+        self.sequence[k] = self.sequence[k].wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: self.sequence[k],
+            log_time: t,
+            publish_time: t,
+        };
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| err(&self.tmp, "already finished"))?;
+        w.write_to_known_channel(&header, &self.buf)
+            .map_err(|e| err(&self.tmp, e))
+    }
+}
+
+impl TelemetrySink for McapSink {
+    fn name(&self) -> &'static str {
+        "mcap"
+    }
+
+    fn write(&mut self, msg: &Msg<'_>) -> Result<(), TelemetryError> {
+        let t = msg.stamp_nanos();
+        let k = msg.topic_index();
+        match *msg {
+            Msg::Contact(m) => self.put::<ContactState>(k, m, t),
+            Msg::Vehicle(m) => self.put::<VehicleState>(k, m, t),
+            Msg::Rail(m) => self.put::<RailProfile>(k, m, t),
+            Msg::Status(m) => self.put::<RunStatus>(k, m, t),
+            Msg::Clock(m) => self.put::<Clock>(k, m, t),
+        }
+    }
+
+    fn finish(&mut self) -> Result<(), TelemetryError> {
+        let Some(mut w) = self.writer.take() else {
+            return Ok(());
+        };
+        w.finish().map_err(|e| err(&self.tmp, e))?;
+        let file = w
+            .into_inner()
+            .into_inner()
+            .map_err(|e| err(&self.tmp, e.error()))?;
+        file.sync_all().map_err(|e| err(&self.tmp, e))?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| err(&self.path, e))
+    }
+}
+
+impl Drop for McapSink {
+    fn drop(&mut self) {
+        // A sink dropped without finish (the thread panicked) leaves only its temporary.
+        if let Some(w) = self.writer.take() {
+            drop(w);
+        }
+    }
+}

@@ -1,0 +1,132 @@
+//! Sampling of the track side: contact per wheel, rail profiles, the clock and the run status,
+//! taken after each step at the decimation of [`super::Decimation`]. The same sampler serves
+//! the in-process loop and the track process, so both give the same telemetry.
+
+use std::time::Instant;
+
+use super::msgs::{Clock, ContactState, RunStatus, Time};
+use super::{RailSample, Record, Telemetry};
+use crate::coupling::messages::{InterfaceForce, WheelState, MAX_WHEELS};
+use crate::coupling::TrackNode;
+
+/// Track-side sampler of one run.
+pub struct TrackSampler {
+    t0: Instant,
+    n_steps: u64,
+    dt: f64,
+}
+
+impl TrackSampler {
+    /// Starts the wall clock of the status messages.
+    pub fn new(n_steps: u64, dt: f64) -> Self {
+        Self {
+            t0: Instant::now(),
+            n_steps,
+            dt,
+        }
+    }
+
+    /// Samples step n (`ws`, `f`) after the rail advanced to n + 1.
+    #[inline]
+    pub fn after_step(
+        &self,
+        tel: &mut Telemetry,
+        ws: &WheelState,
+        f: &InterfaceForce,
+        track: &TrackNode,
+    ) {
+        if !tel.active() {
+            return;
+        }
+        let n = ws.step;
+        let every = tel.every;
+        if Telemetry::due(n, every.contact) {
+            let stamp = Time::from_seconds(ws.time);
+            for i in 0..(ws.n_wheels as usize).min(MAX_WHEELS) {
+                tel.send(Record::Contact(ContactState {
+                    stamp,
+                    step: n,
+                    wheel_id: i as u32,
+                    position: ws.x[i],
+                    contact_force: f.force[i],
+                    penetration: f.z_rail[i] - ws.z[i],
+                    rail_z: f.z_rail[i],
+                    wheel_z: ws.z[i],
+                    in_contact: f.in_contact[i] != 0,
+                }));
+            }
+        }
+        if Telemetry::due(n, every.clock) {
+            tel.send(Record::Clock(Clock {
+                clock: Time::from_seconds(ws.time),
+            }));
+        }
+        let done = n + 1;
+        if Telemetry::due(done, every.status) {
+            let s = self.status(done, RunStatus::STATE_RUNNING);
+            tel.send(Record::Status(s));
+        }
+        if Telemetry::due(done, every.rail) {
+            self.rail(tel, done, ws, track);
+        }
+    }
+
+    /// The rail deflection at step `done` over the window around the wheels of `ws`.
+    fn rail(&self, tel: &mut Telemetry, done: u64, ws: &WheelState, track: &TrackNode) {
+        let Some(solver) = track.solver() else { return };
+        let nw = (ws.n_wheels as usize).clamp(1, MAX_WHEELS);
+        let (lo, hi) = solver.track().rail_extent();
+        let (wmin, wmax) = ws.x[..nw]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        let half = 0.5 * tel.rail_length;
+        let x0 = (wmin - half).max(lo);
+        let x1 = (wmax + half).min(hi);
+        let m = tel.rail_points;
+        let Some(mut buf) = tel.rail_buffer() else {
+            return;
+        };
+        let dx = (x1 - x0) / (m - 1) as f64;
+        buf.extend((0..m).map(|k| solver.rail_point(x0 + k as f64 * dx).z));
+        let mut wheels = [0.0; MAX_WHEELS];
+        wheels[..nw].copy_from_slice(&ws.x[..nw]);
+        tel.send(Record::Rail(RailSample {
+            step: done,
+            time: done as f64 * self.dt,
+            x_start: x0,
+            dx,
+            wheels,
+            n_wheels: nw,
+            displacement: buf,
+        }));
+    }
+
+    fn status(&self, done: u64, state: u8) -> RunStatus {
+        let sim = done as f64 * self.dt;
+        let wall = self.t0.elapsed().as_secs_f64();
+        RunStatus {
+            stamp: Time::from_seconds(sim),
+            step: done,
+            steps_planned: self.n_steps,
+            simulation_time: sim,
+            wall_time: wall,
+            real_time_factor: if wall > 0.0 { sim / wall } else { 0.0 },
+            progress: if self.n_steps > 0 {
+                done as f64 / self.n_steps as f64
+            } else {
+                1.0
+            },
+            state,
+        }
+    }
+
+    /// The last status message: `done` steps taken, ended in `state`.
+    pub fn finish(&self, tel: &mut Telemetry, done: u64, state: u8) {
+        if tel.active() {
+            let s = self.status(done, state);
+            tel.send(Record::Status(s));
+        }
+    }
+}

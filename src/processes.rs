@@ -147,7 +147,10 @@ pub fn execute_track(
         }
     };
     // The vehicle wrote its log before it said finish: fold it into the run's log.
-    report.merged_vehicle_messages = merge_vehicle_log(&folder).unwrap_or(0);
+    let merged = merge_vehicle_log(&folder);
+    if let (Some(r), Some(n)) = (report.as_mut(), merged) {
+        r.merged_vehicle_messages = n;
+    }
     let ctx = RunContext {
         end,
         wall,
@@ -155,7 +158,7 @@ pub fn execute_track(
         transport: format!("iceoryx2 processes ({:?} wait)", cfg.coupling.wait).to_lowercase(),
     };
     let (spectrum, mut summary) = summarise(cfg, &track, &rec, &ctx);
-    summary.telemetry = Some(report);
+    summary.telemetry = report;
     let sim = Simulated {
         cfg: cfg.clone(),
         recorder: rec,
@@ -285,8 +288,11 @@ pub fn execute_vehicle(
     let wall = t0.elapsed().as_secs_f64();
     // The log is complete before the track hears finish (it merges the log then).
     let report = tel.finish();
-    if report.dropped > 0 || report.sinks.iter().any(|s| s.failed > 0) {
-        eprintln!("railvib vehicle: telemetry {report:?}");
+    if let Some(r) = report.filter(|r| r.dropped > 0 || r.sinks.iter().any(|s| s.failed > 0)) {
+        eprintln!(
+            "railvib vehicle: telemetry dropped {} of {} records; sinks: {:?}",
+            r.dropped, r.records, r.sinks
+        );
     }
     // The vehicle's signals so far, whatever happened (the track marks the folder).
     let written = match out {

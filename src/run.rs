@@ -467,7 +467,7 @@ pub fn execute(
             return Err(e);
         }
     };
-    sim.summary.telemetry = Some(report);
+    sim.summary.telemetry = report;
     sim.write(&folder)?;
     Ok(sim)
 }

@@ -61,6 +61,12 @@ fn read_err(path: &Path, e: impl fmt::Display) -> TelemetryError {
 /// without a summary section.
 pub fn inspect(path: &Path) -> Result<McapInfo, TelemetryError> {
     let buf = std::fs::read(path).map_err(|e| read_err(path, e))?;
+    if !buf.starts_with(mcap::MAGIC) {
+        return Err(read_err(
+            path,
+            "not an MCAP file (it does not start with the MCAP magic bytes)",
+        ));
+    }
     let mut info = McapInfo {
         bytes: buf.len() as u64,
         profile: String::new(),

@@ -436,7 +436,9 @@ impl Telemetry {
     }
 
     /// Closes the channel, waits for the thread to write everything and close its sinks.
-    pub fn finish(mut self) -> TelemetryReport {
+    /// None when telemetry was off.
+    pub fn finish(mut self) -> Option<TelemetryReport> {
+        self.tx.as_ref()?;
         self.tx = None;
         let sinks = match self.thread.take() {
             Some(h) => h.join().unwrap_or_else(|_| {
@@ -448,12 +450,12 @@ impl Telemetry {
             }),
             None => Vec::new(),
         };
-        TelemetryReport {
+        Some(TelemetryReport {
             records: self.records,
             dropped: self.dropped,
             sinks,
             merged_vehicle_messages: 0,
-        }
+        })
     }
 }
 
@@ -604,7 +606,7 @@ mod tests {
                 }));
             }
         }
-        let rep = t.finish();
+        let rep = t.finish().unwrap();
         assert_eq!(rep.records, 1010);
         assert_eq!(rep.dropped, 0);
         assert_eq!(rep.sinks[0].messages, 1010);
@@ -632,7 +634,7 @@ mod tests {
         }
         // 500 sends into a 2 ms/message sink: blocking would take ≥ 1 s.
         assert!(t0.elapsed() < std::time::Duration::from_millis(200));
-        let rep = t.finish();
+        let rep = t.finish().unwrap();
         assert_eq!(rep.records, 500);
         assert!(rep.dropped > 400, "dropped {}", rep.dropped);
         assert_eq!(rep.sinks[0].messages + rep.dropped, 500);

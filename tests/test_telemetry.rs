@@ -1,0 +1,401 @@
+//! Telemetry end to end, checked with independent readers (pinned Python packages from
+//! tools/requirements.txt, installed by tools/test.sh):
+//! - `mcap` + `mcap-ros2-support` decode `telemetry.mcap` (tools/check_mcap.py): schemas,
+//!   zstd chunks, the stored config, message counts, and values against the run's CSVs;
+//! - a Cyclone DDS subscriber (tools/dds_listen.py) receives the live ROS 2 topics and its
+//!   samples equal the logged ones bit for bit;
+//! - the physics is byte-identical with telemetry on and off;
+//! - `railvib inspect`, interrupted runs, config errors.
+//!
+//! Tests that start a DDS participant insist on a loopback-only network namespace
+//! (tools/test.sh runs the suite under `unshare -n` with `lo` up).
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// 0.03 s at 21 m/s on the default mesh (39 474 steps).
+const SHORT: &[&str] = &[
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.end_time=0.03",
+    "--set",
+    "output.plots=false",
+];
+
+/// The tests of this file run one at a time: each couples two processes in lockstep, and on a
+/// 2-core machine parallel runs only thrash (and delay DDS discovery).
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+fn python() -> PathBuf {
+    PathBuf::from(std::env::var_os("RAILVIB_PYTHON").unwrap_or_else(|| {
+        panic!(
+            "RAILVIB_PYTHON is not set: run the tests with tools/test.sh, which makes the venv \
+             with the pinned mcap, mcap-ros2-support and cyclonedds packages"
+        )
+    }))
+}
+
+fn tool(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tools")
+        .join(name)
+}
+
+/// Fails unless this process sees no network interface but `lo` (a DDS participant must not
+/// reach a real network).
+fn assert_loopback_only() {
+    // /proc/net/dev lists the interfaces of this process's network namespace (/sys/class/net
+    // shows the namespace sysfs was mounted in).
+    let dev = std::fs::read_to_string("/proc/net/dev").expect("/proc/net/dev");
+    let mut ifs: Vec<String> = dev
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(|s| s.trim().to_string())
+        .collect();
+    ifs.sort();
+    assert_eq!(
+        ifs,
+        ["lo"],
+        "this test starts DDS participants and must run in a loopback-only network namespace: \
+         run the suite with tools/test.sh (it uses `unshare -n` and `ip link set lo up`)"
+    );
+}
+
+fn run(args: &[&str], out: &Path) -> Output {
+    let o = common::railvib()
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "railvib run {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// Runs tools/check_mcap.py on a run folder; returns its report.
+fn check_mcap(dir: &Path, state: &str) -> serde_json::Value {
+    let o = Command::new(python())
+        .arg(tool("check_mcap.py"))
+        .arg(dir)
+        .args(["--expect-state", state])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "check_mcap.py failed on {}:\n{}\n{}",
+        dir.display(),
+        String::from_utf8_lossy(&o.stderr),
+        String::from_utf8_lossy(&o.stdout)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// Steps n < steps with n % every == 0, for a rate at step dt.
+fn samples(steps: u64, dt: f64, rate: f64) -> u64 {
+    let every = ((1.0 / (rate * dt)).round() as u64).max(1);
+    (steps - 1) / every + 1
+}
+
+fn assert_log_matches_run(dir: &Path) {
+    let rep = check_mcap(dir, "complete");
+    let summary = json(&dir.join("summary.json"));
+    let steps = summary["steps"].as_u64().unwrap();
+    let dt = summary["time_step"].as_f64().unwrap();
+    let counts = &rep["counts"];
+    // Independent of the checker's own arithmetic: the default rates 10 kHz and 1 kHz.
+    assert_eq!(counts["/railvib/contact"], samples(steps, dt, 1e4));
+    assert_eq!(counts["/railvib/vehicle_state"], samples(steps, dt, 1e4));
+    assert_eq!(counts["/clock"], samples(steps, dt, 1e3));
+    assert!(counts["/railvib/rail_profile"].as_u64().unwrap() >= 10);
+    assert_eq!(rep["compression"], serde_json::json!(["zstd"]));
+    // Every contact sample falls on a timeseries.csv row (20 kHz) and agrees to its digits.
+    assert_eq!(rep["contact_rows_matched"], counts["/railvib/contact"]);
+    assert!(rep["contact_worst_relative_difference"].as_f64().unwrap() < 1e-9);
+    assert_eq!(
+        rep["vehicle_rows_matched"],
+        counts["/railvib/vehicle_state"]
+    );
+    // Nothing dropped at the default rates.
+    let t = &summary["telemetry"];
+    assert_eq!(t["dropped"], 0, "{t}");
+    assert!(!dir.join(".telemetry.mcap.tmp").exists());
+    assert!(
+        !dir.join("vehicle_telemetry.mcap").exists(),
+        "merged and removed"
+    );
+}
+
+#[test]
+fn the_two_process_log_decodes_with_mcap_ros2_support_and_matches_the_csvs() {
+    let _serial = serial();
+    let dir = common::temp_dir("mcap-proc");
+    let mut args = SHORT.to_vec();
+    args.push("--no-ros");
+    run(&args, &dir);
+    assert_log_matches_run(&dir);
+    let t = json(&dir.join("summary.json"))["telemetry"].clone();
+    // The vehicle's messages came from the vehicle process's own log.
+    assert!(t["merged_vehicle_messages"].as_u64().unwrap() > 100, "{t}");
+    assert_eq!(t["sinks"][0]["sink"], "mcap");
+    assert_eq!(
+        t["sinks"].as_array().unwrap().len(),
+        1,
+        "no ROS sink with --no-ros"
+    );
+}
+
+#[test]
+fn the_in_process_log_decodes_and_matches_the_csvs() {
+    let _serial = serial();
+    let dir = common::temp_dir("mcap-inproc");
+    let mut args = SHORT.to_vec();
+    args.extend(["--no-ros", "--set", "coupling.transport=\"in_process\""]);
+    run(&args, &dir);
+    assert_log_matches_run(&dir);
+}
+
+#[test]
+fn physics_is_identical_with_telemetry_on_and_off() {
+    let _serial = serial();
+    assert_loopback_only();
+    let on = common::temp_dir("tel-on");
+    let off = common::temp_dir("tel-off");
+    let mut a = SHORT.to_vec();
+    // Telemetry at every step, ROS on: the heaviest load the loop can see.
+    a.extend([
+        "--set",
+        "telemetry.contact_rate=1e7",
+        "--set",
+        "telemetry.vehicle_rate=1e7",
+        "--set",
+        "telemetry.rail_profile_rate=1e5",
+        "--set",
+        "telemetry.ros.namespace=\"/tel_on_off\"",
+        "--set",
+        "telemetry.ros.domain_id=3",
+    ]);
+    run(&a, &on);
+    let mut b = SHORT.to_vec();
+    b.extend(["--no-ros", "--set", "telemetry.mcap=false"]);
+    run(&b, &off);
+    assert!(on.join("telemetry.mcap").exists());
+    assert!(!off.join("telemetry.mcap").exists());
+    for f in ["timeseries.csv", "vehicle.csv", "spectrum.csv"] {
+        let x = std::fs::read(on.join(f)).unwrap();
+        let y = std::fs::read(off.join(f)).unwrap();
+        assert!(x.len() > 1000);
+        assert!(x == y, "{f} differs with telemetry on and off");
+    }
+    let s_on = json(&on.join("summary.json"));
+    let s_off = json(&off.join("summary.json"));
+    assert_eq!(s_on["wheels"], s_off["wheels"]);
+    assert!(s_off.get("telemetry").is_none());
+    // Whatever was dropped under this load is counted, per record.
+    let t = &s_on["telemetry"];
+    let written = t["sinks"][0]["messages"].as_u64().unwrap();
+    assert_eq!(
+        written + t["dropped"].as_u64().unwrap(),
+        t["records"].as_u64().unwrap()
+    );
+}
+
+#[test]
+fn a_cyclone_dds_subscriber_receives_the_live_topics() {
+    let _serial = serial();
+    assert_loopback_only();
+    let dir = common::temp_dir("dds");
+    let ns = format!("/rv_dds_{}", std::process::id());
+    let domain = "42";
+    let mut listener = Command::new(python())
+        .arg(tool("dds_listen.py"))
+        .args(["--namespace", &ns, "--domain", domain, "--timeout", "120"])
+        .arg("--run-dir")
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = BufReader::new(listener.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert_eq!(line.trim(), "ready", "listener did not start");
+    // Long enough for discovery to settle while it runs (0.1 s of simulation).
+    let t0 = Instant::now();
+    run(
+        &[
+            "--set",
+            "motion.profile=\"constant\"",
+            "--set",
+            "motion.end_time=0.1",
+            "--set",
+            "output.plots=false",
+            "--set",
+            &format!("telemetry.ros.namespace=\"{ns}\""),
+            "--set",
+            &format!("telemetry.ros.domain_id={domain}"),
+        ],
+        &dir,
+    );
+    let run_time = t0.elapsed();
+    let mut report = String::new();
+    out.read_line(&mut report).unwrap();
+    let status = listener.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut listener.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(
+        status.success(),
+        "dds_listen.py failed ({status}): {report}\n{err}"
+    );
+    let rep: serde_json::Value = serde_json::from_str(&report).unwrap();
+    let logged = &rep["logged"];
+    // Discovery takes a moment: most, not all, of the run arrives; everything that arrives
+    // equals the log.
+    let got = rep["contact"].as_u64().unwrap();
+    let all = logged["contact"].as_u64().unwrap();
+    assert!(
+        got * 2 >= all,
+        "received {got} of {all} contact samples in a {run_time:?} run: {report}"
+    );
+    for topic in ["contact", "vehicle_state", "rail_profile", "clock"] {
+        assert!(rep[topic].as_u64().unwrap() > 0, "no {topic}: {report}");
+        assert_eq!(
+            rep["compared_with_mcap"][topic], rep[topic],
+            "{topic}: {report}"
+        );
+    }
+    assert!(rep["status"].as_u64().unwrap() >= 2);
+    assert_eq!(
+        rep["final_state"], 1,
+        "the last status says complete: {report}"
+    );
+}
+
+#[test]
+fn inspect_lists_channels_counts_range_and_the_stored_config() {
+    let _serial = serial();
+    let dir = common::temp_dir("inspect");
+    let mut args = SHORT.to_vec();
+    args.push("--no-ros");
+    run(&args, &dir);
+    let o = common::railvib()
+        .arg("inspect")
+        .arg(dir.join("telemetry.mcap"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    let info = railvib::telemetry::inspect::inspect(&dir.join("telemetry.mcap")).unwrap();
+    for c in &info.channels {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(&c.topic))
+            .unwrap_or_else(|| panic!("{} not listed:\n{text}", c.topic));
+        assert!(line.contains(&format!("{} msgs", c.messages)), "{line}");
+        assert!(line.contains(&c.schema), "{line}");
+    }
+    assert_eq!(info.channels.len(), 5, "{text}");
+    assert!(text.contains("chunks: zstd"), "{text}");
+    assert!(text.contains("from t = 0.000000 s to 0.030"), "{text}");
+    let cfg = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(text.contains(&format!("stored config:\n{cfg}")), "{text}");
+    let bad = common::railvib()
+        .arg("inspect")
+        .arg(dir.join("config.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("not an MCAP file"));
+}
+
+#[test]
+fn an_interrupted_run_finalises_its_log() {
+    let _serial = serial();
+    let dir = common::temp_dir("tel-int");
+    let mut child = common::railvib()
+        .args(["run", "--quiet", "--no-ros", "--out"])
+        .arg(&dir)
+        .args([
+            "--set",
+            "motion.end_time=5.0",
+            "--set",
+            "motion.profile=\"constant\"",
+            "--set",
+            "motion.speed=1.0",
+            "--set",
+            "output.plots=false",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert!(dir.join("INCOMPLETE").exists());
+    let rep = check_mcap(&dir, "interrupted");
+    assert!(rep["counts"]["/railvib/contact"].as_u64().unwrap() > 10);
+    assert!(rep["counts"]["/railvib/vehicle_state"].as_u64().unwrap() > 10);
+}
+
+#[test]
+fn bad_telemetry_settings_are_refused_before_stepping() {
+    let _serial = serial();
+    for (set, field) in [
+        (
+            "telemetry.ros.interfaces=[\"eth0\"]",
+            "telemetry.ros.interfaces[0]",
+        ),
+        ("telemetry.ros.interfaces=[]", "telemetry.ros.interfaces"),
+        ("telemetry.contact_rate=0", "telemetry.contact_rate"),
+        (
+            "telemetry.ros.namespace=\"railvib\"",
+            "telemetry.ros.namespace",
+        ),
+        ("telemetry.ros.domain_id=300", "telemetry.ros.domain_id"),
+        ("telemetry.channel_capacity=1", "telemetry.channel_capacity"),
+        (
+            "telemetry.rail_profile_points=1",
+            "telemetry.rail_profile_points",
+        ),
+    ] {
+        let dir = common::temp_dir("tel-bad");
+        let o = common::railvib()
+            .args(["run", "--quiet", "--out"])
+            .arg(dir.join("run"))
+            .args(["--set", set])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(field), "{set}: {err}");
+        assert!(
+            !dir.join("run").exists(),
+            "{set}: no run folder before stepping"
+        );
+    }
+    let o = common::railvib()
+        .args(["config", "--set", "telemetry.rate=1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rate"));
+}

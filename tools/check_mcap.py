@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Independent reader of a railvib run folder's telemetry.mcap.
+
+Decodes every message with the `mcap` and `mcap-ros2-support` packages (which parse the
+ros2msg schemas stored in the file, so nothing of railvib's own code is used), then checks:
+  * schemas, encodings, zstd chunks, the stored config (attachment = config.toml of the folder);
+  * message counts against the decimation of the config's telemetry rates;
+  * stamps and log times (simulation time, whole nanoseconds of step * time_step);
+  * ContactState values against timeseries.csv, VehicleState against vehicle.csv (same step,
+    to the 10 significant digits of the CSV), RailProfile under the wheel against the contact's
+    rail_z, the last RunStatus state.
+Prints a JSON report on stdout; exits 1 with the failures on stderr.
+
+Usage: check_mcap.py RUN_DIR [--expect-state complete|interrupted]
+"""
+
+import argparse
+import bisect
+import csv
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+STATES = {"running": 0, "complete": 1, "interrupted": 2, "failed": 3}
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+    return cond
+
+
+def rel_close(a, b, rtol=1e-9):
+    return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
+
+
+def every(dt, rate):
+    return max(1, round(1.0 / (rate * dt)))
+
+
+def samples(steps, k):
+    """Steps n in 0..steps with n % k == 0."""
+    return (steps - 1) // k + 1 if steps > 0 else 0
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("--expect-state", default="complete", choices=list(STATES))
+    args = ap.parse_args()
+    run = args.run_dir
+    cfg_text = (run / "config.toml").read_text()
+    cfg = tomllib.loads(cfg_text)
+    summary = json.loads((run / "summary.json").read_text())
+    dt = summary["time_step"]
+    steps = summary["steps"]
+    tel = cfg["telemetry"]
+    ns = tel["ros"]["namespace"]
+
+    decoded = {}
+    schemas = {}
+    log_times_ok = True
+    with open(run / "telemetry.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        check(header.profile == "ros2", f"profile {header.profile!r} != 'ros2'")
+        summ = reader.get_summary()
+        compressions = sorted({c.compression for c in summ.chunk_indexes.values()} if isinstance(summ.chunk_indexes, dict) else {c.compression for c in summ.chunk_indexes})
+        check(compressions == ["zstd"], f"chunk compression {compressions} != ['zstd']")
+        for ch in summ.channels.values():
+            sc = summ.schemas[ch.schema_id]
+            schemas[ch.topic] = [sc.name, sc.encoding, ch.message_encoding]
+        for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            decoded.setdefault(channel.topic, []).append(msg)
+            stamp = getattr(msg, "clock", None) or msg.stamp
+            ns_stamp = stamp.sec * 1_000_000_000 + stamp.nanosec
+            if message.log_time != ns_stamp:
+                log_times_ok = False
+        attachments = {a.name: a.data for a in reader.iter_attachments()}
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    check(log_times_ok, "a log_time differs from its message stamp")
+    check(attachments.get("config.toml", b"").decode() == cfg_text,
+          "attachment config.toml differs from the run folder's config.toml")
+    check(metadata.get("railvib", {}).get("config_toml") == cfg_text,
+          "metadata railvib.config_toml differs from config.toml")
+
+    expect_schema = {
+        f"{ns}/contact": "railvib_msgs/msg/ContactState",
+        f"{ns}/vehicle_state": "railvib_msgs/msg/VehicleState",
+        f"{ns}/rail_profile": "railvib_msgs/msg/RailProfile",
+        f"{ns}/status": "railvib_msgs/msg/RunStatus",
+        "/clock": "rosgraph_msgs/msg/Clock",
+    }
+    for topic, name in expect_schema.items():
+        check(schemas.get(topic) == [name, "ros2msg", "cdr"],
+              f"{topic}: schema {schemas.get(topic)} != {[name, 'ros2msg', 'cdr']}")
+
+    counts = {t: len(v) for t, v in decoded.items()}
+    n_wheels = 1
+    expect = {
+        f"{ns}/contact": n_wheels * samples(steps, every(dt, tel["contact_rate"])),
+        f"{ns}/vehicle_state": samples(steps, every(dt, tel["vehicle_rate"])),
+        f"{ns}/rail_profile": steps // every(dt, tel["rail_profile_rate"]),
+        f"{ns}/status": steps // every(dt, tel["status_rate"]) + 1,
+        "/clock": samples(steps, every(dt, tel["clock_rate"])),
+    }
+    if args.expect_state != "complete":
+        # The vehicle process stops at its own step; its count is not the track's.
+        expect.pop(f"{ns}/vehicle_state")
+    for topic, n in expect.items():
+        check(counts.get(topic, 0) == n, f"{topic}: {counts.get(topic, 0)} messages, expected {n}")
+
+    # Contact against timeseries.csv (same step).
+    _, ts = read_csv(run / "timeseries.csv")
+    by_step = {round(r[0] / dt): r for r in ts}
+    matched = 0
+    worst = 0.0
+    for m in decoded.get(f"{ns}/contact", []):
+        check(m.stamp.sec * 1_000_000_000 + m.stamp.nanosec == round(m.step * dt * 1e9),
+              f"contact step {m.step}: stamp is not step * time_step")
+        r = by_step.get(m.step)
+        if r is None:
+            continue
+        matched += 1
+        # time, wheel_x, contact_force, wheel_z, rail_z, rail_acceleration, in_contact
+        for a, b, what in [(m.position, r[1], "position"), (m.contact_force, r[2], "contact_force"),
+                           (m.wheel_z, r[3], "wheel_z"), (m.rail_z, r[4], "rail_z")]:
+            if not rel_close(a, b):
+                failures.append(f"contact step {m.step} {what}: mcap {a!r} csv {b!r}")
+            worst = max(worst, abs(a - b) / max(abs(a), abs(b), 1e-300))
+        check(bool(m.in_contact) == (r[6] != 0), f"contact step {m.step}: in_contact differs")
+        check(abs(m.penetration - (m.rail_z - m.wheel_z)) <= 1e-15 * max(1.0, abs(m.rail_z)),
+              f"contact step {m.step}: penetration != rail_z - wheel_z")
+    check(matched >= counts.get(f"{ns}/contact", 0) // 2 and matched > 0,
+          f"only {matched} contact messages fall on timeseries.csv rows")
+
+    # Vehicle against vehicle.csv.
+    vmatched = 0
+    if (run / "vehicle.csv").exists() and decoded.get(f"{ns}/vehicle_state"):
+        _, vs = read_csv(run / "vehicle.csv")
+        vby = {round(r[0] / dt): r for r in vs}
+        for m in decoded[f"{ns}/vehicle_state"]:
+            check(list(m.body_names) == ["wheel_0", "sprung_mass"], f"body names {m.body_names}")
+            check(list(m.suspension_names) == ["primary_0"], f"suspension names {m.suspension_names}")
+            r = vby.get(m.step)
+            if r is None:
+                continue
+            vmatched += 1
+            for a, b, what in [(m.displacement[0], r[1], "wheel_z"), (m.displacement[1], r[2], "sprung_mass_z"),
+                               (m.suspension_force[0], r[3], "primary_force")]:
+                if not rel_close(a, b):
+                    failures.append(f"vehicle step {m.step} {what}: mcap {a!r} csv {b!r}")
+        check(vmatched > 0, "no vehicle_state message falls on a vehicle.csv row")
+
+    # Rail profile under the wheel against the contact's rail_z of the same step.
+    rail_checked = 0
+    steps_ts = sorted(by_step)
+    for m in decoded.get(f"{ns}/rail_profile", []):
+        check(len(m.displacement) == tel["rail_profile_points"], "rail profile length")
+        # The nearest timeseries row (the wheel moves ~1 mm between rows).
+        j = bisect.bisect_left(steps_ts, m.step)
+        near = [s for s in steps_ts[max(j - 1, 0):j + 1]]
+        if not near:
+            continue
+        r = by_step[min(near, key=lambda s: abs(s - m.step))]
+        x = m.wheel_positions[0]
+        k = (x - m.x_start) / m.dx
+        i = min(max(int(k), 0), len(m.displacement) - 2)
+        w = k - i
+        z = (1 - w) * m.displacement[i] + w * m.displacement[i + 1]
+        rail_checked += 1
+        check(abs(z - r[4]) <= 0.02 * abs(r[4]) + 1e-9,
+              f"rail profile step {m.step}: {z!r} under the wheel, contact rail_z {r[4]!r}")
+    status = decoded.get(f"{ns}/status", [])
+    last_state = status[-1].state if status else None
+    check(last_state == STATES[args.expect_state],
+          f"last RunStatus state {last_state}, expected {STATES[args.expect_state]}")
+    if status:
+        check(status[-1].step == steps, f"last RunStatus step {status[-1].step} != {steps}")
+
+    report = {
+        "counts": counts,
+        "expected_counts": expect,
+        "schemas": schemas,
+        "compression": compressions,
+        "contact_rows_matched": matched,
+        "vehicle_rows_matched": vmatched,
+        "rail_profiles_checked": rail_checked,
+        "contact_worst_relative_difference": worst,
+        "last_state": last_state,
+        "failures": failures,
+    }
+    print(json.dumps(report, indent=1))
+    if failures:
+        for f in failures[:20]:
+            print("check_mcap:", f, file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

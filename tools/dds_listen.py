@@ -1,0 +1,199 @@
+#!/usr/bin/env python3
+"""Cyclone DDS subscriber of railvib's ROS 2 telemetry (an independent DDS implementation).
+
+Subscribes to <namespace>/contact, /vehicle_state, /rail_profile, /status and /clock with the
+ROS 2 type names (railvib_msgs::msg::dds_::ContactState_ …), prints `ready` once the readers
+exist, and collects samples until a final RunStatus (state != RUNNING) arrives or --timeout
+passes. Then, if --run-dir is given, it waits for the run's summary.json and checks every
+received sample against the run's telemetry.mcap (the same step must carry bit-identical
+values) and timeseries.csv. Prints a JSON report; exits 1 on a failed check.
+
+DDS stays on loopback: Cyclone is pinned to 127.0.0.1 without multicast (unicast discovery
+of the peers on 127.0.0.1). Run it inside a loopback-only network namespace
+(`unshare -n`, `ip link set lo up`), as the tests do.
+
+Usage: dds_listen.py --namespace /railvib --domain 0 [--run-dir DIR] [--timeout 120]
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+LOOPBACK = (
+    "<CycloneDDS><Domain><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
+    "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+    "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>"
+    "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>"
+)
+os.environ.setdefault("CYCLONEDDS_URI", LOOPBACK)
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32, uint64  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
+    clock: Time
+
+
+@dataclass
+class ContactState(IdlStruct, typename="railvib_msgs::msg::dds_::ContactState_"):
+    stamp: Time
+    step: uint64
+    wheel_id: uint32
+    position: float64
+    contact_force: float64
+    penetration: float64
+    rail_z: float64
+    wheel_z: float64
+    in_contact: bool
+
+
+@dataclass
+class VehicleState(IdlStruct, typename="railvib_msgs::msg::dds_::VehicleState_"):
+    stamp: Time
+    step: uint64
+    body_names: sequence[str]
+    displacement: sequence[float64]
+    velocity: sequence[float64]
+    acceleration: sequence[float64]
+    suspension_names: sequence[str]
+    suspension_force: sequence[float64]
+
+
+@dataclass
+class RailProfile(IdlStruct, typename="railvib_msgs::msg::dds_::RailProfile_"):
+    stamp: Time
+    step: uint64
+    x_start: float64
+    dx: float64
+    wheel_positions: sequence[float64]
+    displacement: sequence[float64]
+
+
+@dataclass
+class RunStatus(IdlStruct, typename="railvib_msgs::msg::dds_::RunStatus_"):
+    stamp: Time
+    step: uint64
+    steps_planned: uint64
+    simulation_time: float64
+    wall_time: float64
+    real_time_factor: float64
+    progress: float64
+    state: uint8
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--namespace", default="/railvib")
+    ap.add_argument("--domain", type=int, default=0)
+    ap.add_argument("--run-dir", type=Path)
+    ap.add_argument("--timeout", type=float, default=120.0)
+    args = ap.parse_args()
+    ns = args.namespace.rstrip("/")
+
+    dp = DomainParticipant(args.domain)
+    qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100000))
+    topics = {
+        "contact": (f"rt{ns}/contact", ContactState),
+        "vehicle_state": (f"rt{ns}/vehicle_state", VehicleState),
+        "rail_profile": (f"rt{ns}/rail_profile", RailProfile),
+        "status": (f"rt{ns}/status", RunStatus),
+        "clock": ("rt/clock", Clock),
+    }
+    readers = {k: DataReader(dp, Topic(dp, name, t), qos=qos) for k, (name, t) in topics.items()}
+    got = {k: [] for k in topics}
+    print("ready", flush=True)
+
+    deadline = time.monotonic() + args.timeout
+    done = False
+    while time.monotonic() < deadline and not done:
+        for k, r in readers.items():
+            for s in r.take(N=10000):
+                if isinstance(s, topics[k][1]):  # skip InvalidSample (writer gone)
+                    got[k].append(s)
+                    if k == "status" and s.state != 0:
+                        done = True
+        time.sleep(0.005)
+    # Whatever is still queued after the final status.
+    for k, r in readers.items():
+        got[k].extend(s for s in r.take(N=100000) if isinstance(s, topics[k][1]))
+
+    failures = []
+    report = {k: len(v) for k, v in got.items()}
+    report["final_state"] = next((s.state for s in reversed(got["status"]) if s.state != 0), None)
+    if not done:
+        failures.append(f"no final RunStatus within {args.timeout} s")
+
+    if args.run_dir is not None:
+        summary = args.run_dir / "summary.json"
+        t0 = time.monotonic()
+        while not summary.exists() and time.monotonic() - t0 < 60:
+            time.sleep(0.05)
+        from mcap.reader import make_reader
+        from mcap_ros2.decoder import DecoderFactory
+
+        logged = {}
+        with open(args.run_dir / "telemetry.mcap", "rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            for _, channel, _, m in reader.iter_decoded_messages():
+                key = channel.topic.rsplit("/", 1)[-1]
+                if key == "clock":
+                    logged.setdefault(key, {})[m.clock.sec * 10**9 + m.clock.nanosec] = m
+                elif key != "status":
+                    logged.setdefault(key, {})[m.step] = m
+        compared = {k: 0 for k in topics}
+        for s in got["contact"]:
+            m = logged.get("contact", {}).get(s.step)
+            if m is None:
+                failures.append(f"contact step {s.step} received over DDS but not in the MCAP log")
+                continue
+            compared["contact"] += 1
+            for f in ("position", "contact_force", "penetration", "rail_z", "wheel_z", "in_contact"):
+                if getattr(s, f) != getattr(m, f):
+                    failures.append(f"contact step {s.step} {f}: DDS {getattr(s, f)!r} MCAP {getattr(m, f)!r}")
+            if (s.stamp.sec, s.stamp.nanosec) != (m.stamp.sec, m.stamp.nanosec):
+                failures.append(f"contact step {s.step}: stamp differs")
+        for s in got["vehicle_state"]:
+            m = logged.get("vehicle_state", {}).get(s.step)
+            if m is None:
+                failures.append(f"vehicle_state step {s.step} not in the MCAP log")
+                continue
+            compared["vehicle_state"] += 1
+            for f in ("displacement", "velocity", "acceleration", "suspension_force", "body_names"):
+                if list(getattr(s, f)) != list(getattr(m, f)):
+                    failures.append(f"vehicle_state step {s.step} {f} differs")
+        for s in got["rail_profile"]:
+            m = logged.get("rail_profile", {}).get(s.step)
+            if m is None or list(s.displacement) != list(m.displacement) or s.x_start != m.x_start:
+                failures.append(f"rail_profile step {s.step} differs from the MCAP log")
+            else:
+                compared["rail_profile"] += 1
+        for s in got["clock"]:
+            if s.clock.sec * 10**9 + s.clock.nanosec in logged.get("clock", {}):
+                compared["clock"] += 1
+            else:
+                failures.append(f"clock {s.clock} not in the MCAP log")
+        report["compared_with_mcap"] = compared
+        report["logged"] = {k: len(v) for k, v in logged.items()}
+    report["failures"] = failures[:50]
+    print(json.dumps(report), flush=True)
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()

@@ -134,6 +134,11 @@ fn assert_log_matches_run(dir: &Path) {
         rep["vehicle_rows_matched"],
         counts["/railvib/vehicle_state"]
     );
+    // The Foxglove view: one scene per rail profile, its line strip equal to the profile.
+    assert_eq!(
+        rep["rail_view_scenes_checked"],
+        counts["/railvib/rail_profile"]
+    );
     // Nothing dropped at the default rates.
     let t = &summary["telemetry"];
     assert_eq!(t["dropped"], 0, "{t}");
@@ -155,10 +160,15 @@ fn the_two_process_log_decodes_with_mcap_ros2_support_and_matches_the_csvs() {
     let t = json(&dir.join("summary.json"))["telemetry"].clone();
     // The vehicle's messages came from the vehicle process's own log.
     assert!(t["merged_vehicle_messages"].as_u64().unwrap() > 100, "{t}");
-    assert_eq!(t["sinks"][0]["sink"], "mcap");
+    let sinks: Vec<&str> = t["sinks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["sink"].as_str().unwrap())
+        .collect();
     assert_eq!(
-        t["sinks"].as_array().unwrap().len(),
-        1,
+        sinks,
+        ["mcap", "foxglove_view"],
         "no ROS sink with --no-ros"
     );
 }

@@ -182,6 +182,38 @@ def main():
         rail_checked += 1
         check(abs(z - r[4]) <= 0.02 * abs(r[4]) + 1e-9,
               f"rail profile step {m.step}: {z!r} under the wheel, contact rail_z {r[4]!r}")
+    # The Foxglove 3D view: one SceneUpdate per rail profile, the line strip = the profile.
+    view_checked = 0
+    view = run / "rail_view.mcap"
+    if tel.get("mcap", True) and tel.get("rail_view", True):
+        check(view.exists(), "rail_view.mcap missing")
+    if view.exists():
+        profiles = {m.stamp.sec * 1_000_000_000 + m.stamp.nanosec: m for m in decoded.get(f"{ns}/rail_profile", [])}
+        scale = tel.get("rail_view_scale", 1000.0)
+        with open(view, "rb") as f:
+            vr = make_reader(f)
+            for sc, ch, msg in vr.iter_messages():
+                check(sc.name == "foxglove.SceneUpdate" and sc.encoding == "jsonschema"
+                      and ch.message_encoding == "json", f"rail view schema {sc.name}/{sc.encoding}")
+                scene = json.loads(msg.data)
+                ent = scene["entities"][0]
+                line = ent["lines"][0]
+                check(line["type"] == 0, "rail view: not a LINE_STRIP")
+                p = profiles.get(msg.log_time)
+                if p is None:
+                    failures.append(f"rail view at {msg.log_time} ns has no RailProfile")
+                    continue
+                zs = [pt["z"] / scale for pt in line["points"]]
+                xs = [pt["x"] for pt in line["points"]]
+                if len(zs) != len(p.displacement) or any(
+                        not rel_close(a, b, 1e-12) for a, b in zip(zs, p.displacement)):
+                    failures.append(f"rail view at {msg.log_time} ns: line strip != profile")
+                check(abs(xs[0] - p.x_start) < 1e-12 and abs(xs[-1] - (p.x_start + (len(xs) - 1) * p.dx)) < 1e-9,
+                      "rail view x range")
+                check(len(ent["spheres"]) == len(p.wheel_positions), "rail view: one sphere per wheel")
+                view_checked += 1
+        check(view_checked == len(profiles), f"rail view has {view_checked} scenes for {len(profiles)} profiles")
+
     status = decoded.get(f"{ns}/status", [])
     last_state = status[-1].state if status else None
     check(last_state == STATES[args.expect_state],
@@ -197,6 +229,7 @@ def main():
         "contact_rows_matched": matched,
         "vehicle_rows_matched": vmatched,
         "rail_profiles_checked": rail_checked,
+        "rail_view_scenes_checked": view_checked,
         "contact_worst_relative_difference": worst,
         "last_state": last_state,
         "failures": failures,

@@ -497,6 +497,11 @@ pub struct TelemetryConfig {
     /// Capacity of the channel to the telemetry thread [records], 16 ≤ capacity ≤ 1e6
     /// (default 8192).
     pub channel_capacity: usize,
+    /// Write `rail_view.mcap`, a Foxglove 3D view of the deformed rail (`foxglove.SceneUpdate`
+    /// line strip per rail profile), when the MCAP log is written (default true).
+    pub rail_view: bool,
+    /// Vertical scale of the rail view, 1 ≤ scale ≤ 1e6 (default 1000: 0.1 mm shows as 10 cm).
+    pub rail_view_scale: f64,
     /// ROS 2 publishing.
     pub ros: RosConfig,
 }
@@ -513,6 +518,8 @@ impl Default for TelemetryConfig {
             rail_profile_length: 3.0,
             rail_profile_points: 301,
             channel_capacity: 8192,
+            rail_view: true,
+            rail_view_scale: 1000.0,
             ros: RosConfig::default(),
         }
     }

@@ -343,6 +343,14 @@ impl RunConfig {
                 "2 ..= 100000",
             ));
         }
+        let sc = t.rail_view_scale;
+        if !(sc.is_finite() && (1.0..=1e6).contains(&sc)) {
+            return Err(ConfigError::range(
+                "telemetry.rail_view_scale",
+                sc,
+                "[1, 1e6]",
+            ));
+        }
         if !(16..=1_000_000).contains(&t.channel_capacity) {
             return Err(ConfigError::range(
                 "telemetry.channel_capacity",

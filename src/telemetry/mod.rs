@@ -11,6 +11,7 @@
 //! profile, whose buffer is taken from a pool that the telemetry thread refills. Telemetry
 //! only reads the solver state, so results are identical with it on or off.
 
+pub mod foxglove;
 pub mod inspect;
 pub mod mcap_sink;
 pub mod msgs;
@@ -221,6 +222,10 @@ pub fn topic_name(namespace: &str, index: usize) -> String {
 pub trait TelemetrySink: Send {
     /// Short name for reports (`"mcap"`, `"ros"`).
     fn name(&self) -> &'static str;
+    /// True when the sink takes this kind of message (default: all).
+    fn wants(&self, _msg: &Msg<'_>) -> bool {
+        true
+    }
     /// Writes one message. An error is counted; the sink stays in use.
     fn write(&mut self, msg: &Msg<'_>) -> Result<(), TelemetryError>;
     /// Flushes and closes (the MCAP log gets its summary and is renamed into place).
@@ -338,6 +343,13 @@ impl Telemetry {
         let mut sinks: Vec<Box<dyn TelemetrySink>> = Vec::new();
         if let (true, Some(p)) = (cfg.telemetry.mcap, mcap_path) {
             sinks.push(Box::new(mcap_sink::McapSink::create(p, cfg, role)?));
+        }
+        let view = cfg.telemetry.mcap && cfg.telemetry.rail_view && role != Role::Vehicle;
+        if let (true, Some(p)) = (view, mcap_path) {
+            sinks.push(Box::new(foxglove::FoxgloveSink::create(
+                &p.with_file_name(foxglove::RAIL_VIEW_MCAP),
+                cfg.telemetry.rail_view_scale,
+            )?));
         }
         if cfg.telemetry.ros.enabled {
             sinks.push(Box::new(ros_sink::RosSink::start(
@@ -481,6 +493,9 @@ fn drain(
     let mut rail = RailProfile::default();
     let mut emit = |msg: Msg<'_>, sinks: &mut Vec<Box<dyn TelemetrySink>>| {
         for (s, r) in sinks.iter_mut().zip(reports.iter_mut()) {
+            if !s.wants(&msg) {
+                continue;
+            }
             match s.write(&msg) {
                 Ok(()) => r.messages += 1,
                 Err(e) => {

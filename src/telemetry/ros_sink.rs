@@ -123,6 +123,16 @@ impl TelemetrySink for RosSink {
         "ros"
     }
 
+    fn wants(&self, msg: &Msg<'_>) -> bool {
+        match msg {
+            Msg::Contact(_) => self.contact.is_some(),
+            Msg::Vehicle(_) => self.vehicle.is_some(),
+            Msg::Rail(_) => self.rail.is_some(),
+            Msg::Status(_) => self.status.is_some(),
+            Msg::Clock(_) => self.clock.is_some(),
+        }
+    }
+
     fn write(&mut self, msg: &Msg<'_>) -> Result<(), TelemetryError> {
         match *msg {
             Msg::Contact(m) => put(&self.contact, *m),

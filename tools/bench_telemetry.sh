@@ -47,12 +47,14 @@ import statistics, sys
 out, variants = sys.argv[1], [v.split("|")[0] for v in sys.argv[2:]]
 rows = {v: [line.split() for line in open(f"{out}/{v}.txt")] for v in variants}
 med = {v: statistics.median(float(r[0]) for r in rows[v]) for v in variants}
-print(f"{'variant':<16} {'median wall [s]':>16} {'records':>8} {'dropped':>8}  runs")
+low = {v: min(float(r[0]) for r in rows[v]) for v in variants}
+print(f"{'variant':<16} {'median [s]':>10} {'min [s]':>8} {'records':>8} {'dropped':>8}  runs")
 for v in variants:
     runs = " ".join(f"{float(r[0]):.2f}" for r in rows[v])
     rec = rows[v][0][1]
     dropped = max(int(r[2]) for r in rows[v])
-    print(f"{v:<16} {med[v]:>16.3f} {rec:>8} {dropped:>8}  {runs}")
+    print(f"{v:<16} {med[v]:>10.3f} {low[v]:>8.3f} {rec:>8} {dropped:>8}  {runs}")
 for t in ("processes", "in_process"):
-    print(f"telemetry cost, {t}: {100 * (med[t + '_on'] / med[t + '_off'] - 1):+.1f} %")
+    print(f"telemetry cost, {t}: median {100 * (med[t + '_on'] / med[t + '_off'] - 1):+.1f} %, "
+          f"min {100 * (low[t + '_on'] / low[t + '_off'] - 1):+.1f} %")
 PY

@@ -205,10 +205,11 @@ def main():
                     continue
                 zs = [pt["z"] / scale for pt in line["points"]]
                 xs = [pt["x"] for pt in line["points"]]
+                # The view rounds to 6 decimals of the scaled deflection.
                 if len(zs) != len(p.displacement) or any(
-                        not rel_close(a, b, 1e-12) for a, b in zip(zs, p.displacement)):
+                        abs(a - b) > 0.51e-6 / scale for a, b in zip(zs, p.displacement)):
                     failures.append(f"rail view at {msg.log_time} ns: line strip != profile")
-                check(abs(xs[0] - p.x_start) < 1e-12 and abs(xs[-1] - (p.x_start + (len(xs) - 1) * p.dx)) < 1e-9,
+                check(abs(xs[0] - p.x_start) < 1e-6 and abs(xs[-1] - (p.x_start + (len(xs) - 1) * p.dx)) < 1e-6,
                       "rail view x range")
                 check(len(ent["spheres"]) == len(p.wheel_positions), "rail view: one sphere per wheel")
                 view_checked += 1

@@ -105,8 +105,10 @@ impl FoxgloveSink {
             if k > 0 {
                 s.push(',');
             }
+            // A picture, not data: 1 µm along the track, 1e-6 scaled units (1 nm of rail
+            // deflection at the default scale) vertically.
             let x = m.x_start + k as f64 * m.dx;
-            let _ = write!(s, r#"{{"x":{x},"y":0,"z":{}}}"#, z * self.scale);
+            let _ = write!(s, r#"{{"x":{x:.6},"y":0,"z":{:.6}}}"#, z * self.scale);
         }
         s.push_str(r#"],"color":{"r":0.2,"g":0.6,"b":1,"a":1},"colors":[],"indices":[]}],"triangles":[],"texts":[],"models":[]}]}"#);
     }

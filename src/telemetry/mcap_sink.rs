@@ -45,13 +45,15 @@ pub fn temporary_name(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp"))
 }
 
-/// MCAP writer options railvib uses: ros2 profile, zstd chunks, compression on the writing
-/// thread only (no extra threads competing with the solver).
+/// MCAP writer options railvib uses: ros2 profile, zstd chunks at level 1, compression on the
+/// writing thread only (no extra threads competing with the solver).
 pub fn write_options() -> mcap::WriteOptions {
     mcap::WriteOptions::new()
         .profile("ros2")
         .library(format!("railvib {}", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
+        // Level 1 (zstd's fastest): half the CPU of the default level 3 for a few % more bytes.
+        .compression_level(1)
         .compression_threads(0)
         .chunk_size(Some(1 << 20))
 }

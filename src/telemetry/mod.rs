@@ -35,6 +35,9 @@ pub const VEHICLE_MCAP: &str = "vehicle_telemetry.mcap";
 /// Most bodies and suspension elements a vehicle sample carries.
 pub const MAX_BODIES: usize = 16;
 
+/// How often the telemetry thread drains the channel.
+const POLL: std::time::Duration = std::time::Duration::from_millis(5);
+
 /// Rail profile buffers in the pool (profiles in flight at once).
 const RAIL_POOL: usize = 64;
 
@@ -256,6 +259,23 @@ pub struct TelemetryReport {
     pub sinks: Vec<SinkReport>,
     /// Messages of the vehicle process's log merged into `telemetry.mcap`.
     pub merged_vehicle_messages: u64,
+    /// CPU time the telemetry thread used [s] (encoding, compression, publishing).
+    pub thread_cpu_time: f64,
+}
+
+/// CPU time of the calling thread [s].
+fn thread_cpu_time() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes the timespec it is given.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc == 0 {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        0.0
+    }
 }
 
 /// Steps between samples of each signal.
@@ -297,7 +317,7 @@ pub struct Telemetry {
     tx: Option<SyncSender<Record>>,
     pool: Option<Receiver<Vec<f64>>>,
     pool_tx: Option<mpsc::Sender<Vec<f64>>>,
-    thread: Option<JoinHandle<Vec<SinkReport>>>,
+    thread: Option<JoinHandle<(Vec<SinkReport>, f64)>>,
     records: u64,
     dropped: u64,
     /// Steps between samples of each signal.
@@ -452,21 +472,23 @@ impl Telemetry {
     pub fn finish(mut self) -> Option<TelemetryReport> {
         self.tx.as_ref()?;
         self.tx = None;
-        let sinks = match self.thread.take() {
+        let (sinks, cpu) = match self.thread.take() {
             Some(h) => h.join().unwrap_or_else(|_| {
-                vec![SinkReport {
+                let panicked = SinkReport {
                     sink: "thread".into(),
                     error: Some("the telemetry thread panicked".into()),
                     ..SinkReport::default()
-                }]
+                };
+                (vec![panicked], 0.0)
             }),
-            None => Vec::new(),
+            None => (Vec::new(), 0.0),
         };
         Some(TelemetryReport {
             records: self.records,
             dropped: self.dropped,
             sinks,
             merged_vehicle_messages: 0,
+            thread_cpu_time: cpu,
         })
     }
 }
@@ -477,7 +499,7 @@ fn drain(
     pool: mpsc::Sender<Vec<f64>>,
     mut sinks: Vec<Box<dyn TelemetrySink>>,
     layout: VehicleLayout,
-) -> Vec<SinkReport> {
+) -> (Vec<SinkReport>, f64) {
     let mut reports: Vec<SinkReport> = sinks
         .iter()
         .map(|s| SinkReport {
@@ -507,43 +529,63 @@ fn drain(
             }
         }
     };
-    for rec in rx {
-        match rec {
-            Record::Contact(m) => emit(Msg::Contact(&m), &mut sinks),
-            Record::Status(m) => emit(Msg::Status(&m), &mut sinks),
-            Record::Clock(m) => emit(Msg::Clock(&m), &mut sinks),
-            Record::Vehicle(s) => {
-                let (nb, ns) = (layout.bodies.len(), layout.suspensions.len());
-                vehicle.stamp = Time::from_seconds(s.time);
-                vehicle.step = s.step;
-                vehicle.displacement.clear();
-                vehicle
-                    .displacement
-                    .extend_from_slice(&s.displacement[..nb]);
-                vehicle.velocity.clear();
-                vehicle.velocity.extend_from_slice(&s.velocity[..nb]);
-                vehicle.acceleration.clear();
-                vehicle
-                    .acceleration
-                    .extend_from_slice(&s.acceleration[..nb]);
-                vehicle.suspension_force.clear();
-                vehicle
-                    .suspension_force
-                    .extend_from_slice(&s.suspension_force[..ns]);
-                emit(Msg::Vehicle(&vehicle), &mut sinks);
+    // Drain in batches every POLL instead of blocking in recv: a blocked receiver makes every
+    // send a futex wake-up (a syscall on the solver thread, a context switch on a busy core).
+    let mut batch = Vec::with_capacity(1024);
+    let mut open = true;
+    while open {
+        loop {
+            match rx.try_recv() {
+                Ok(r) => batch.push(r),
+                Err(mpsc::TryRecvError::Empty) => break,
+                Err(mpsc::TryRecvError::Disconnected) => {
+                    open = false;
+                    break;
+                }
             }
-            Record::Rail(s) => {
-                rail.stamp = Time::from_seconds(s.time);
-                rail.step = s.step;
-                rail.x_start = s.x_start;
-                rail.dx = s.dx;
-                rail.wheel_positions.clear();
-                rail.wheel_positions
-                    .extend_from_slice(&s.wheels[..s.n_wheels]);
-                // Swap the sample's buffer in and hand the previous one back to the pool.
-                let old = std::mem::replace(&mut rail.displacement, s.displacement);
-                emit(Msg::Rail(&rail), &mut sinks);
-                let _ = pool.send(old);
+        }
+        if batch.is_empty() && open {
+            std::thread::sleep(POLL);
+            continue;
+        }
+        for rec in batch.drain(..) {
+            match rec {
+                Record::Contact(m) => emit(Msg::Contact(&m), &mut sinks),
+                Record::Status(m) => emit(Msg::Status(&m), &mut sinks),
+                Record::Clock(m) => emit(Msg::Clock(&m), &mut sinks),
+                Record::Vehicle(s) => {
+                    let (nb, ns) = (layout.bodies.len(), layout.suspensions.len());
+                    vehicle.stamp = Time::from_seconds(s.time);
+                    vehicle.step = s.step;
+                    vehicle.displacement.clear();
+                    vehicle
+                        .displacement
+                        .extend_from_slice(&s.displacement[..nb]);
+                    vehicle.velocity.clear();
+                    vehicle.velocity.extend_from_slice(&s.velocity[..nb]);
+                    vehicle.acceleration.clear();
+                    vehicle
+                        .acceleration
+                        .extend_from_slice(&s.acceleration[..nb]);
+                    vehicle.suspension_force.clear();
+                    vehicle
+                        .suspension_force
+                        .extend_from_slice(&s.suspension_force[..ns]);
+                    emit(Msg::Vehicle(&vehicle), &mut sinks);
+                }
+                Record::Rail(s) => {
+                    rail.stamp = Time::from_seconds(s.time);
+                    rail.step = s.step;
+                    rail.x_start = s.x_start;
+                    rail.dx = s.dx;
+                    rail.wheel_positions.clear();
+                    rail.wheel_positions
+                        .extend_from_slice(&s.wheels[..s.n_wheels]);
+                    // Swap the sample's buffer in and hand the previous one back to the pool.
+                    let old = std::mem::replace(&mut rail.displacement, s.displacement);
+                    emit(Msg::Rail(&rail), &mut sinks);
+                    let _ = pool.send(old);
+                }
             }
         }
     }
@@ -555,7 +597,7 @@ fn drain(
             }
         }
     }
-    reports
+    (reports, thread_cpu_time())
 }
 
 #[cfg(test)]

@@ -8,6 +8,9 @@ cd "$(dirname "$0")/.."
 n=${1:-5}
 shift || true
 cargo build --release --quiet
+# A run publishes ROS 2 telemetry: stay on loopback.
+source "$(dirname "$0")/netns.sh"
+in_loopback_netns "$0" "$n" "$@"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 echo "run,loop_wall_s,process_wall_s,peak_rss_MB,steps,real_time_factor"

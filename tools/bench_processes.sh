@@ -9,6 +9,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-3}
 cargo build --release --quiet
+# A run publishes ROS 2 telemetry: stay on loopback.
+source "$(dirname "$0")/netns.sh"
+in_loopback_netns "$0" "$@"
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 variants=(

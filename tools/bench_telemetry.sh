@@ -11,9 +11,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-5}
 cargo build --release --quiet
-if [ "${RAILVIB_BENCH_NETNS:-}" != 1 ]; then
-    exec unshare -n env RAILVIB_BENCH_NETNS=1 SUBSCRIBER="${SUBSCRIBER:-0}" bash -c 'ip link set lo up && exec "$0" "$@"' "$0" "$@"
-fi
+source "$(dirname "$0")/netns.sh"
+in_loopback_netns "$0" "$@"
 out=$(mktemp -d)
 trap 'rm -rf "$out"; [ -n "${lp:-}" ] && kill "$lp" 2>/dev/null || true' EXIT
 if [ "${SUBSCRIBER:-0}" = 1 ]; then

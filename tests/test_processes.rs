@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, ExitStatus, Output, Stdio};
+use std::process::{Child, ExitStatus, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -47,21 +47,6 @@ fn unique(tag: &str) -> String {
             .unwrap()
             .subsec_nanos()
     )
-}
-
-fn run_ok(args: &[&str], out: &Path) -> Output {
-    let o = common::railvib()
-        .args(["run", "--quiet", "--out"])
-        .arg(out)
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "railvib run {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
 }
 
 fn read(p: PathBuf) -> Vec<u8> {
@@ -161,10 +146,10 @@ fn pids_with(words: &[&str]) -> Vec<u32> {
 fn two_processes_give_results_bit_identical_to_one_process() {
     let dir = common::temp_dir("bitident");
     let (a, b) = (dir.join("processes"), dir.join("in_process"));
-    run_ok(SHORT, &a);
+    common::run_ok(SHORT, &a);
     let mut args = SHORT.to_vec();
     args.extend(["--set", "coupling.transport=\"in_process\""]);
-    run_ok(&args, &b);
+    common::run_ok(&args, &b);
     assert_same_outputs(&a, &b);
     let s: serde_json::Value = serde_json::from_slice(&read(a.join("summary.json"))).unwrap();
     assert_eq!(s["transport"], "iceoryx2 processes (hybrid wait)");
@@ -175,7 +160,7 @@ fn two_processes_give_results_bit_identical_to_one_process() {
         let mut args = SHORT.to_vec();
         let set = format!("coupling.wait=\"{wait}\"");
         args.extend(["--set", &set]);
-        run_ok(&args, &c);
+        common::run_ok(&args, &c);
         assert_same_outputs(&a, &c);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -211,7 +196,7 @@ fn two_runs_at_the_same_time_do_not_interfere() {
         let set = format!("motion.speed={v}");
         let mut args = SHORT.to_vec();
         args.extend(["--set", &set, "--set", "coupling.transport=\"in_process\""]);
-        run_ok(&args, &reference);
+        common::run_ok(&args, &reference);
         assert_same_outputs(out, &reference);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -353,11 +338,11 @@ fn stale_shared_memory_of_a_killed_run_does_not_break_the_next_run() {
     let second = dir.join("second");
     let mut args = SHORT.to_vec();
     args.extend(["--run-id", &id]);
-    run_ok(&args, &second);
+    common::run_ok(&args, &second);
     let reference = dir.join("reference");
     let mut args = SHORT.to_vec();
     args.extend(["--set", "coupling.transport=\"in_process\""]);
-    run_ok(&args, &reference);
+    common::run_ok(&args, &reference);
     assert_same_outputs(&second, &reference);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -456,7 +441,7 @@ fn a_million_steps_pass_without_a_lost_or_duplicated_step() {
     // wall time short.
     let dir = common::temp_dir("million");
     let out = dir.join("run");
-    let o = run_ok(
+    let o = common::run_ok(
         &[
             "--set",
             "track.mesh.element_size=0.0875",

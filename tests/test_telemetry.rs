@@ -14,7 +14,7 @@ mod common;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// 0.03 s at 21 m/s on the default mesh (39 474 steps).
@@ -69,21 +69,6 @@ fn assert_loopback_only() {
         "this test starts DDS participants and must run in a loopback-only network namespace: \
          run the suite with tools/test.sh (it uses `unshare -n` and `ip link set lo up`)"
     );
-}
-
-fn run(args: &[&str], out: &Path) -> Output {
-    let o = common::railvib()
-        .args(["run", "--quiet", "--out"])
-        .arg(out)
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "railvib run {args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
 }
 
 fn json(p: &Path) -> serde_json::Value {
@@ -155,7 +140,7 @@ fn the_two_process_log_decodes_with_mcap_ros2_support_and_matches_the_csvs() {
     let dir = common::temp_dir("mcap-proc");
     let mut args = SHORT.to_vec();
     args.push("--no-ros");
-    run(&args, &dir);
+    common::run_ok(&args, &dir);
     assert_log_matches_run(&dir);
     let t = json(&dir.join("summary.json"))["telemetry"].clone();
     // The vehicle's messages came from the vehicle process's own log.
@@ -179,7 +164,7 @@ fn the_in_process_log_decodes_and_matches_the_csvs() {
     let dir = common::temp_dir("mcap-inproc");
     let mut args = SHORT.to_vec();
     args.extend(["--no-ros", "--set", "coupling.transport=\"in_process\""]);
-    run(&args, &dir);
+    common::run_ok(&args, &dir);
     assert_log_matches_run(&dir);
 }
 
@@ -203,10 +188,10 @@ fn physics_is_identical_with_telemetry_on_and_off() {
         "--set",
         "telemetry.ros.domain_id=3",
     ]);
-    run(&a, &on);
+    common::run_ok(&a, &on);
     let mut b = SHORT.to_vec();
     b.extend(["--no-ros", "--set", "telemetry.mcap=false"]);
-    run(&b, &off);
+    common::run_ok(&b, &off);
     assert!(on.join("telemetry.mcap").exists());
     assert!(!off.join("telemetry.mcap").exists());
     for f in ["timeseries.csv", "vehicle.csv", "spectrum.csv"] {
@@ -250,7 +235,7 @@ fn a_cyclone_dds_subscriber_receives_the_live_topics() {
     assert_eq!(line.trim(), "ready", "listener did not start");
     // Long enough for discovery to settle while it runs (0.1 s of simulation).
     let t0 = Instant::now();
-    run(
+    common::run_ok(
         &[
             "--set",
             "motion.profile=\"constant\"",
@@ -305,7 +290,7 @@ fn inspect_lists_channels_counts_range_and_the_stored_config() {
     let dir = common::temp_dir("inspect");
     let mut args = SHORT.to_vec();
     args.push("--no-ros");
-    run(&args, &dir);
+    common::run_ok(&args, &dir);
     let o = common::railvib()
         .arg("inspect")
         .arg(dir.join("telemetry.mcap"))

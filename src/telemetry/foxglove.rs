@@ -10,7 +10,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use super::mcap_sink::{temporary_name, write_options};
+use super::mcap_sink::{err, finish_file, temporary_name, write_options};
 use super::msgs::RailProfile;
 use super::{Msg, TelemetryError, TelemetrySink};
 
@@ -34,13 +34,6 @@ pub struct FoxgloveSink {
     sequence: u32,
     scale: f64,
     json: String,
-}
-
-fn err(path: &Path, e: impl std::fmt::Display) -> TelemetryError {
-    TelemetryError::Mcap {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
 }
 
 impl FoxgloveSink {
@@ -143,15 +136,9 @@ impl TelemetrySink for FoxgloveSink {
     }
 
     fn finish(&mut self) -> Result<(), TelemetryError> {
-        let Some(mut w) = self.writer.take() else {
-            return Ok(());
-        };
-        w.finish().map_err(|e| err(&self.tmp, e))?;
-        let file = w
-            .into_inner()
-            .into_inner()
-            .map_err(|e| err(&self.tmp, e.error()))?;
-        file.sync_all().map_err(|e| err(&self.tmp, e))?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| err(&self.path, e))
+        match self.writer.take() {
+            Some(w) => finish_file(w, &self.tmp, &self.path),
+            None => Ok(()),
+        }
     }
 }

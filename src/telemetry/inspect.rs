@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::Path;
 
-use super::mcap_sink::{temporary_name, write_options, CONFIG_ATTACHMENT, METADATA_NAME};
+use super::mcap_sink::{
+    err, finish_file, temporary_name, write_options, CONFIG_ATTACHMENT, METADATA_NAME,
+};
 use super::TelemetryError;
 
 /// One channel of an MCAP file.
@@ -50,19 +52,12 @@ pub struct McapInfo {
     pub config: Option<String>,
 }
 
-fn read_err(path: &Path, e: impl fmt::Display) -> TelemetryError {
-    TelemetryError::Mcap {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
 /// Reads `path` and describes it. Every message is visited, so counts hold even for a file
 /// without a summary section.
 pub fn inspect(path: &Path) -> Result<McapInfo, TelemetryError> {
-    let buf = std::fs::read(path).map_err(|e| read_err(path, e))?;
+    let buf = std::fs::read(path).map_err(|e| err(path, e))?;
     if !buf.starts_with(mcap::MAGIC) {
-        return Err(read_err(
+        return Err(err(
             path,
             "not an MCAP file (it does not start with the MCAP magic bytes)",
         ));
@@ -81,9 +76,9 @@ pub fn inspect(path: &Path) -> Result<McapInfo, TelemetryError> {
     };
     let mut meta_config = None;
     let reader = mcap::read::LinearReader::new(&buf)
-        .map_err(|e| read_err(path, format!("not an MCAP file: {e}")))?;
+        .map_err(|e| err(path, format!("not an MCAP file: {e}")))?;
     for rec in reader {
-        match rec.map_err(|e| read_err(path, e))? {
+        match rec.map_err(|e| err(path, e))? {
             mcap::records::Record::Header(h) => {
                 info.profile = h.profile;
                 info.library = h.library;
@@ -117,9 +112,9 @@ pub fn inspect(path: &Path) -> Result<McapInfo, TelemetryError> {
         info.config = meta_config;
     }
     let mut by_channel: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
-    let stream = mcap::MessageStream::new(&buf).map_err(|e| read_err(path, e))?;
+    let stream = mcap::MessageStream::new(&buf).map_err(|e| err(path, e))?;
     for m in stream {
-        let m = m.map_err(|e| read_err(path, e))?;
+        let m = m.map_err(|e| err(path, e))?;
         let c = by_channel
             .entry(m.channel.id)
             .or_insert_with(|| ChannelInfo {
@@ -225,18 +220,18 @@ impl fmt::Display for McapInfo {
 /// `target` atomically; metadata and attachments of `target` are kept. `part` is removed
 /// afterwards. Used to fold the vehicle process's log into the run's `telemetry.mcap`.
 pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
-    let a = std::fs::read(target).map_err(|e| read_err(target, e))?;
-    let b = std::fs::read(part).map_err(|e| read_err(part, e))?;
+    let a = std::fs::read(target).map_err(|e| err(target, e))?;
+    let b = std::fs::read(part).map_err(|e| err(part, e))?;
     let tmp = temporary_name(target);
-    let file = std::fs::File::create(&tmp).map_err(|e| read_err(&tmp, e))?;
+    let file = std::fs::File::create(&tmp).map_err(|e| err(&tmp, e))?;
     let mut w = write_options()
         .create(std::io::BufWriter::new(file))
-        .map_err(|e| read_err(&tmp, e))?;
-    let reader = mcap::read::LinearReader::new(&a).map_err(|e| read_err(target, e))?;
+        .map_err(|e| err(&tmp, e))?;
+    let reader = mcap::read::LinearReader::new(&a).map_err(|e| err(target, e))?;
     for rec in reader {
-        match rec.map_err(|e| read_err(target, e))? {
+        match rec.map_err(|e| err(target, e))? {
             mcap::records::Record::Metadata(m) => {
-                w.write_metadata(&m).map_err(|e| read_err(&tmp, e))?;
+                w.write_metadata(&m).map_err(|e| err(&tmp, e))?;
             }
             mcap::records::Record::Attachment { header, data, .. } => {
                 w.attach(&mcap::Attachment {
@@ -246,7 +241,7 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
                     media_type: header.media_type,
                     data,
                 })
-                .map_err(|e| read_err(&tmp, e))?;
+                .map_err(|e| err(&tmp, e))?;
             }
             _ => {}
         }
@@ -255,15 +250,15 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
     for (src, buf) in [(target, &a), (part, &b)] {
         // Channel ids of this source → ids in the merged file.
         let mut ids: BTreeMap<u16, u16> = BTreeMap::new();
-        for m in mcap::MessageStream::new(buf).map_err(|e| read_err(src, e))? {
-            let m = m.map_err(|e| read_err(src, e))?;
+        for m in mcap::MessageStream::new(buf).map_err(|e| err(src, e))? {
+            let m = m.map_err(|e| err(src, e))?;
             let id = match ids.get(&m.channel.id) {
                 Some(&id) => id,
                 None => {
                     let sid = match &m.channel.schema {
                         Some(s) => w
                             .add_schema(&s.name, &s.encoding, &s.data)
-                            .map_err(|e| read_err(&tmp, e))?,
+                            .map_err(|e| err(&tmp, e))?,
                         None => 0,
                     };
                     let id = w
@@ -273,7 +268,7 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
                             &m.channel.message_encoding,
                             &m.channel.metadata,
                         )
-                        .map_err(|e| read_err(&tmp, e))?;
+                        .map_err(|e| err(&tmp, e))?;
                     ids.insert(m.channel.id, id);
                     id
                 }
@@ -285,19 +280,13 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
                 publish_time: m.publish_time,
             };
             w.write_to_known_channel(&header, &m.data)
-                .map_err(|e| read_err(&tmp, e))?;
+                .map_err(|e| err(&tmp, e))?;
             if src == part {
                 copied += 1;
             }
         }
     }
-    w.finish().map_err(|e| read_err(&tmp, e))?;
-    let file = w
-        .into_inner()
-        .into_inner()
-        .map_err(|e| read_err(&tmp, e.error()))?;
-    file.sync_all().map_err(|e| read_err(&tmp, e))?;
-    std::fs::rename(&tmp, target).map_err(|e| read_err(target, e))?;
-    std::fs::remove_file(part).map_err(|e| read_err(part, e))?;
+    finish_file(w, &tmp, target)?;
+    std::fs::remove_file(part).map_err(|e| err(part, e))?;
     Ok(copied)
 }

@@ -29,11 +29,28 @@ pub struct McapSink {
     buf: Vec<u8>,
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> TelemetryError {
+/// An MCAP error about `path`.
+pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> TelemetryError {
     TelemetryError::Mcap {
         path: path.display().to_string(),
         message: e.to_string(),
     }
+}
+
+/// Finishes an MCAP file written to `tmp` (summary, CRCs, flush, fsync) and renames it to
+/// `path`.
+pub(crate) fn finish_file(
+    mut w: mcap::Writer<BufWriter<File>>,
+    tmp: &Path,
+    path: &Path,
+) -> Result<(), TelemetryError> {
+    w.finish().map_err(|e| err(tmp, e))?;
+    let file = w
+        .into_inner()
+        .into_inner()
+        .map_err(|e| err(tmp, e.error()))?;
+    file.sync_all().map_err(|e| err(tmp, e))?;
+    std::fs::rename(tmp, path).map_err(|e| err(path, e))
 }
 
 /// The hidden temporary name of `path` while it is written.
@@ -158,24 +175,9 @@ impl TelemetrySink for McapSink {
     }
 
     fn finish(&mut self) -> Result<(), TelemetryError> {
-        let Some(mut w) = self.writer.take() else {
-            return Ok(());
-        };
-        w.finish().map_err(|e| err(&self.tmp, e))?;
-        let file = w
-            .into_inner()
-            .into_inner()
-            .map_err(|e| err(&self.tmp, e.error()))?;
-        file.sync_all().map_err(|e| err(&self.tmp, e))?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| err(&self.path, e))
-    }
-}
-
-impl Drop for McapSink {
-    fn drop(&mut self) {
-        // A sink dropped without finish (the thread panicked) leaves only its temporary.
-        if let Some(w) = self.writer.take() {
-            drop(w);
+        match self.writer.take() {
+            Some(w) => finish_file(w, &self.tmp, &self.path),
+            None => Ok(()),
         }
     }
 }

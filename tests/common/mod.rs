@@ -39,3 +39,20 @@ pub fn temp_dir(tag: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Runs `railvib run --quiet --out OUT ARGS…` and fails the test (with the stderr) unless it
+/// succeeds.
+pub fn run_ok(args: &[&str], out: &std::path::Path) -> std::process::Output {
+    let o = railvib()
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "railvib run {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}

@@ -82,7 +82,7 @@ pub fn execute_track(
     let welcome = match track.accept(&hello) {
         Ok(w) => w,
         Err(e) => {
-            let _ = port.send_welcome(track.refusal(&hello, &e.to_string()), &hello);
+            let _ = port.refuse(track.refusal(&hello, &e.to_string()), &hello);
             return Err(e);
         }
     };
@@ -99,7 +99,7 @@ pub fn execute_track(
         Ok(t) => t,
         Err(e) => {
             let msg = format!("the track's telemetry failed to start: {e}");
-            let _ = port.send_welcome(track.refusal(&hello, &msg), &hello);
+            let _ = port.refuse(track.refusal(&hello, &msg), &hello);
             let _ = folder.finish(false, &msg);
             return Err(e.into());
         }

@@ -296,6 +296,12 @@ impl Link {
         if self.send_control(kind, step, reason).is_err() {
             return;
         }
+        self.linger();
+    }
+
+    /// Waits until the peer has had the chance to read what was just sent: until its node is
+    /// no longer alive, its own control message arrives, or [`LINGER`] has passed.
+    fn linger(&self) {
         let Some(id) = self.peer else {
             return;
         };
@@ -604,6 +610,15 @@ impl IpcTrack {
         w.wait_strategy = code_of(self.link.wait) as u32;
         self.link.notify_peer = hello.wait_strategy != WaitCode::Busy as u32;
         self.link.send(&self.welcome_pub, w, "the welcome")
+    }
+
+    /// Sends a refusing welcome and lingers (up to [`LINGER`], while the vehicle lives) so the
+    /// vehicle can read the reason: the samples of a publisher whose process has exited are
+    /// gone.
+    pub fn refuse(&mut self, w: TrackWelcome, hello: &VehicleHello) -> Result<(), CouplingError> {
+        self.send_welcome(w, hello)?;
+        self.link.linger();
+        Ok(())
     }
 
     /// Receives the wheel state of step `step`.

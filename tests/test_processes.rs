@@ -25,18 +25,7 @@ const SHORT: &[&str] = &[
     "output.plots=false",
 ];
 
-/// A long case for the fault tests: 1 m/s for 5 s (about 6.6 million steps); it never ends on
-/// its own within a test.
-const LONG: &[&str] = &[
-    "--set",
-    "motion.end_time=5.0",
-    "--set",
-    "motion.profile=\"constant\"",
-    "--set",
-    "motion.speed=1.0",
-    "--set",
-    "output.plots=false",
-];
+use common::LONG;
 
 fn unique(tag: &str) -> String {
     format!(

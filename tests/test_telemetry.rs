@@ -328,16 +328,7 @@ fn an_interrupted_run_finalises_its_log() {
     let mut child = common::railvib()
         .args(["run", "--quiet", "--no-ros", "--out"])
         .arg(&dir)
-        .args([
-            "--set",
-            "motion.end_time=5.0",
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.speed=1.0",
-            "--set",
-            "output.plots=false",
-        ])
+        .args(common::LONG)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();

@@ -56,3 +56,16 @@ pub fn run_ok(args: &[&str], out: &std::path::Path) -> std::process::Output {
     );
     o
 }
+
+/// A long case for the fault and interruption tests: 1 m/s for 5 s (about 6.6 million steps);
+/// it never ends on its own within a test.
+pub const LONG: &[&str] = &[
+    "--set",
+    "motion.end_time=5.0",
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.speed=1.0",
+    "--set",
+    "output.plots=false",
+];

@@ -64,6 +64,9 @@ pub enum StaticSolveError {
     /// or a stiffness is zero).
     #[error("the track stiffness matrix is not positive definite ({0}); check that every support stiffness is > 0")]
     Factorisation(String),
+    /// The vehicle's stiffness with its wheels held is singular.
+    #[error("the vehicle's static equilibrium cannot be solved ({0}); check that every suspension stiffness and the frame's modulus are > 0")]
+    Vehicle(String),
 }
 
 /// Failure in the lockstep coupling between track and vehicle.

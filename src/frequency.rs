@@ -16,7 +16,6 @@ use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::run_folder::RunFolder;
 use crate::track::beam::BeamTrack;
 use crate::track::receptance::{wheel_stiffness, HarmonicSolver};
-use crate::vehicle::SingleWheelVehicle;
 
 /// The response of one case over the sweep.
 #[derive(Debug, Clone)]
@@ -97,7 +96,7 @@ fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Option<f64>)>
         ReceptanceCase::Track => None,
         ReceptanceCase::WheelMass => Some((m, None)),
         ReceptanceCase::Hertz => {
-            let load = SingleWheelVehicle::new(&cfg.vehicle, cfg.gravity()).static_wheel_load();
+            let load = crate::vehicle::build(cfg).static_wheel_loads()[0];
             let h = Hertz {
                 constant: cfg.contact.hertz_constant,
             };

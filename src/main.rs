@@ -243,8 +243,6 @@ fn progress_bar(quiet: bool) -> ProgressBar {
 fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
     let s = &sim.summary;
     if !quiet {
-        let w = &s.wheels[0];
-        let cf = &w.contact_force;
         println!("railvib: case {} → {}", cfg.name, dir.display());
         println!(
             "  {} steps of {:.4e} s (stable limit {:.4e} s), {} DOFs, {} thread(s), {} kernel, {}",
@@ -257,27 +255,35 @@ fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
             s.run.transport
         );
         println!(
-            "  wall {:.2} s (+{:.2} s set-up), real-time factor {:.4}",
-            s.run.wall_time, s.run.setup_time, s.run.real_time_factor
-        );
-        println!(
-            "  window {:.3}–{:.3} s at {:.2} m/s: contact force mean {:.3} kN ({:+.4} % of static), p-p {:.3} kN, RMS dyn {:.3} kN",
+            "  wall {:.2} s (+{:.2} s set-up), real-time factor {:.4}; window {:.3}–{:.3} s at {:.2} m/s, sleeper passing {:.1} Hz",
+            s.run.wall_time,
+            s.run.setup_time,
+            s.run.real_time_factor,
             s.run.analysis_window[0],
             s.run.analysis_window[1],
             s.run.speed_in_window,
-            cf.stats.mean * 1e-3,
-            cf.mean_relative_to_static * 100.0,
-            cf.stats.peak_to_peak * 1e-3,
-            cf.stats.rms_dynamic * 1e-3
-        );
-        println!(
-            "  dominant {:.1} Hz ({:.3} kN), sleeper passing {:.1} Hz; wheel z mean {:.4} mm, p-p {:.4} mm",
-            cf.dominant_frequency,
-            cf.dominant_amplitude * 1e-3,
             s.run.sleeper_passing_frequency,
-            w.wheel_displacement.mean * 1e3,
-            w.wheel_displacement.peak_to_peak * 1e3
         );
+        for w in &s.wheels {
+            let cf = &w.contact_force;
+            let name = if w.label.is_empty() {
+                "contact force".to_string()
+            } else {
+                format!("{} wheel: contact force", w.label)
+            };
+            println!(
+                "  {name} mean {:.3} kN ({:+.4} % of static {:.3} kN), p-p {:.3} kN, RMS dyn {:.3} kN, dominant {:.1} Hz ({:.3} kN); wheel z mean {:.4} mm, p-p {:.4} mm",
+                cf.stats.mean * 1e-3,
+                cf.mean_relative_to_static * 100.0,
+                w.static_load * 1e-3,
+                cf.stats.peak_to_peak * 1e-3,
+                cf.stats.rms_dynamic * 1e-3,
+                cf.dominant_frequency,
+                cf.dominant_amplitude * 1e-3,
+                w.wheel_displacement.mean * 1e3,
+                w.wheel_displacement.peak_to_peak * 1e3
+            );
+        }
     }
     if sim.end == RunEnd::Interrupted {
         eprintln!(

@@ -26,10 +26,11 @@ use crate::coupling::ipc::{IpcOptions, IpcTrack, IpcVehicle};
 use crate::coupling::messages::{ControlKind, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{CouplingError, RunError};
-use crate::output::recorder::{Recorder, VehicleRecorder, VehicleRow};
+use crate::output::recorder::{Recorder, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
 use crate::run::{
-    summarise, track_row, Progress, RunContext, Simulated, PROGRESS_EVERY, VEHICLE_CSV,
+    record_track, summarise, track_recorders, Progress, RunContext, Simulated, PROGRESS_EVERY,
+    VEHICLE_CSV,
 };
 use crate::telemetry::inspect::merge_into;
 use crate::telemetry::msgs::RunStatus;
@@ -109,19 +110,14 @@ pub fn execute_track(
 
     let n_steps = track.n_steps();
     let dt = track.dt();
-    let mut rec = Recorder::new(
-        n_steps,
-        dt,
-        cfg.output.timeseries_rate,
-        cfg.analysis_window(),
-    );
+    let mut recs = track_recorders(cfg, &track);
     progress.start(n_steps);
     let sampler = TrackSampler::new(n_steps, dt);
     let t_loop = Instant::now();
     let stepped = track_loop(
         &mut track,
         &mut port,
-        &mut rec,
+        &mut recs,
         progress,
         &interrupt,
         (&sampler, &mut tel),
@@ -157,13 +153,13 @@ pub fn execute_track(
         setup_time,
         transport: format!("iceoryx2 processes ({:?} wait)", cfg.coupling.wait).to_lowercase(),
     };
-    let (spectrum, mut summary) = summarise(cfg, &track, &rec, &ctx);
+    let (spectra, mut summary) = summarise(cfg, &track, &recs, &ctx);
     summary.telemetry = report;
     let sim = Simulated {
         cfg: cfg.clone(),
-        recorder: rec,
+        recorders: recs,
         vehicle: None,
-        spectrum,
+        spectra,
         summary,
         end,
     };
@@ -192,7 +188,7 @@ pub fn merge_vehicle_log(folder: &RunFolder) -> Option<u64> {
 fn track_loop(
     track: &mut TrackNode,
     port: &mut IpcTrack,
-    rec: &mut Recorder,
+    recs: &mut [Recorder],
     progress: &dyn Progress,
     interrupt: &AtomicBool,
     (sampler, tel): (&TrackSampler, &mut Telemetry),
@@ -219,14 +215,14 @@ fn track_loop(
         let f = track.contact(&ws)?;
         port.send_force(&f)?;
         track.advance();
-        if !f.force[0].is_finite() || !ws.z[0].is_finite() {
+        if !f.finite() || !ws.finite() {
             return Err(RunError::Diverged {
                 step: n,
                 time: ws.time,
                 what: "the contact force",
             });
         }
-        rec.record(n, track_row(&ws, &f, track.rail_acceleration(0)));
+        record_track(recs, n, &ws, &f, track);
         sampler.after_step(tel, &ws, &f, track);
         if (n + 1) % PROGRESS_EVERY == 0 {
             progress.update(n + 1);
@@ -282,7 +278,12 @@ pub fn execute_vehicle(
             return Err(e.into());
         }
     };
-    let mut rec = VehicleRecorder::new(n_steps, welcome.dt, cfg.output.timeseries_rate);
+    let mut rec = VehicleRecorder::new(
+        n_steps,
+        welcome.dt,
+        cfg.output.timeseries_rate,
+        vehicle.signal_names(),
+    );
     let t0 = Instant::now();
     let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt, &mut tel);
     let wall = t0.elapsed().as_secs_f64();
@@ -357,8 +358,6 @@ fn vehicle_loop(
         }
         let ws: WheelState = vehicle.wheel_state();
         port.send_wheel_state(&ws)?;
-        let z_body = vehicle.body_z();
-        let primary_force = vehicle.primary_force();
         let f = match port.receive_force(n) {
             Ok(f) => f,
             Err(e @ CouplingError::Interrupted { .. }) => {
@@ -372,16 +371,7 @@ fn vehicle_loop(
         if Telemetry::due(n, tel.every.vehicle) {
             tel.send(Record::Vehicle(vehicle.telemetry_sample()));
         }
-        rec.record(
-            n,
-            VehicleRow {
-                t: ws.time,
-                z_wheel: ws.z[0],
-                z_body,
-                primary_force,
-                contact_force: f.force[0],
-            },
-        );
+        rec.record(n, ws.time, |row| vehicle.signals_into(row));
     }
     Ok(RunEnd::Completed)
 }

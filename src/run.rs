@@ -16,7 +16,7 @@ use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{OutputError, RunError};
 use crate::output::plot::{line_plot, PlotSpec, Series};
-use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder, VehicleRow};
+use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
 use crate::output::spectrum::AmplitudeSpectrum;
 use crate::output::summary::{wheel_summary, RunFigures, Summary, TrackFigures};
@@ -24,6 +24,7 @@ use crate::telemetry::msgs::RunStatus;
 use crate::telemetry::sample::TrackSampler;
 use crate::telemetry::{Record, Role, Telemetry, TELEMETRY_MCAP};
 use crate::track::SecondOrderSystem;
+use crate::vehicle::wheel_label;
 
 /// Progress reporting; `()` reports nothing.
 pub trait Progress {
@@ -49,12 +50,12 @@ pub struct Prepared {
 pub struct Simulated {
     /// The configuration that ran.
     pub cfg: RunConfig,
-    /// Track-side signals.
-    pub recorder: Recorder,
+    /// Track-side signals, one recorder per wheel (leading wheel first).
+    pub recorders: Vec<Recorder>,
     /// Vehicle signals, when the vehicle ran in this process.
     pub vehicle: Option<VehicleRecorder>,
-    /// Contact-force spectrum over the analysis window.
-    pub spectrum: AmplitudeSpectrum,
+    /// Contact-force spectrum of each wheel over the analysis window.
+    pub spectra: Vec<AmplitudeSpectrum>,
     /// Summary figures.
     pub summary: Summary,
     /// How the loop ended.
@@ -67,17 +68,52 @@ pub(crate) const PROGRESS_EVERY: u64 = 8192;
 /// The vehicle's own signals in the run folder.
 pub const VEHICLE_CSV: &str = "vehicle.csv";
 
-/// Track-side recording of one step: the interface messages and the rail acceleration.
+/// Track-side recording of one step for every wheel: the interface messages and the rail
+/// acceleration.
 #[inline]
-pub(crate) fn track_row(ws: &WheelState, f: &InterfaceForce, a_rail: f64) -> TimeRow {
-    TimeRow {
-        t: ws.time,
-        x: ws.x[0],
-        force: f.force[0],
-        z_wheel: ws.z[0],
-        z_rail: f.z_rail[0],
-        a_rail,
-        in_contact: f.in_contact[0] as u8,
+pub(crate) fn record_track(
+    recs: &mut [Recorder],
+    n: u64,
+    ws: &WheelState,
+    f: &InterfaceForce,
+    track: &TrackNode,
+) {
+    for (i, rec) in recs.iter_mut().enumerate() {
+        rec.record(
+            n,
+            TimeRow {
+                t: ws.time,
+                x: ws.x[i],
+                force: f.force[i],
+                z_wheel: ws.z[i],
+                z_rail: f.z_rail[i],
+                a_rail: track.rail_acceleration(i),
+                in_contact: f.in_contact[i] as u8,
+            },
+        );
+    }
+}
+
+/// One recorder per wheel of the handshake.
+pub(crate) fn track_recorders(cfg: &RunConfig, track: &TrackNode) -> Vec<Recorder> {
+    (0..track.n_wheels())
+        .map(|_| {
+            Recorder::new(
+                track.n_steps(),
+                track.dt(),
+                cfg.output.timeseries_rate,
+                cfg.analysis_window(),
+            )
+        })
+        .collect()
+}
+
+/// `<label>_<stem>` or just `<stem>` for an unlabelled (single) wheel.
+fn column(label: &str, stem: &str) -> String {
+    if label.is_empty() {
+        stem.to_string()
+    } else {
+        format!("{label}_{stem}")
     }
 }
 
@@ -93,12 +129,17 @@ pub(crate) struct RunContext {
 pub(crate) fn summarise(
     cfg: &RunConfig,
     track_node: &TrackNode,
-    rec: &Recorder,
+    recs: &[Recorder],
     ctx: &RunContext,
-) -> (AmplitudeSpectrum, Summary) {
+) -> (Vec<AmplitudeSpectrum>, Summary) {
     let dt = track_node.dt();
     let n_steps = track_node.n_steps();
-    let spectrum = AmplitudeSpectrum::of(&rec.window_force, dt, cfg.analysis.spectrum_window);
+    let spectra: Vec<AmplitudeSpectrum> = recs
+        .iter()
+        .map(|r| AmplitudeSpectrum::of(&r.window_force, dt, cfg.analysis.spectrum_window))
+        .collect();
+    let rec = &recs[0];
+    let spectrum = &spectra[0];
     let steps = track_node.step();
     let (w0, w1) = cfg.analysis_window();
     let speed = if rec.window_force.len() > 1 {
@@ -148,17 +189,26 @@ pub(crate) fn summarise(
         transport: ctx.transport.clone(),
         vehicle_model: track_node.vehicle_model().to_string(),
     };
-    let wheels = vec![wheel_summary(
-        0,
-        rec,
-        &spectrum,
-        static_load,
-        speed / d,
-        speed / h,
-        cfg.analysis.harmonics,
-    )];
+    let n = recs.len();
+    let wheels = recs
+        .iter()
+        .zip(&spectra)
+        .enumerate()
+        .map(|(i, (r, s))| {
+            wheel_summary(
+                i,
+                &wheel_label(i, n),
+                r,
+                s,
+                track_node.static_load(i),
+                speed / d,
+                speed / h,
+                cfg.analysis.harmonics,
+            )
+        })
+        .collect();
     (
-        spectrum,
+        spectra,
         Summary {
             run: figures,
             wheels,
@@ -231,8 +281,8 @@ impl Prepared {
         let dt = self.track.dt();
         let n_steps = self.track.n_steps();
         let rate = cfg.output.timeseries_rate;
-        let mut rec = Recorder::new(n_steps, dt, rate, cfg.analysis_window());
-        let mut vrec = VehicleRecorder::new(n_steps, dt, rate);
+        let mut recs = track_recorders(&cfg, &self.track);
+        let mut vrec = VehicleRecorder::new(n_steps, dt, rate, self.vehicle.signal_names());
         progress.start(n_steps);
         let sampler = TrackSampler::new(n_steps, dt);
         let t0 = Instant::now();
@@ -242,17 +292,8 @@ impl Prepared {
             if Telemetry::due(n, tel.every.vehicle) {
                 tel.send(Record::Vehicle(s.vehicle.telemetry_sample()));
             }
-            rec.record(n, track_row(s.wheel, s.force, s.track.rail_acceleration(0)));
-            vrec.record(
-                n,
-                VehicleRow {
-                    t: s.wheel.time,
-                    z_wheel: s.wheel.z[0],
-                    z_body: s.body_z,
-                    primary_force: s.primary_force,
-                    contact_force: s.force.force[0],
-                },
-            );
+            record_track(&mut recs, n, s.wheel, s.force, s.track);
+            vrec.record(n, s.wheel.time, |row| s.vehicle.signals_into(row));
             if (n + 1) % PROGRESS_EVERY == 0 {
                 progress.update(n + 1);
             }
@@ -273,12 +314,12 @@ impl Prepared {
             setup_time: self.setup_time,
             transport: "in_process".into(),
         };
-        let (spectrum, summary) = summarise(&cfg, &self.track, &rec, &ctx);
+        let (spectra, summary) = summarise(&cfg, &self.track, &recs, &ctx);
         Ok(Simulated {
             cfg,
-            recorder: rec,
+            recorders: recs,
             vehicle: Some(vrec),
-            spectrum,
+            spectra,
             summary,
             end,
         })
@@ -289,25 +330,42 @@ impl Simulated {
     /// Writes `timeseries.csv`, `spectrum.csv`, the plots and `summary.json` into `folder`, then
     /// marks it complete (or records why not).
     pub fn write(&self, folder: &RunFolder) -> Result<(), OutputError> {
-        let rows = &self.recorder.rows;
+        let n = self.recorders.len();
+        let labels: Vec<String> = (0..n).map(|i| wheel_label(i, n)).collect();
         folder.write_with("timeseries.csv", |w| {
-            writeln!(
-                w,
-                "time [s],wheel_x [m],contact_force [N],wheel_z [m],rail_z [m],rail_acceleration [m/s^2],in_contact [-]"
-            )?;
-            for r in rows {
-                writeln!(
-                    w,
-                    "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
-                    r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.in_contact
-                )?;
+            write!(w, "time [s]")?;
+            for l in &labels {
+                for stem in [
+                    "wheel_x [m]",
+                    "contact_force [N]",
+                    "wheel_z [m]",
+                    "rail_z [m]",
+                    "rail_acceleration [m/s^2]",
+                    "in_contact [-]",
+                ] {
+                    write!(w, ",{}", column(l, stem))?;
+                }
+            }
+            writeln!(w)?;
+            let rows = self.recorders[0].rows.len();
+            for k in 0..rows {
+                write!(w, "{:.9e}", self.recorders[0].rows[k].t)?;
+                for rec in &self.recorders {
+                    let r = &rec.rows[k];
+                    write!(
+                        w,
+                        ",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
+                        r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.in_contact
+                    )?;
+                }
+                writeln!(w)?;
             }
             Ok(())
         })?;
         if let Some(v) = &self.vehicle {
             folder.write_with(VEHICLE_CSV, |w| v.write_csv(w))?;
         }
-        let s = &self.spectrum;
+        let s = &self.spectra[0];
         let kmax = if s.df > 0.0 {
             ((self.cfg.output.spectrum_max_frequency / s.df).floor() as usize)
                 .min(s.amplitude.len().saturating_sub(1))
@@ -315,10 +373,18 @@ impl Simulated {
             0
         };
         folder.write_with("spectrum.csv", |w| {
-            writeln!(w, "frequency [Hz],contact_force_amplitude [N]")?;
+            write!(w, "frequency [Hz]")?;
+            for l in &labels {
+                write!(w, ",{}", column(l, "contact_force_amplitude [N]"))?;
+            }
+            writeln!(w)?;
             // Empty when the run stopped before the analysis window.
             for k in 0..(kmax + 1).min(s.amplitude.len()) {
-                writeln!(w, "{:.6e},{:.9e}", s.frequency(k), s.amplitude[k])?;
+                write!(w, "{:.6e}", s.frequency(k))?;
+                for sp in &self.spectra {
+                    write!(w, ",{:.9e}", sp.amplitude[k])?;
+                }
+                writeln!(w)?;
             }
             Ok(())
         })?;
@@ -346,10 +412,26 @@ impl Simulated {
     }
 
     fn plots(&self, folder: &RunFolder) -> Result<(), OutputError> {
-        let rows = &self.recorder.rows;
         let (w0, w1) = self.cfg.analysis_window();
-        let in_window: Vec<_> = rows.iter().filter(|r| r.t >= w0 && r.t < w1).collect();
+        let n = self.recorders.len();
+        let in_window = |rec: &Recorder, f: &dyn Fn(&TimeRow) -> f64| -> Vec<(f64, f64)> {
+            rec.rows
+                .iter()
+                .filter(|r| r.t >= w0 && r.t < w1)
+                .map(|r| (r.t, f(r)))
+                .collect()
+        };
+        let labels: Vec<String> = (0..n).map(|i| wheel_label(i, n)).collect();
         let title = format!("{} — contact force", self.cfg.name);
+        let force: Vec<Series> = self
+            .recorders
+            .iter()
+            .zip(&labels)
+            .map(|(rec, l)| Series {
+                label: l,
+                points: in_window(rec, &|r| r.force * 1e-3),
+            })
+            .collect();
         line_plot(
             &folder.path("contact_force.png"),
             &PlotSpec {
@@ -357,17 +439,25 @@ impl Simulated {
                 x_label: "time [s]",
                 y_label: "contact force [kN]",
             },
-            &[Series {
-                label: "",
-                points: in_window.iter().map(|r| (r.t, r.force * 1e-3)).collect(),
-            }],
+            &force,
         )?;
-        let s = &self.spectrum;
         let fmax = self.cfg.output.spectrum_max_frequency.min(2000.0);
         let title = format!(
             "{} — contact force spectrum (window {:.3}–{:.3} s)",
             self.cfg.name, w0, w1
         );
+        let spectra: Vec<Series> = self
+            .spectra
+            .iter()
+            .zip(&labels)
+            .map(|(s, l)| Series {
+                label: l,
+                points: (1..s.amplitude.len())
+                    .map(|k| (s.frequency(k), s.amplitude[k] * 1e-3))
+                    .take_while(|p| p.0 <= fmax)
+                    .collect(),
+            })
+            .collect();
         line_plot(
             &folder.path("contact_force_spectrum.png"),
             &PlotSpec {
@@ -375,15 +465,30 @@ impl Simulated {
                 x_label: "frequency [Hz]",
                 y_label: "amplitude [kN]",
             },
-            &[Series {
-                label: "",
-                points: (1..s.amplitude.len())
-                    .map(|k| (s.frequency(k), s.amplitude[k] * 1e-3))
-                    .take_while(|p| p.0 <= fmax)
-                    .collect(),
-            }],
+            &spectra,
         )?;
         let title = format!("{} — vertical displacement", self.cfg.name);
+        let names: Vec<(String, String)> = labels
+            .iter()
+            .map(|l| {
+                if l.is_empty() {
+                    ("wheel".to_string(), "rail at contact".to_string())
+                } else {
+                    (format!("{l} wheel"), format!("rail at {l} contact"))
+                }
+            })
+            .collect();
+        let mut disp = Vec::new();
+        for (rec, (wheel, rail)) in self.recorders.iter().zip(&names) {
+            disp.push(Series {
+                label: wheel,
+                points: in_window(rec, &|r| r.z_wheel * 1e3),
+            });
+            disp.push(Series {
+                label: rail,
+                points: in_window(rec, &|r| r.z_rail * 1e3),
+            });
+        }
         line_plot(
             &folder.path("wheel_displacement.png"),
             &PlotSpec {
@@ -391,16 +496,7 @@ impl Simulated {
                 x_label: "time [s]",
                 y_label: "displacement [mm]",
             },
-            &[
-                Series {
-                    label: "wheel",
-                    points: in_window.iter().map(|r| (r.t, r.z_wheel * 1e3)).collect(),
-                },
-                Series {
-                    label: "rail at contact",
-                    points: in_window.iter().map(|r| (r.t, r.z_rail * 1e3)).collect(),
-                },
-            ],
+            &disp,
         )?;
         Ok(())
     }

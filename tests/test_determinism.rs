@@ -14,23 +14,16 @@ fn short(threads: usize) -> railvib::config::RunConfig {
 }
 
 fn bits(sim: &railvib::run::Simulated) -> Vec<u64> {
-    let vehicle = &sim.vehicle.as_ref().expect("in-process vehicle").rows;
-    assert_eq!(vehicle.len(), sim.recorder.rows.len());
-    sim.recorder
-        .rows
+    let vehicle = sim.vehicle.as_ref().expect("in-process vehicle");
+    let rec = &sim.recorders[0];
+    assert_eq!(vehicle.len(), rec.rows.len());
+    rec.rows
         .iter()
-        .zip(vehicle)
+        .zip(vehicle.rows())
         .flat_map(|(r, v)| {
-            [
-                r.t,
-                r.x,
-                r.force,
-                r.z_wheel,
-                r.z_rail,
-                r.a_rail,
-                v.z_body,
-                v.primary_force,
-            ]
+            [r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail]
+                .into_iter()
+                .chain(v.iter().copied())
         })
         .map(f64::to_bits)
         .collect()
@@ -41,7 +34,7 @@ fn two_runs_and_any_thread_count_are_bit_identical() {
     let a = common::simulate(&short(2));
     let b = common::simulate(&short(2));
     let c = common::simulate(&short(1));
-    assert!(a.recorder.rows.len() > 10_000, "every step is recorded");
+    assert!(a.recorders[0].rows.len() > 10_000, "every step is recorded");
     assert_eq!(bits(&a), bits(&b), "two runs differ");
     assert_eq!(bits(&a), bits(&c), "1 and 2 threads differ");
 }

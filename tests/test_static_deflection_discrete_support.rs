@@ -89,7 +89,7 @@ fn a_standing_wheel_stays_in_static_equilibrium() {
         "track.mesh.element_size=0.00875",
     ]);
     let sim = common::simulate(&cfg);
-    let rows = &sim.recorder.rows;
+    let rows = &sim.recorders[0].rows;
     assert!(rows.len() > 100);
     let z0 = rows[0].z_wheel;
     for r in rows {
@@ -105,7 +105,9 @@ fn a_standing_wheel_stays_in_static_equilibrium() {
     let delta = rows[0].z_rail - rows[0].z_wheel;
     assert!((delta - (1.0e5f64 / 9.37e10).powf(2.0 / 3.0)).abs() < 1e-12);
     // The primary suspension is compressed by W/k₁ = 150.4 mm.
-    let body = &sim.vehicle.as_ref().expect("in-process vehicle").rows[0];
-    let stroke = body.z_wheel - body.z_body;
+    // vehicle.csv columns: time, wheel_z, sprung_mass_z, primary_force, contact_force.
+    let vehicle = sim.vehicle.as_ref().expect("in-process vehicle");
+    let body = vehicle.rows().next().expect("a first row");
+    let stroke = body[1] - body[2];
     assert!((stroke - 1.0e5 / 6.65e5).abs() < 1e-12);
 }

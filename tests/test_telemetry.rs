@@ -101,13 +101,18 @@ fn samples(steps: u64, dt: f64, rate: f64) -> u64 {
 }
 
 fn assert_log_matches_run(dir: &Path) {
+    assert_log_matches_run_of(dir, 1);
+}
+
+/// [`assert_log_matches_run`] for a vehicle of `wheels` wheels (one contact message each).
+fn assert_log_matches_run_of(dir: &Path, wheels: u64) {
     let rep = check_mcap(dir, "complete");
     let summary = json(&dir.join("summary.json"));
     let steps = summary["steps"].as_u64().unwrap();
     let dt = summary["time_step"].as_f64().unwrap();
     let counts = &rep["counts"];
     // Independent of the checker's own arithmetic: the default rates 10 kHz and 1 kHz.
-    assert_eq!(counts["/railvib/contact"], samples(steps, dt, 1e4));
+    assert_eq!(counts["/railvib/contact"], wheels * samples(steps, dt, 1e4));
     assert_eq!(counts["/railvib/vehicle_state"], samples(steps, dt, 1e4));
     assert_eq!(counts["/clock"], samples(steps, dt, 1e3));
     assert!(counts["/railvib/rail_profile"].as_u64().unwrap() >= 10);
@@ -156,6 +161,18 @@ fn the_two_process_log_decodes_with_mcap_ros2_support_and_matches_the_csvs() {
         ["mcap", "foxglove_view"],
         "no ROS sink with --no-ros"
     );
+}
+
+#[test]
+fn the_bogie_log_has_both_wheels_and_every_vehicle_body_and_matches_the_csvs() {
+    let _serial = serial();
+    let dir = common::temp_dir("mcap-bogie");
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch_configs/beam_bogie_21.toml");
+    let mut args = vec![cfg.to_str().unwrap()];
+    args.extend(SHORT);
+    args.push("--no-ros");
+    common::run_ok(&args, &dir);
+    assert_log_matches_run_of(&dir, 2);
 }
 
 #[test]

@@ -107,7 +107,13 @@ def main():
               f"{topic}: schema {schemas.get(topic)} != {[name, 'ros2msg', 'cdr']}")
 
     counts = {t: len(v) for t, v in decoded.items()}
-    n_wheels = 1
+    n_wheels = len(summary["wheels"])
+    labels = [w["label"] for w in summary["wheels"]]
+
+    def col(header, label, stem):
+        name = f"{label}_{stem}" if label else stem
+        check(name in header, f"column {name!r} missing in {header}")
+        return header.index(name) if name in header else 0
     expect = {
         f"{ns}/contact": n_wheels * samples(steps, every(dt, tel["contact_rate"])),
         f"{ns}/vehicle_state": samples(steps, every(dt, tel["vehicle_rate"])),
@@ -122,8 +128,12 @@ def main():
         check(counts.get(topic, 0) == n, f"{topic}: {counts.get(topic, 0)} messages, expected {n}")
 
     # Contact against timeseries.csv (same step).
-    _, ts = read_csv(run / "timeseries.csv")
+    ts_header, ts = read_csv(run / "timeseries.csv")
     by_step = {round(r[0] / dt): r for r in ts}
+    # Per wheel: wheel_x, contact_force, wheel_z, rail_z, in_contact columns.
+    wcols = [[col(ts_header, l, stem) for stem in
+              ["wheel_x [m]", "contact_force [N]", "wheel_z [m]", "rail_z [m]", "in_contact [-]"]]
+             for l in labels]
     matched = 0
     worst = 0.0
     for m in decoded.get(f"{ns}/contact", []):
@@ -133,13 +143,15 @@ def main():
         if r is None:
             continue
         matched += 1
-        # time, wheel_x, contact_force, wheel_z, rail_z, rail_acceleration, in_contact
-        for a, b, what in [(m.position, r[1], "position"), (m.contact_force, r[2], "contact_force"),
-                           (m.wheel_z, r[3], "wheel_z"), (m.rail_z, r[4], "rail_z")]:
+        if not check(m.wheel_id < n_wheels, f"contact wheel id {m.wheel_id} of {n_wheels} wheels"):
+            continue
+        cx, cf, cw, cr, cc = wcols[m.wheel_id]
+        for a, b, what in [(m.position, r[cx], "position"), (m.contact_force, r[cf], "contact_force"),
+                           (m.wheel_z, r[cw], "wheel_z"), (m.rail_z, r[cr], "rail_z")]:
             if not rel_close(a, b):
                 failures.append(f"contact step {m.step} {what}: mcap {a!r} csv {b!r}")
             worst = max(worst, abs(a - b) / max(abs(a), abs(b), 1e-300))
-        check(bool(m.in_contact) == (r[6] != 0), f"contact step {m.step}: in_contact differs")
+        check(bool(m.in_contact) == (r[cc] != 0), f"contact step {m.step}: in_contact differs")
         check(abs(m.penetration - (m.rail_z - m.wheel_z)) <= 1e-15 * max(1.0, abs(m.rail_z)),
               f"contact step {m.step}: penetration != rail_z - wheel_z")
     check(matched >= counts.get(f"{ns}/contact", 0) // 2 and matched > 0,
@@ -148,17 +160,30 @@ def main():
     # Vehicle against vehicle.csv.
     vmatched = 0
     if (run / "vehicle.csv").exists() and decoded.get(f"{ns}/vehicle_state"):
-        _, vs = read_csv(run / "vehicle.csv")
+        vs_header, vs = read_csv(run / "vehicle.csv")
         vby = {round(r[0] / dt): r for r in vs}
+        # vehicle.csv: time, one <body>_z per body, one <suspension>_force per suspension, then
+        # the contact forces; the single wheel's csv stems differ from its telemetry names.
+        n_bodies = len(decoded[f"{ns}/vehicle_state"][0].body_names)
+        n_susp = len(decoded[f"{ns}/vehicle_state"][0].suspension_names)
+        check(len(vs_header) == 1 + n_bodies + n_susp + n_wheels,
+              f"vehicle.csv has {len(vs_header)} columns for {n_bodies} bodies, {n_susp} suspensions, {n_wheels} wheels")
+        if n_wheels == 1:
+            expect_bodies, expect_susp = ["wheel_0", "sprung_mass"], ["primary_0"]
+        else:
+            expect_bodies = [h[:-len("_z [m]")] for h in vs_header[1:1 + n_bodies]]
+            expect_susp = [h[:-len("_force [N]")] for h in vs_header[1 + n_bodies:1 + n_bodies + n_susp]]
         for m in decoded[f"{ns}/vehicle_state"]:
-            check(list(m.body_names) == ["wheel_0", "sprung_mass"], f"body names {m.body_names}")
-            check(list(m.suspension_names) == ["primary_0"], f"suspension names {m.suspension_names}")
+            check(list(m.body_names) == expect_bodies, f"body names {m.body_names} != {expect_bodies}")
+            check(list(m.suspension_names) == expect_susp, f"suspension names {m.suspension_names}")
             r = vby.get(m.step)
             if r is None:
                 continue
             vmatched += 1
-            for a, b, what in [(m.displacement[0], r[1], "wheel_z"), (m.displacement[1], r[2], "sprung_mass_z"),
-                               (m.suspension_force[0], r[3], "primary_force")]:
+            pairs = [(m.displacement[k], r[1 + k], vs_header[1 + k]) for k in range(n_bodies)]
+            pairs += [(m.suspension_force[k], r[1 + n_bodies + k], vs_header[1 + n_bodies + k])
+                      for k in range(n_susp)]
+            for a, b, what in pairs:
                 if not rel_close(a, b):
                     failures.append(f"vehicle step {m.step} {what}: mcap {a!r} csv {b!r}")
         check(vmatched > 0, "no vehicle_state message falls on a vehicle.csv row")
@@ -174,14 +199,16 @@ def main():
         if not near:
             continue
         r = by_step[min(near, key=lambda s: abs(s - m.step))]
-        x = m.wheel_positions[0]
-        k = (x - m.x_start) / m.dx
-        i = min(max(int(k), 0), len(m.displacement) - 2)
-        w = k - i
-        z = (1 - w) * m.displacement[i] + w * m.displacement[i + 1]
+        check(len(m.wheel_positions) == n_wheels, f"rail profile: {len(m.wheel_positions)} wheel positions")
+        for wi, x in enumerate(m.wheel_positions[:n_wheels]):
+            k = (x - m.x_start) / m.dx
+            i = min(max(int(k), 0), len(m.displacement) - 2)
+            w = k - i
+            z = (1 - w) * m.displacement[i] + w * m.displacement[i + 1]
+            zr = r[wcols[wi][3]]
+            check(abs(z - zr) <= 0.02 * abs(zr) + 1e-9,
+                  f"rail profile step {m.step}: {z!r} under wheel {wi}, contact rail_z {zr!r}")
         rail_checked += 1
-        check(abs(z - r[4]) <= 0.02 * abs(r[4]) + 1e-9,
-              f"rail profile step {m.step}: {z!r} under the wheel, contact rail_z {r[4]!r}")
     # The Foxglove 3D view: one SceneUpdate per rail profile, the line strip = the profile.
     view_checked = 0
     view = run / "rail_view.mcap"

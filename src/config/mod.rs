@@ -295,24 +295,43 @@ impl Default for ContactConfig {
 pub enum VehicleModelKind {
     /// One wheel mass, primary suspension, sprung mass with a dead force.
     SingleWheel,
+    /// Two wheels under a Timoshenko-beam bogie frame, a secondary suspension at the frame
+    /// centre and the car body (sprung mass with a dead force); see [`BogieConfig`].
+    Bogie,
+    /// Two independent single wheels at ±`bogie.wheel_base`/2, each with its primary suspension
+    /// and half of the sprung mass and dead force, coupled only through the rail: the
+    /// bogie's reference without frame and secondary suspension.
+    TwoSingleWheels,
 }
 
-/// Vehicle: wheel, primary suspension, sprung mass and dead force.
+/// Vehicle: wheels, primary suspension, sprung mass and dead force (and, for the bogie, the
+/// frame and the secondary suspension in `[vehicle.bogie]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleConfig {
-    /// Vehicle model, `"single_wheel"` (default).
+    /// Vehicle model, `"single_wheel"` (default), `"bogie"` (two wheels under a bogie frame,
+    /// study §4.3) or `"two_single_wheels"` (the same two wheels without frame).
     pub model: VehicleModelKind,
-    /// Wheel (unsprung) mass M_w [kg], > 0 (default 561).
+    /// Wheel (unsprung) mass M_w of each wheel [kg], > 0 (default 561).
     pub wheel_mass: f64,
-    /// Primary suspension stiffness [N/m], > 0 (default 6.65e5).
+    /// Primary suspension stiffness of each wheel [N/m], > 0 (default 6.65e5).
     pub primary_stiffness: f64,
-    /// Primary suspension damping [N·s/m], ≥ 0 (default 1.5e4).
+    /// Primary suspension damping of each wheel [N·s/m], ≥ 0 (default 1.5e4).
     pub primary_damping: f64,
-    /// Sprung mass M_c [kg], > 0 (default 1.0e4).
-    pub sprung_mass: f64,
-    /// Dead force W on the sprung mass, acting downwards [N], ≥ 0 (default 1.0e5).
-    pub dead_force: f64,
+    /// Sprung mass M_c [kg], > 0. Default 1.0e4 for `single_wheel`; 2.0e4 for `bogie` and
+    /// `two_single_wheels` (the car
+    /// body carried by the bogie: twice the single-wheel mass, so that each of the two wheels
+    /// carries the single-wheel case's load).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sprung_mass: Option<f64>,
+    /// Dead force W on the sprung mass, acting downwards [N], ≥ 0. Default 1.0e5 for
+    /// `single_wheel`; 2.0e5 for `bogie` and `two_single_wheels` (each wheel then carries
+    /// 100 kN, as the single wheel).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dead_force: Option<f64>,
+    /// Bogie frame, wheel base and secondary suspension (used by `model = "bogie"`; the wheel
+    /// base also by `"two_single_wheels"`).
+    pub bogie: BogieConfig,
 }
 
 impl Default for VehicleConfig {
@@ -322,8 +341,98 @@ impl Default for VehicleConfig {
             wheel_mass: 561.0,
             primary_stiffness: 6.65e5,
             primary_damping: 1.5e4,
-            sprung_mass: 1.0e4,
-            dead_force: 1.0e5,
+            sprung_mass: None,
+            dead_force: None,
+            bogie: BogieConfig::default(),
+        }
+    }
+}
+
+impl VehicleConfig {
+    /// Number of wheels of the model.
+    pub fn n_wheels(&self) -> usize {
+        match self.model {
+            VehicleModelKind::SingleWheel => 1,
+            VehicleModelKind::Bogie | VehicleModelKind::TwoSingleWheels => 2,
+        }
+    }
+
+    /// Sprung mass [kg]: the configured value or the model's default.
+    pub fn sprung_mass(&self) -> f64 {
+        self.sprung_mass.unwrap_or(match self.model {
+            VehicleModelKind::SingleWheel => 1.0e4,
+            VehicleModelKind::Bogie | VehicleModelKind::TwoSingleWheels => 2.0e4,
+        })
+    }
+
+    /// Dead force [N]: the configured value or the model's default.
+    pub fn dead_force(&self) -> f64 {
+        self.dead_force.unwrap_or(match self.model {
+            VehicleModelKind::SingleWheel => 1.0e5,
+            VehicleModelKind::Bogie | VehicleModelKind::TwoSingleWheels => 2.0e5,
+        })
+    }
+
+    /// Offsets of the wheels from the point the motion prescribes, leading wheel first [m]:
+    /// `[0]` for the single wheel, `[+b/2, −b/2]` about the frame centre for the bogie.
+    pub fn wheel_offsets(&self) -> Vec<f64> {
+        match self.model {
+            VehicleModelKind::SingleWheel => vec![0.0],
+            VehicleModelKind::Bogie | VehicleModelKind::TwoSingleWheels => {
+                let h = 0.5 * self.bogie.wheel_base;
+                vec![h, -h]
+            }
+        }
+    }
+
+    /// Fills the model-dependent defaults in, so that the resolved configuration is explicit.
+    pub fn resolve_defaults(&mut self) {
+        self.sprung_mass = Some(self.sprung_mass());
+        self.dead_force = Some(self.dead_force());
+    }
+}
+
+/// The two-wheel vehicle's bogie frame (a Timoshenko beam of solid circular section; defaults
+/// are the CW-200 frame of the study's Table 5), its wheel base and its secondary suspension.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BogieConfig {
+    /// Distance between the two wheels [m], > 0 and < `frame_length` (default 2.5). The wheels
+    /// and their primary suspensions sit at ±wheel_base/2 from the frame centre.
+    pub wheel_base: f64,
+    /// Secondary suspension stiffness between the frame centre and the car body [N/m], > 0
+    /// (default 3.5e5).
+    pub secondary_stiffness: f64,
+    /// Secondary suspension damping [N·s/m], ≥ 0 (default 8.0e4).
+    pub secondary_damping: f64,
+    /// Frame length [m], > 0, ≤ 20 (default 3.2).
+    pub frame_length: f64,
+    /// Radius of the frame's solid circular section [m], > 0, ≤ 1 (default 0.109).
+    pub frame_radius: f64,
+    /// Young's modulus of the frame [Pa], > 0 (default 2.0e11).
+    pub frame_youngs_modulus: f64,
+    /// Poisson's ratio of the frame [-], in (−1, 0.5) (default 0.28).
+    pub frame_poisson_ratio: f64,
+    /// Density of the frame [kg/m³], > 0 (default 4540.4; the frame then weighs 542 kg, the
+    /// study's 545 kg to the three digits of its radius).
+    pub frame_density: f64,
+    /// Timoshenko elements along the frame, 2 ..= 1024 (default 64: 5 cm, the wheels at
+    /// ±1.25 m on nodes).
+    pub frame_elements: usize,
+}
+
+impl Default for BogieConfig {
+    fn default() -> Self {
+        Self {
+            wheel_base: 2.5,
+            secondary_stiffness: 3.5e5,
+            secondary_damping: 8.0e4,
+            frame_length: 3.2,
+            frame_radius: 0.109,
+            frame_youngs_modulus: 2.0e11,
+            frame_poisson_ratio: 0.28,
+            frame_density: 4540.4,
+            frame_elements: 64,
         }
     }
 }
@@ -691,7 +800,7 @@ impl RunConfig {
         };
         // Parse the text alone first, so that errors in the file carry its line and column.
         let parsed: RunConfig = toml::from_str(text).map_err(parse_err(origin.to_string()))?;
-        let cfg = if overrides.is_empty() {
+        let mut cfg: RunConfig = if overrides.is_empty() {
             parsed
         } else {
             let mut table: toml::Table = text.parse().map_err(parse_err(origin.to_string()))?;
@@ -702,6 +811,7 @@ impl RunConfig {
                 .try_into()
                 .map_err(parse_err(format!("{origin} with --set overrides")))?
         };
+        cfg.vehicle.resolve_defaults();
         cfg.validate()?;
         Ok(cfg)
     }

@@ -1,6 +1,6 @@
 //! Range checks for [`RunConfig`], run once before any model is built.
 
-use super::{RunConfig, SpeedProfile};
+use super::{RunConfig, SpeedProfile, VehicleModelKind};
 use crate::error::ConfigError;
 
 /// Upper bound on the rail element count, to refuse configs that cannot fit in memory.
@@ -143,8 +143,56 @@ impl RunConfig {
         positive("vehicle.wheel_mass", v.wheel_mass)?;
         positive("vehicle.primary_stiffness", v.primary_stiffness)?;
         non_negative("vehicle.primary_damping", v.primary_damping)?;
-        positive("vehicle.sprung_mass", v.sprung_mass)?;
-        non_negative("vehicle.dead_force", v.dead_force)?;
+        positive("vehicle.sprung_mass", v.sprung_mass())?;
+        non_negative("vehicle.dead_force", v.dead_force())?;
+        if v.model != VehicleModelKind::SingleWheel {
+            let b = &v.bogie;
+            positive("vehicle.bogie.frame_length", b.frame_length)?;
+            if b.frame_length > 20.0 {
+                return Err(ConfigError::range(
+                    "vehicle.bogie.frame_length",
+                    b.frame_length,
+                    "(0, 20] m",
+                ));
+            }
+            if !(b.wheel_base.is_finite() && b.wheel_base > 0.0 && b.wheel_base < b.frame_length) {
+                return Err(ConfigError::range(
+                    "vehicle.bogie.wheel_base",
+                    b.wheel_base,
+                    format!(
+                        "(0, vehicle.bogie.frame_length = {}) m: the wheels sit on the frame",
+                        b.frame_length
+                    ),
+                ));
+            }
+            positive("vehicle.bogie.secondary_stiffness", b.secondary_stiffness)?;
+            non_negative("vehicle.bogie.secondary_damping", b.secondary_damping)?;
+            positive("vehicle.bogie.frame_radius", b.frame_radius)?;
+            if b.frame_radius > 1.0 {
+                return Err(ConfigError::range(
+                    "vehicle.bogie.frame_radius",
+                    b.frame_radius,
+                    "(0, 1] m",
+                ));
+            }
+            positive("vehicle.bogie.frame_youngs_modulus", b.frame_youngs_modulus)?;
+            let nu = b.frame_poisson_ratio;
+            if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+                return Err(ConfigError::range(
+                    "vehicle.bogie.frame_poisson_ratio",
+                    nu,
+                    "(-1, 0.5)",
+                ));
+            }
+            positive("vehicle.bogie.frame_density", b.frame_density)?;
+            if !(2..=1024).contains(&b.frame_elements) {
+                return Err(ConfigError::range(
+                    "vehicle.bogie.frame_elements",
+                    b.frame_elements,
+                    "2 ..= 1024",
+                ));
+            }
+        }
 
         let m = &self.motion;
         positive("motion.end_time", m.end_time)?;
@@ -168,14 +216,27 @@ impl RunConfig {
                 format!("[0, {length}] m (the supported track, first to last sleeper)"),
             ));
         }
-        let x_end = x0 + self.path_length();
+        let offsets = self.vehicle.wheel_offsets();
+        let lead = offsets.iter().copied().fold(0.0, f64::max);
+        let trail = offsets.iter().copied().fold(0.0, f64::min);
+        if x0 + trail < 0.0 {
+            return Err(ConfigError::range(
+                "motion.start_x",
+                x0,
+                format!(
+                    "[{:.4}, {length}] m: the trailing wheel ({trail} m from the reference) must start on the supported track",
+                    -trail
+                ),
+            ));
+        }
+        let x_end = x0 + self.path_length() + lead;
         if x_end > length {
             return Err(ConfigError::range(
                 "motion.start_x",
                 x0,
                 format!(
-                    "[0, {:.4}] m: the path of {:.4} m must end on the supported track (last sleeper at {length} m); reduce motion.speed or motion.end_time, or add bays",
-                    (length - self.path_length()).max(0.0),
+                    "[0, {:.4}] m: the path of {:.4} m (plus {lead} m to the leading wheel) must end on the supported track (last sleeper at {length} m); reduce motion.speed or motion.end_time, or add bays",
+                    (length - self.path_length() - lead).max(0.0),
                     self.path_length()
                 ),
             ));

@@ -16,12 +16,8 @@ pub struct StepView<'a> {
     pub force: &'a InterfaceForce,
     /// Track node after the step.
     pub track: &'a TrackNode,
-    /// Vehicle node after the step.
+    /// Vehicle node after the step (its [`VehicleNode::signals_into`] gives step n).
     pub vehicle: &'a VehicleNode,
-    /// Sprung-mass displacement at t_n [m].
-    pub body_z: f64,
-    /// Primary suspension force at t_n [N] (compression positive).
-    pub primary_force: f64,
 }
 
 /// How a lockstep run ended.
@@ -59,14 +55,12 @@ where
         }
         let ws = vehicle.wheel_state();
         let f = track.contact(&ws)?;
-        let body_z = vehicle.body_z();
-        let primary_force = vehicle.primary_force();
         // The vehicle advances while the track's worker threads sweep the rail.
         track.begin_advance();
         let advanced = vehicle.advance(&f);
         track.finish_advance();
         advanced?;
-        if !f.force[0].is_finite() || !ws.z[0].is_finite() {
+        if !f.finite() || !ws.finite() {
             return Err(RunError::Diverged {
                 step: n,
                 time: ws.time,
@@ -78,8 +72,6 @@ where
             force: &f,
             track,
             vehicle,
-            body_z,
-            primary_force,
         });
     }
     Ok(RunEnd::Completed)

@@ -156,6 +156,15 @@ pub struct WheelState {
     pub vz: [f64; MAX_WHEELS],
 }
 
+impl WheelState {
+    /// True when every used wheel's displacement is finite.
+    #[inline]
+    pub fn finite(&self) -> bool {
+        let n = (self.n_wheels as usize).min(MAX_WHEELS);
+        self.z[..n].iter().all(|z| z.is_finite())
+    }
+}
+
 impl Default for WheelState {
     fn default() -> Self {
         Self {
@@ -191,6 +200,15 @@ pub struct InterfaceForce {
     pub vz_rail: [f64; MAX_WHEELS],
     /// 1 where the wheel touches the rail, 0 where contact is lost.
     pub in_contact: [u32; MAX_WHEELS],
+}
+
+impl InterfaceForce {
+    /// True when every used wheel's force is finite.
+    #[inline]
+    pub fn finite(&self) -> bool {
+        let n = (self.n_wheels as usize).min(MAX_WHEELS);
+        self.force[..n].iter().all(|f| f.is_finite())
+    }
 }
 
 impl Default for InterfaceForce {

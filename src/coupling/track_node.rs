@@ -226,6 +226,11 @@ impl TrackNode {
         }
     }
 
+    /// Wheels of the handshake.
+    pub fn n_wheels(&self) -> usize {
+        self.n_wheels
+    }
+
     /// Static load of wheel `i` from the handshake [N].
     pub fn static_load(&self, i: usize) -> f64 {
         self.static_load[i]

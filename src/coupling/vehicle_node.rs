@@ -9,41 +9,60 @@ use crate::config::RunConfig;
 use crate::error::CouplingError;
 use crate::integrate::central_difference::{CentralDifference, ExplicitState, ExplicitWorkspace};
 use crate::integrate::stability::critical_step;
-use crate::telemetry::{VehicleLayout, VehicleSample};
-use crate::track::SecondOrderSystem;
+use crate::telemetry::{VehicleLayout, VehicleSample, MAX_BODIES};
 use crate::vehicle::motion::Motion;
-use crate::vehicle::single_wheel::{SingleWheelVehicle, BODY, WHEEL};
+use crate::vehicle::{Observed, VehicleModel};
 
 /// Vehicle process state.
 pub struct VehicleNode {
-    vehicle: SingleWheelVehicle,
+    vehicle: Box<dyn VehicleModel>,
     motion: Motion,
     scheme: CentralDifference,
     state: ExplicitState,
     workspace: Option<ExplicitWorkspace>,
-    f_ext: [f64; 2],
+    f_ext: Vec<f64>,
+    n_wheels: usize,
+    offsets: [f64; MAX_WHEELS],
+    wheel_dofs: [usize; MAX_WHEELS],
+    observed: Vec<Observed>,
+    n_suspensions: usize,
     step: u64,
     n_steps: u64,
-    last_force: f64,
-    /// u_n, v_{n−½} and the primary force of the step before the last advance (telemetry).
-    before: ([f64; 2], [f64; 2], f64),
+    last_force: [f64; MAX_WHEELS],
+    /// u_n and v_{n−½} of the step before the last advance (telemetry and `vehicle.csv`).
+    before: ExplicitState,
 }
 
 impl VehicleNode {
     /// Builds the vehicle of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Self {
-        let g = cfg.gravity();
+        let vehicle = crate::vehicle::build(cfg);
+        let n = vehicle.ndofs();
+        let n_wheels = vehicle.n_wheels().min(MAX_WHEELS);
+        let mut offsets = [0.0; MAX_WHEELS];
+        let mut wheel_dofs = [0; MAX_WHEELS];
+        for i in 0..n_wheels {
+            offsets[i] = vehicle.wheel_offsets()[i];
+            wheel_dofs[i] = vehicle.wheel_dof(i);
+        }
+        let observed = vehicle.observed();
+        let n_suspensions = vehicle.suspensions().len();
         Self {
-            vehicle: SingleWheelVehicle::new(&cfg.vehicle, g),
             motion: Motion::from_config(&cfg.motion, cfg.start_x()),
             scheme: CentralDifference { dt: 0.0 },
-            state: ExplicitState::zeros(2),
+            state: ExplicitState::zeros(n),
             workspace: None,
-            f_ext: [0.0; 2],
+            f_ext: vec![0.0; n],
+            n_wheels,
+            offsets,
+            wheel_dofs,
+            observed,
+            n_suspensions,
             step: 0,
             n_steps: 0,
-            last_force: 0.0,
-            before: ([0.0; 2], [0.0; 2], 0.0),
+            last_force: [0.0; MAX_WHEELS],
+            before: ExplicitState::zeros(n),
+            vehicle,
         }
     }
 
@@ -52,13 +71,17 @@ impl VehicleNode {
         let mut static_load = [0.0; MAX_WHEELS];
         let mut start_x = [0.0; MAX_WHEELS];
         let mut interface_mass = [0.0; MAX_WHEELS];
-        static_load[0] = self.vehicle.static_wheel_load();
-        start_x[0] = self.motion.position(0.0);
-        interface_mass[0] = self.vehicle.lumped_mass()[WHEEL];
+        let loads = self.vehicle.static_wheel_loads();
+        let x0 = self.motion.position(0.0);
+        for i in 0..self.n_wheels {
+            static_load[i] = loads[i];
+            start_x[i] = x0 + self.offsets[i];
+            interface_mass[i] = self.vehicle.lumped_mass()[self.wheel_dofs[i]];
+        }
         VehicleHello {
             protocol_version: PROTOCOL_VERSION,
             interface_kind: InterfaceKind::ContactPoint as u32,
-            n_wheels: 1,
+            n_wheels: self.n_wheels as u32,
             // The transport announces its own wait strategy.
             wait_strategy: WaitCode::Busy as u32,
             wheel_state_size: std::mem::size_of::<WheelState>() as u32,
@@ -69,16 +92,16 @@ impl VehicleNode {
             interface_mass,
             static_load,
             start_x,
-            model_id: text_field(concat!(
-                "railvib ",
+            model_id: text_field(&format!(
+                "railvib {} {}",
                 env!("CARGO_PKG_VERSION"),
-                " single_wheel"
+                self.vehicle.model_name()
             )),
         }
     }
 
     /// Takes the track's welcome: adopts Δt and the step count, and starts from the static
-    /// equilibrium on the track's static interface displacement.
+    /// equilibrium on the track's static interface displacements.
     pub fn start(&mut self, w: &TrackWelcome) -> Result<(), CouplingError> {
         if w.accepted != 1 {
             return Err(CouplingError::Handshake(super::track_node::refusal_reason(
@@ -98,13 +121,25 @@ impl VehicleNode {
                 std::mem::size_of::<InterfaceForce>()
             )));
         }
+        if w.n_wheels as usize != self.n_wheels {
+            return Err(CouplingError::Handshake(format!(
+                "the track answered for {} wheels, the vehicle has {}",
+                w.n_wheels, self.n_wheels
+            )));
+        }
         self.scheme = CentralDifference { dt: w.dt };
-        self.workspace = Some(self.scheme.workspace(&self.vehicle));
-        let s = self.vehicle.static_state(w.static_z[0]);
+        self.workspace = Some(self.scheme.workspace(self.vehicle.as_ref()));
+        let s = self
+            .vehicle
+            .static_state(&w.static_z[..self.n_wheels])
+            .map_err(|e| CouplingError::Handshake(e.to_string()))?;
         self.state.u.copy_from_slice(&s);
         self.state.v.fill(0.0);
+        self.before.u.copy_from_slice(&s);
+        self.before.v.fill(0.0);
         self.n_steps = w.n_steps;
-        self.last_force = self.vehicle.static_wheel_load();
+        let loads = self.vehicle.static_wheel_loads();
+        self.last_force[..self.n_wheels].copy_from_slice(&loads[..self.n_wheels]);
         Ok(())
     }
 
@@ -115,16 +150,20 @@ impl VehicleNode {
         let mut ws = WheelState {
             step: self.step,
             time: t,
-            n_wheels: 1,
+            n_wheels: self.n_wheels as u32,
             ..WheelState::default()
         };
-        ws.x[0] = self.motion.position(t);
-        ws.z[0] = self.state.u[WHEEL];
-        ws.vz[0] = self.state.v[WHEEL];
+        let x = self.motion.position(t);
+        for i in 0..self.n_wheels {
+            let d = self.wheel_dofs[i];
+            ws.x[i] = x + self.offsets[i];
+            ws.z[i] = self.state.u[d];
+            ws.vz[i] = self.state.v[d];
+        }
         ws
     }
 
-    /// Applies the interface force of the current step and advances to the next.
+    /// Applies the interface forces of the current step and advances to the next.
     #[inline]
     pub fn advance(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
         if f.step != self.step {
@@ -133,19 +172,18 @@ impl VehicleNode {
                 found: f.step,
             });
         }
-        self.before = (
-            [self.state.u[0], self.state.u[1]],
-            [self.state.v[0], self.state.v[1]],
-            self.primary_force(),
-        );
         let ws = self
             .workspace
             .as_mut()
             .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
-        self.f_ext = self.vehicle.external_forces(f.force[0]);
+        self.before.u.copy_from_slice(&self.state.u);
+        self.before.v.copy_from_slice(&self.state.v);
+        let nw = self.n_wheels;
+        self.vehicle
+            .external_forces_into(&f.force[..nw], &mut self.f_ext);
         self.scheme
-            .step(&self.vehicle, &mut self.state, &self.f_ext, ws);
-        self.last_force = f.force[0];
+            .step(self.vehicle.as_ref(), &mut self.state, &self.f_ext, ws);
+        self.last_force[..nw].copy_from_slice(&f.force[..nw]);
         self.step += 1;
         Ok(())
     }
@@ -153,49 +191,98 @@ impl VehicleNode {
     /// Names of the bodies and suspension elements in [`VehicleNode::telemetry_sample`].
     pub fn telemetry_layout(&self) -> VehicleLayout {
         VehicleLayout {
-            bodies: vec!["wheel_0".into(), "sprung_mass".into()],
-            suspensions: vec!["primary_0".into()],
+            bodies: self.observed.iter().map(|o| o.name.clone()).collect(),
+            suspensions: self
+                .vehicle
+                .suspensions()
+                .into_iter()
+                .map(|s| s.0)
+                .collect(),
         }
     }
 
     /// The state of the step before the last [`advance`](Self::advance), n = step − 1:
     /// displacement u_n, velocity (v_{n−½} + v_{n+½})/2, acceleration (v_{n+½} − v_{n−½})/Δt,
-    /// and the primary suspension force at n.
+    /// and the suspension forces at n (with v_{n−½}, as the integrator uses them).
     pub fn telemetry_sample(&self) -> VehicleSample {
-        let (u, v, primary) = self.before;
         let dt = self.scheme.dt;
         let mut s = VehicleSample {
             step: self.step.saturating_sub(1),
             time: self.step.saturating_sub(1) as f64 * dt,
             ..VehicleSample::default()
         };
-        for k in 0..2 {
-            s.displacement[k] = u[k];
-            s.velocity[k] = 0.5 * (v[k] + self.state.v[k]);
-            s.acceleration[k] = (self.state.v[k] - v[k]) / dt;
+        let (u, v) = (&self.before.u, &self.before.v);
+        for (k, o) in self.observed.iter().take(MAX_BODIES).enumerate() {
+            let (v0, v1) = (o.of(v), o.of(&self.state.v));
+            s.displacement[k] = o.of(u);
+            s.velocity[k] = 0.5 * (v0 + v1);
+            s.acceleration[k] = (v1 - v0) / dt;
         }
-        s.suspension_force[0] = primary;
+        let ns = self.n_suspensions.min(MAX_BODIES);
+        self.vehicle
+            .suspension_forces_into(u, v, &mut s.suspension_force[..ns]);
         s
     }
 
-    /// Sprung-mass displacement at the current step [m].
-    pub fn body_z(&self) -> f64 {
-        self.state.u[BODY]
+    /// Column headers of `vehicle.csv` after the time: each observed point's displacement,
+    /// each suspension force, each wheel's contact force.
+    pub fn signal_names(&self) -> Vec<String> {
+        let mut h: Vec<String> = self
+            .observed
+            .iter()
+            .map(|o| format!("{}_z [m]", o.label))
+            .collect();
+        h.extend(
+            self.vehicle
+                .suspensions()
+                .into_iter()
+                .map(|s| format!("{}_force [N]", s.1)),
+        );
+        for i in 0..self.n_wheels {
+            let l = crate::vehicle::wheel_label(i, self.n_wheels);
+            h.push(if l.is_empty() {
+                "contact_force [N]".into()
+            } else {
+                format!("{l}_contact_force [N]")
+            });
+        }
+        h
     }
 
-    /// Wheel displacement at the current step [m].
-    pub fn wheel_z(&self) -> f64 {
-        self.state.u[WHEEL]
+    /// Number of [`signal_names`](Self::signal_names).
+    pub fn n_signals(&self) -> usize {
+        self.observed.len() + self.n_suspensions + self.n_wheels
     }
 
-    /// Primary suspension force at the current state [N] (compression positive).
-    pub fn primary_force(&self) -> f64 {
-        self.vehicle.primary_force(&self.state.u, &self.state.v)
+    /// The signals of step n = step − 1 (state before the last advance, the contact forces it
+    /// applied), in the order of [`signal_names`](Self::signal_names), into `out`.
+    #[inline]
+    pub fn signals_into(&self, out: &mut [f64]) {
+        let (u, v) = (&self.before.u, &self.before.v);
+        let nb = self.observed.len();
+        for (k, o) in self.observed.iter().enumerate() {
+            out[k] = o.of(u);
+        }
+        let ns = self.n_suspensions;
+        self.vehicle
+            .suspension_forces_into(u, v, &mut out[nb..nb + ns]);
+        out[nb + ns..nb + ns + self.n_wheels].copy_from_slice(&self.last_force[..self.n_wheels]);
+    }
+
+    /// Displacement of observed point `k` (see [`VehicleModel::observed`]) at the current
+    /// step [m].
+    pub fn observed_z(&self, k: usize) -> f64 {
+        self.observed[k].of(&self.state.u)
+    }
+
+    /// Number of wheels.
+    pub fn n_wheels(&self) -> usize {
+        self.n_wheels
     }
 
     /// The vehicle model.
-    pub fn vehicle(&self) -> &SingleWheelVehicle {
-        &self.vehicle
+    pub fn vehicle(&self) -> &dyn VehicleModel {
+        self.vehicle.as_ref()
     }
 
     /// Displacements and half-step velocities.

@@ -21,60 +21,78 @@ pub struct TimeRow {
     pub in_contact: u8,
 }
 
-/// One row of `vehicle.csv`: the vehicle's own signals at t_n, recorded by the vehicle node.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct VehicleRow {
-    /// Time [s].
-    pub t: f64,
-    /// Wheel contact-point displacement [m] (z up).
-    pub z_wheel: f64,
-    /// Sprung-mass displacement [m].
-    pub z_body: f64,
-    /// Primary suspension force [N] (compression positive).
-    pub primary_force: f64,
-    /// Contact force applied to the wheel [N].
-    pub contact_force: f64,
-}
-
-/// Decimated vehicle signals (same sampling as [`Recorder::rows`]).
+/// Decimated vehicle signals (same sampling as [`Recorder::rows`]): the time and a fixed set
+/// of named signals per row, stored flat.
 #[derive(Debug, Clone, Default)]
 pub struct VehicleRecorder {
     /// Every `decimation`-th step goes into `rows`.
     pub decimation: u64,
-    /// Decimated rows.
-    pub rows: Vec<VehicleRow>,
+    /// Column headers after the time, with units.
+    pub names: Vec<String>,
+    /// Rows of `1 + names.len()` values: time [s], then the signals.
+    pub data: Vec<f64>,
+    row: Vec<f64>,
 }
 
 impl VehicleRecorder {
-    /// A recorder for `n_steps` steps of size `dt` [s], sampling at `rate` [Hz].
-    pub fn new(n_steps: u64, dt: f64, rate: f64) -> Self {
+    /// A recorder for `n_steps` steps of size `dt` [s], sampling at `rate` [Hz], of the signals
+    /// `names`.
+    pub fn new(n_steps: u64, dt: f64, rate: f64, names: Vec<String>) -> Self {
         let decimation = decimation(dt, rate);
+        let width = names.len() + 1;
         Self {
             decimation,
-            rows: Vec::with_capacity((n_steps / decimation + 1) as usize),
+            data: Vec::with_capacity((n_steps / decimation + 1) as usize * width),
+            row: vec![0.0; names.len()],
+            names,
         }
     }
 
-    /// Records step `n`.
+    /// Values per row (time included).
+    pub fn width(&self) -> usize {
+        self.names.len() + 1
+    }
+
+    /// Recorded rows.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
+        self.data.chunks_exact(self.width())
+    }
+
+    /// Number of recorded rows.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.width()
+    }
+
+    /// True when nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Records step `n` at time `t` [s] if it is due, with `fill` writing the signals.
     #[inline]
-    pub fn record(&mut self, n: u64, row: VehicleRow) {
+    pub fn record(&mut self, n: u64, t: f64, fill: impl FnOnce(&mut [f64])) {
         if n.is_multiple_of(self.decimation) {
-            self.rows.push(row);
+            fill(&mut self.row);
+            self.data.push(t);
+            self.data.extend_from_slice(&self.row);
         }
     }
 
     /// Writes the rows as CSV with units in the header.
     pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
-        writeln!(
-            w,
-            "time [s],wheel_z [m],sprung_mass_z [m],primary_force [N],contact_force [N]"
-        )?;
-        for r in &self.rows {
-            writeln!(
-                w,
-                "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-                r.t, r.z_wheel, r.z_body, r.primary_force, r.contact_force
-            )?;
+        write!(w, "time [s]")?;
+        for n in &self.names {
+            write!(w, ",{n}")?;
+        }
+        writeln!(w)?;
+        for r in self.rows() {
+            for (k, v) in r.iter().enumerate() {
+                if k > 0 {
+                    write!(w, ",")?;
+                }
+                write!(w, "{v:.9e}")?;
+            }
+            writeln!(w)?;
         }
         Ok(())
     }

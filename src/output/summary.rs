@@ -85,8 +85,12 @@ pub struct ContactForceSummary {
 /// Figures of one wheel.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WheelSummary {
-    /// Wheel index (0 = front).
+    /// Wheel index (0 = the leading wheel).
     pub id: usize,
+    /// `"front"`/`"back"` for two wheels, empty for a single wheel.
+    pub label: String,
+    /// Static wheel load from the handshake [N].
+    pub static_load: f64,
     /// Contact force.
     pub contact_force: ContactForceSummary,
     /// Wheel contact-point displacement over the window [m].
@@ -128,7 +132,7 @@ pub struct RunFigures {
     pub sleeper_passing_frequency: f64,
     /// Mesh-passing frequency V/h in the window [Hz].
     pub mesh_passing_frequency: f64,
-    /// Static wheel load [N].
+    /// Static load of the leading wheel [N] (each wheel's in `wheels`).
     pub static_wheel_load: f64,
     /// Frequency resolution of the spectra [Hz].
     pub spectrum_resolution: f64,
@@ -171,8 +175,10 @@ pub struct Summary {
 }
 
 /// Per-wheel figures from a recorder and the window's spectrum.
+#[allow(clippy::too_many_arguments)]
 pub fn wheel_summary(
     id: usize,
+    label: &str,
     rec: &Recorder,
     spectrum: &AmplitudeSpectrum,
     static_load: f64,
@@ -201,6 +207,8 @@ pub fn wheel_summary(
     });
     WheelSummary {
         id,
+        label: label.to_string(),
+        static_load,
         contact_force: ContactForceSummary {
             stats,
             mean_relative_to_static: if static_load > 0.0 {

@@ -197,6 +197,20 @@ impl BogieFrame {
         }
     }
 
+    /// Mass of the discretised frame [kg] (the sum of its lumped translational masses).
+    pub fn mass(&self) -> f64 {
+        self.lumped_mass().iter().step_by(2).sum()
+    }
+
+    /// Pitch inertia of the discretised frame about its centre [kg·m²]: Σ mᵢxᵢ² of the lumped
+    /// masses plus their rotary inertia.
+    pub fn pitch_inertia(&self) -> f64 {
+        let m = self.lumped_mass();
+        (0..self.n_nodes())
+            .map(|i| m[2 * i] * self.node_x(i).powi(2) + m[2 * i + 1])
+            .sum()
+    }
+
     /// The section used.
     pub fn section(&self) -> &TimoshenkoSection {
         &self.section

@@ -4,7 +4,9 @@
 //! DOFs `[z_w, z_c]`: vertical displacement of the wheel's contact point and of the sprung mass
 //! [m], z up, measured from the undeformed position of the unloaded system.
 
+use super::{Observed, VehicleModel};
 use crate::config::VehicleConfig;
+use crate::error::StaticSolveError;
 use crate::track::SecondOrderSystem;
 
 /// Index of the wheel DOF.
@@ -20,17 +22,19 @@ pub struct SingleWheelVehicle {
     c1: f64,
     dead_force: f64,
     g: f64,
+    offsets: [f64; 1],
 }
 
 impl SingleWheelVehicle {
     /// Builds the vehicle; `g` [m/s²] is 0 without gravity.
     pub fn new(cfg: &VehicleConfig, g: f64) -> Self {
         Self {
-            mass: [cfg.wheel_mass, cfg.sprung_mass],
+            mass: [cfg.wheel_mass, cfg.sprung_mass()],
             k1: cfg.primary_stiffness,
             c1: cfg.primary_damping,
-            dead_force: cfg.dead_force,
+            dead_force: cfg.dead_force(),
             g,
+            offsets: [0.0],
         }
     }
 
@@ -109,5 +113,81 @@ impl SecondOrderSystem for SingleWheelVehicle {
 
     fn max_eigenvalue_bound(&self) -> f64 {
         self.max_eigenvalue()
+    }
+}
+
+impl VehicleModel for SingleWheelVehicle {
+    fn model_name(&self) -> &'static str {
+        "single_wheel"
+    }
+
+    fn n_wheels(&self) -> usize {
+        1
+    }
+
+    fn wheel_offsets(&self) -> &[f64] {
+        &self.offsets
+    }
+
+    fn wheel_dof(&self, _i: usize) -> usize {
+        WHEEL
+    }
+
+    #[inline]
+    fn external_forces_into(&self, contact: &[f64], f: &mut [f64]) {
+        f.copy_from_slice(&self.external_forces(contact[0]));
+    }
+
+    fn static_wheel_loads(&self) -> Vec<f64> {
+        vec![self.static_wheel_load()]
+    }
+
+    fn static_state(&self, z_contact: &[f64]) -> Result<Vec<f64>, StaticSolveError> {
+        Ok(SingleWheelVehicle::static_state(self, z_contact[0]).to_vec())
+    }
+
+    fn observed(&self) -> Vec<Observed> {
+        vec![
+            Observed {
+                name: "wheel_0".into(),
+                label: "wheel".into(),
+                weights: vec![(WHEEL, 1.0)],
+            },
+            Observed {
+                name: "sprung_mass".into(),
+                label: "sprung_mass".into(),
+                weights: vec![(BODY, 1.0)],
+            },
+        ]
+    }
+
+    fn suspensions(&self) -> Vec<(String, String)> {
+        vec![("primary_0".into(), "primary".into())]
+    }
+
+    #[inline]
+    fn suspension_forces_into(&self, u: &[f64], v: &[f64], out: &mut [f64]) {
+        out[0] = self.primary_force(u, v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::RunConfig;
+
+    #[test]
+    fn the_generic_static_solution_agrees_with_the_closed_form() {
+        let mut cfg = RunConfig::default();
+        cfg.integration.gravity = true;
+        let v = SingleWheelVehicle::new(&cfg.vehicle, cfg.gravity());
+        let generic = super::super::static_wheel_loads(&v);
+        assert!((generic[0] / v.static_wheel_load() - 1.0).abs() < 1e-12);
+        let z = -1.3e-3;
+        let a = super::super::static_state(&v, &[z]).unwrap();
+        let b = SingleWheelVehicle::static_state(&v, z);
+        for (p, q) in a.iter().zip(b) {
+            assert!((p - q).abs() < 1e-12, "{p} vs {q}");
+        }
     }
 }

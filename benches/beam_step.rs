@@ -1,6 +1,6 @@
 //! Hot-path benchmarks: one explicit step of the default beam track (11 041 rail nodes,
-//! 70 sleepers, one moving point load), for one and two threads; and one lockstep step of the
-//! coupled default case (track + vehicle + contact).
+//! 70 sleepers, one moving point load), for one and two threads; and one explicit step of each
+//! vehicle model (single wheel: 2 DOFs; bogie: 133 DOFs, 64 frame elements).
 //!
 //! `cargo bench --bench beam_step`; `RAILVIB_KERNEL=avx2|avx512f|portable` picks the kernel.
 
@@ -31,9 +31,37 @@ fn beam_step(c: &mut Criterion) {
     group.finish();
 }
 
+fn vehicle_step(c: &mut Criterion) {
+    use railvib::integrate::central_difference::{CentralDifference, ExplicitState};
+    use railvib::integrate::stability::critical_step;
+    let mut group = c.benchmark_group("vehicle_step");
+    for model in ["single_wheel", "bogie"] {
+        let cfg = RunConfig::default_case(&[format!("vehicle.model=\"{model}\"")])
+            .expect("valid vehicle");
+        let v = railvib::vehicle::build(&cfg);
+        let cd = CentralDifference {
+            dt: 0.9 * critical_step(v.max_eigenvalue_bound()),
+        };
+        let mut ws = cd.workspace(v.as_ref());
+        let mut st = ExplicitState::zeros(v.ndofs());
+        let z = vec![-1.3e-3; v.n_wheels()];
+        st.u = v.static_state(&z).expect("static state");
+        let loads = v.static_wheel_loads();
+        let mut f = vec![0.0; v.ndofs()];
+        group.throughput(Throughput::Elements(v.ndofs() as u64));
+        group.bench_function(model, |b| {
+            b.iter(|| {
+                v.external_forces_into(&loads, &mut f);
+                cd.step(v.as_ref(), &mut st, &f, &mut ws);
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
-    targets = beam_step
+    targets = beam_step, vehicle_step
 }
 criterion_main!(benches);

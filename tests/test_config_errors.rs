@@ -23,6 +23,37 @@ fn assert_names(msg: &str, parts: &[&str]) {
 }
 
 #[test]
+fn bad_bogie_values_are_errors_naming_field_value_and_range() {
+    let bogie = "vehicle.model=\"bogie\"";
+    for (key, val, range) in [
+        (
+            "vehicle.bogie.wheel_base",
+            "3.2",
+            "(0, vehicle.bogie.frame_length = 3.2)",
+        ),
+        (
+            "vehicle.bogie.wheel_base",
+            "0.0",
+            "(0, vehicle.bogie.frame_length",
+        ),
+        ("vehicle.bogie.frame_poisson_ratio", "0.5", "(-1, 0.5)"),
+        ("vehicle.bogie.frame_elements", "1", "2 ..= 1024"),
+        ("vehicle.bogie.frame_radius", "1.5", "(0, 1]"),
+        ("vehicle.bogie.secondary_stiffness", "0.0", "> 0"),
+        ("vehicle.bogie.frame_youngs_modulus", "-2e11", "> 0"),
+        ("vehicle.bogie.secondary_damping", "-1.0", ">= 0"),
+    ] {
+        let m = err(&[bogie, &format!("{key}={val}")]);
+        assert_names(&m, &[key, range]);
+    }
+    // The trailing wheel must start on the track too.
+    let m = err(&[bogie, "motion.start_x=1.0"]);
+    assert_names(&m, &["motion.start_x", "trailing wheel"]);
+    let m = err(&[bogie, "vehicle.model=\"tandem\""]);
+    assert_names(&m, &["tandem", "bogie"]);
+}
+
+#[test]
 fn unknown_keys_are_errors() {
     let m = err(&["track.rail.youngs_modulos=2.1e11"]);
     assert_names(&m, &["youngs_modulos", "unknown field"]);

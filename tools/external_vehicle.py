@@ -186,7 +186,9 @@ def load_config(path: str, overrides) -> dict:
     cfg = {}
     for sec, defaults in DEFAULTS.items():
         given = _section(doc, sec)
-        unknown = set(given) - set(defaults)
+        # Sub-tables of a section are sections of their own (e.g. vehicle.bogie, which railvib
+        # validates and this single-wheel tool does not use).
+        unknown = {k for k, v in given.items() if not isinstance(v, dict)} - set(defaults)
         if unknown and sec in STRICT:
             raise UsageError(f"config {path}: unknown key(s) {sec}.{(', ' + sec + '.').join(sorted(unknown))}")
         vals = dict(defaults)

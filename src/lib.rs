@@ -36,6 +36,7 @@ pub mod error;
 pub mod frequency;
 pub mod integrate;
 pub mod output;
+pub mod plane;
 pub mod processes;
 pub mod run;
 pub mod telemetry;

@@ -145,3 +145,85 @@ fn the_ladder_rail_strip_bends_with_the_uic60_ei() {
     let q = mesh.quality();
     assert!(q.min_jacobian_ratio > 0.0 && q.elements == nx * nz);
 }
+
+/// Static vertical stiffness [N/m] of a rail pad (width 0.22 m, height `h`, depth 0.15 m,
+/// E = 60 MPa, ν = 0.5) bonded to rigid faces top and bottom, on `nx` × `nz` elements.
+fn bonded_pad_stiffness(h: f64, nx: usize, nz: usize) -> f64 {
+    let pad = Material {
+        youngs_modulus: 60.0e6,
+        poisson_ratio: 0.5,
+        density: 1200.0,
+    };
+    let mesh = PlaneMesh::grid(0.0, 0.0, 0.22, nx, &vec![(h / nz as f64, 0.15); nz], pad);
+    let id = |i: usize, j: usize| j * (nx + 1) + i;
+    let delta = -1.0e-4;
+    let mut prescribed = Vec::new();
+    for i in 0..=nx {
+        prescribed.extend([(2 * id(i, 0), 0.0), (2 * id(i, 0) + 1, 0.0)]);
+        prescribed.extend([(2 * id(i, nz), 0.0), (2 * id(i, nz) + 1, delta)]);
+    }
+    let u = mesh
+        .solve_static(
+            Integration::IncompatibleModes,
+            &vec![0.0; mesh.ndofs()],
+            &prescribed,
+        )
+        .unwrap();
+    // Reaction on the top face: Σ (K u) over its vertical DOFs.
+    let mut ku = vec![0.0; mesh.ndofs()];
+    for (r, c, k) in mesh
+        .stiffness_triplets(Integration::IncompatibleModes)
+        .unwrap()
+    {
+        ku[r] += k * u[c];
+    }
+    let force: f64 = (0..=nx).map(|i| ku[2 * id(i, nz) + 1]).sum();
+    force / delta
+}
+
+#[test]
+fn a_bonded_pad_is_stiffer_than_ea_over_t_and_13_mm_gives_200_mn_per_m() {
+    // 10 mm: bonding stops the bulge, ≈ 258 MN/m rather than E·A/t = 198 MN/m.
+    let k10 = bonded_pad_stiffness(0.010, 88, 8);
+    let ea_t = 60.0e6 * 0.22 * 0.15 / 0.010;
+    eprintln!(
+        "bonded pad 0.22 m × 10 mm: {:.1} MN/m (E·A/t {:.1} MN/m)",
+        k10 * 1e-6,
+        ea_t * 1e-6
+    );
+    assert!((k10 / 258.0e6 - 1.0).abs() < 0.03, "{k10}");
+    // The height that gives 200 MN/m: bisection on the model, then mesh-converged.
+    let (mut lo, mut hi) = (0.010, 0.020);
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if bonded_pad_stiffness(mid, 44, 4) > 200.0e6 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let h = 0.5 * (lo + hi);
+    let fine = bonded_pad_stiffness(h, 176, 16);
+    eprintln!(
+        "pad height for 200 MN/m: {:.3} mm; on a 4× finer mesh {:.2} MN/m",
+        h * 1e3,
+        fine * 1e-6
+    );
+    assert!((fine / 200.0e6 - 1.0).abs() < 0.02, "{fine}");
+    // The plane track's pad: 13 mm, mesh-converged.
+    let k13 = bonded_pad_stiffness(0.013, 176, 16);
+    assert!((k13 / 200.0e6 - 1.0).abs() < 0.01, "{k13}");
+}
+
+#[test]
+fn a_sleeper_block_weighs_150_kg() {
+    // 0.22 m wide, 0.198 m high, 1.25 m deep, ρ = 2753 kg/m³.
+    let concrete = Material {
+        youngs_modulus: 43.0e9,
+        poisson_ratio: 0.15,
+        density: 2753.0,
+    };
+    let mesh = PlaneMesh::grid(0.0, 0.0, 0.22, 8, &[(0.198 / 8.0, 1.25); 8], concrete);
+    let m: f64 = mesh.lumped_mass().unwrap().iter().step_by(2).sum();
+    assert!((m / 150.0 - 1.0).abs() < 0.002, "{m} kg");
+}

@@ -17,6 +17,11 @@ fn exact(p: f64, l: f64, d: f64, e: f64, nu: f64, x: f64, z: f64) -> [f64; 2] {
 
 /// Tip deflection at the axis of the Pian–Sumihara cantilever on nx × nz rectangles.
 fn pian_sumihara(nx: usize, nz: usize, integ: Integration) -> f64 {
+    pian_sumihara_solution(nx, nz, integ).0
+}
+
+/// The Pian–Sumihara cantilever: tip deflection, mesh and displacements.
+fn pian_sumihara_solution(nx: usize, nz: usize, integ: Integration) -> (f64, PlaneMesh, Vec<f64>) {
     let (p, l, d, e, nu) = (300.0, 10.0, 2.0, 1500.0, 0.25);
     let m = Material {
         youngs_modulus: e,
@@ -49,7 +54,59 @@ fn pian_sumihara(nx: usize, nz: usize, integ: Integration) -> f64 {
         .collect();
     let u = mesh.solve_static(integ, &f, &prescribed).expect("solves");
     assert!(nz.is_multiple_of(2));
-    u[2 * id(nx, nz / 2) + 1]
+    (u[2 * id(nx, nz / 2) + 1], mesh, u)
+}
+
+#[test]
+fn the_deformed_cantilever_is_written_as_a_vtu_that_an_xml_reader_accepts() {
+    let (tip, mesh, u) = pian_sumihara_solution(20, 8, Integration::IncompatibleModes);
+    let disp: Vec<[f64; 2]> = u.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let area: Vec<f64> = (0..mesh.elements.len())
+        .map(|e| mesh.element(e).area())
+        .collect();
+    let dir = std::env::temp_dir().join(format!("railvib-vtu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("cantilever.vtu");
+    let mut file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    railvib::plane::vtk::write_vtu(
+        &mesh,
+        &[("displacement", &disp)],
+        &[("area", &area)],
+        &mut file,
+    )
+    .unwrap();
+    drop(file);
+    let python = std::env::var_os("RAILVIB_PYTHON")
+        .expect("RAILVIB_PYTHON is not set: run the tests with tools/test.sh");
+    let out = std::process::Command::new(python)
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_vtu.py"))
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "check_vtu.py: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rep["points"], 21 * 9);
+    assert_eq!(rep["cells"], 20 * 8);
+    assert_eq!(
+        rep["cell_fields"],
+        serde_json::json!(["thickness", "material", "area"])
+    );
+    let max = rep["point_fields_max_abs"]["displacement"]
+        .as_f64()
+        .unwrap();
+    assert!(max >= tip && max < 1.01 * tip, "{max} vs tip {tip}");
+    let b = &rep["bounds"];
+    assert_eq!((b[0].as_f64(), b[1].as_f64()), (Some(0.0), Some(10.0)));
+    // A field of the wrong length is refused.
+    let short = vec![[0.0; 2]; 3];
+    let e =
+        railvib::plane::vtk::write_vtu(&mesh, &[("d", &short)], &[], &mut Vec::new()).unwrap_err();
+    assert!(e.to_string().contains("3 values for 189"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -4,3 +4,4 @@
 
 pub mod mesh;
 pub mod q4;
+pub mod vtk;

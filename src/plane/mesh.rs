@@ -88,6 +88,96 @@ impl PlaneMesh {
         }
     }
 
+    /// A block from x0 to x0 + length whose top edge (at `z_top`) is finest and whose elements
+    /// grow downwards by 3:1 transitions. `levels` lists, top to bottom, the element layers of
+    /// each level as `(layers, layer height [m])`; level k has `columns · 3⁻ᵏ` elements along x
+    /// (`columns` divisible by 3^(levels − 1)). Between two levels a transition layer of height
+    /// `transitions[k]` takes three edges to one through four quadrilaterals: three under the
+    /// fine edges, whose lower corners are two interior nodes at mid-height, and one trapezoid
+    /// over the coarse edge (the all-quadrilateral "scheme 3" template; see the README).
+    /// All elements get `thickness` and `material`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn graded_block(
+        x0: f64,
+        z_top: f64,
+        length: f64,
+        columns: usize,
+        levels: &[(usize, f64)],
+        transitions: &[f64],
+        thickness: f64,
+        material: Material,
+    ) -> Result<Self, MeshError> {
+        if levels.is_empty() || transitions.len() + 1 != levels.len() {
+            return Err(MeshError::Layout(format!(
+                "{} levels need {} transition heights, got {}",
+                levels.len(),
+                levels.len().saturating_sub(1),
+                transitions.len()
+            )));
+        }
+        let factor = 3usize.pow(levels.len() as u32 - 1);
+        if columns == 0 || !columns.is_multiple_of(factor) {
+            return Err(MeshError::Layout(format!(
+                "{columns} columns cannot be coarsened 3:1 {} times (need a multiple of {factor})",
+                levels.len() - 1
+            )));
+        }
+        let mut mesh = Self {
+            materials: vec![material],
+            ..Self::default()
+        };
+        let el = |nodes: [usize; 4]| PlaneElement {
+            nodes,
+            thickness,
+            material: 0,
+        };
+        let mut n = columns;
+        let mut z = z_top;
+        let mut row: Vec<usize> = (0..=n)
+            .map(|i| mesh.add_node([x0 + length * i as f64 / n as f64, z]))
+            .collect();
+        for (k, &(layers, height)) in levels.iter().enumerate() {
+            for _ in 0..layers {
+                z -= height;
+                let below: Vec<usize> = (0..=n)
+                    .map(|i| mesh.add_node([x0 + length * i as f64 / n as f64, z]))
+                    .collect();
+                for i in 0..n {
+                    mesh.elements
+                        .push(el([below[i], below[i + 1], row[i + 1], row[i]]));
+                }
+                row = below;
+            }
+            if let Some(&h) = transitions.get(k) {
+                let coarse = n / 3;
+                let zm = z - 0.5 * h;
+                z -= h;
+                let below: Vec<usize> = (0..=coarse)
+                    .map(|i| mesh.add_node([x0 + length * i as f64 / coarse as f64, z]))
+                    .collect();
+                for g in 0..coarse {
+                    let f = &row[3 * g..3 * g + 4];
+                    let (xa, xb) = (mesh.nodes[f[1]][0], mesh.nodes[f[2]][0]);
+                    let p = mesh.add_node([xa, zm]);
+                    let q = mesh.add_node([xb, zm]);
+                    let (c0, c1) = (below[g], below[g + 1]);
+                    mesh.elements.push(el([c0, p, f[1], f[0]]));
+                    mesh.elements.push(el([p, q, f[2], f[1]]));
+                    mesh.elements.push(el([q, c1, f[3], f[2]]));
+                    mesh.elements.push(el([c0, c1, q, p]));
+                }
+                row = below;
+                n = coarse;
+            }
+        }
+        Ok(mesh)
+    }
+
+    fn add_node(&mut self, p: [f64; 2]) -> usize {
+        self.nodes.push(p);
+        self.nodes.len() - 1
+    }
+
     /// DOFs (two per node).
     pub fn ndofs(&self) -> usize {
         2 * self.nodes.len()
@@ -192,6 +282,14 @@ impl PlaneMesh {
             .map(|d| fixed[d].unwrap_or_else(|| x[index[d]]))
             .collect())
     }
+}
+
+/// A mesh that cannot be built as asked.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// Inconsistent block layout.
+    #[error("mesh layout: {0}")]
+    Layout(String),
 }
 
 /// Failure of a plane static solve.

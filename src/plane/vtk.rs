@@ -93,33 +93,32 @@ pub fn write_vtu(
     }
     writeln!(w, "</PointData>")?;
     writeln!(w, "<CellData>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Float64" Name="thickness" format="ascii">"#
-    )?;
-    for e in &mesh.elements {
-        writeln!(w, "{:e}", e.thickness)?;
-    }
-    writeln!(w, "</DataArray>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="material" format="ascii">"#
-    )?;
-    for e in &mesh.elements {
-        writeln!(w, "{}", e.material)?;
-    }
-    writeln!(w, "</DataArray>")?;
+    let thickness: Vec<String> = mesh
+        .elements
+        .iter()
+        .map(|e| format!("{:e}", e.thickness))
+        .collect();
+    let material: Vec<String> = mesh
+        .elements
+        .iter()
+        .map(|e| e.material.to_string())
+        .collect();
+    scalars(w, "Float64", "thickness", &thickness)?;
+    scalars(w, "Int64", "material", &material)?;
     for (name, f) in cell_fields {
-        writeln!(
-            w,
-            r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
-        )?;
-        for v in f.iter() {
-            writeln!(w, "{v:e}")?;
-        }
-        writeln!(w, "</DataArray>")?;
+        let v: Vec<String> = f.iter().map(|v| format!("{v:e}")).collect();
+        scalars(w, "Float64", name, &v)?;
     }
     writeln!(w, "</CellData>")?;
     writeln!(w, "</Piece>\n</UnstructuredGrid>\n</VTKFile>")?;
     Ok(())
+}
+
+/// One scalar `DataArray` of already formatted values, one per line.
+fn scalars(w: &mut dyn Write, ty: &str, name: &str, values: &[String]) -> std::io::Result<()> {
+    writeln!(w, r#"<DataArray type="{ty}" Name="{name}" format="ascii">"#)?;
+    for v in values {
+        writeln!(w, "{v}")?;
+    }
+    writeln!(w, "</DataArray>")
 }

@@ -41,6 +41,24 @@ impl IndependentWheels {
     fn n(&self) -> usize {
         self.wheels.len()
     }
+
+    /// Each wheel's `[wheel, body]` triplets from `of`, renumbered into this vehicle's DOFs.
+    fn gather(
+        &self,
+        of: impl Fn(&SingleWheelVehicle) -> Vec<(usize, usize, f64)>,
+    ) -> Vec<(usize, usize, f64)> {
+        let n = self.n();
+        let map = |i: usize, d: usize| if d == WHEEL { i } else { n + i };
+        self.wheels
+            .iter()
+            .enumerate()
+            .flat_map(|(i, w)| {
+                of(w)
+                    .into_iter()
+                    .map(move |(r, c, k)| (map(i, r), map(i, c), k))
+            })
+            .collect()
+    }
 }
 
 impl SecondOrderSystem for IndependentWheels {
@@ -64,31 +82,11 @@ impl SecondOrderSystem for IndependentWheels {
     }
 
     fn stiffness_triplets(&self) -> Vec<(usize, usize, f64)> {
-        let n = self.n();
-        let map = |i: usize, d: usize| if d == WHEEL { i } else { n + i };
-        self.wheels
-            .iter()
-            .enumerate()
-            .flat_map(|(i, w)| {
-                w.stiffness_triplets()
-                    .into_iter()
-                    .map(move |(r, c, k)| (map(i, r), map(i, c), k))
-            })
-            .collect()
+        self.gather(SingleWheelVehicle::stiffness_triplets)
     }
 
     fn damping_triplets(&self) -> Vec<(usize, usize, f64)> {
-        let n = self.n();
-        let map = |i: usize, d: usize| if d == WHEEL { i } else { n + i };
-        self.wheels
-            .iter()
-            .enumerate()
-            .flat_map(|(i, w)| {
-                w.damping_triplets()
-                    .into_iter()
-                    .map(move |(r, c, k)| (map(i, r), map(i, c), k))
-            })
-            .collect()
+        self.gather(SingleWheelVehicle::damping_triplets)
     }
 
     fn max_eigenvalue_bound(&self) -> f64 {

@@ -163,7 +163,10 @@ pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
         if overdue(failed_at, SIBLING_GRACE) || overdue(interrupted_at, INTERRUPT_GRACE) {
             for n in &nodes {
                 if n.status.is_none() {
-                    eprintln!("railvib: {} did not stop in time; killing it", n.describe());
+                    eprintln!(
+                        "railvib: the {} process did not stop in time; killing it",
+                        n.role
+                    );
                     n.signal(libc::SIGKILL);
                 }
             }

@@ -309,6 +309,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             no_ros,
         } => {
             let cfg = without_ros(case.load()?, no_ros);
+            railvib::coupling::track_node::TrackNode::check_model(&cfg)?;
             let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
             let interrupt = interrupt_flag()?;
             if cfg.coupling.transport == TransportKind::InProcess
@@ -331,6 +332,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Command::Track { node, out, quiet } => {
             let cfg = node.load()?;
+            railvib::coupling::track_node::TrackNode::check_model(&cfg)?;
             let run_id = node.run_id(&cfg);
             let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
             let interrupt = interrupt_flag()?;

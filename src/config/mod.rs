@@ -4,7 +4,10 @@
 //! errors. [`RunConfig::validate`] checks every range once, before any stepping, and names the
 //! offending field in its error.
 
+mod plane;
 mod validate;
+
+pub use plane::{PlaneConfig, PlaneWheelConfig};
 
 pub(crate) use validate::whole_divisions;
 
@@ -148,20 +151,26 @@ impl Default for CouplingConfig {
 pub enum TrackModelKind {
     /// Timoshenko rail on discrete pad–sleeper–ballast supports.
     Beam,
+    /// Plane continuum (Q4) rail, pads and sleepers on ballast springs; see [`PlaneConfig`].
+    /// Mesh, statics and frequency response so far (`railvib mesh`, `railvib receptance`);
+    /// `railvib run` refuses it until the rolling dynamics land.
+    Plane,
 }
 
 /// Track: rail section and material, supports, mesh.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackConfig {
-    /// Track model, `"beam"` (default `"beam"`).
+    /// Track model, `"beam"` or `"plane"` (default `"beam"`).
     pub model: TrackModelKind,
     /// Rail (UIC60) section and material.
     pub rail: RailConfig,
     /// Discrete supports: pads, sleepers, ballast, and the track length.
     pub support: SupportConfig,
-    /// Rail discretisation.
+    /// Rail discretisation (beam model).
     pub mesh: MeshConfig,
+    /// Plane continuum model: geometry, materials, mesh.
+    pub plane: PlaneConfig,
 }
 
 impl Default for TrackConfig {
@@ -171,6 +180,7 @@ impl Default for TrackConfig {
             rail: RailConfig::default(),
             support: SupportConfig::default(),
             mesh: MeshConfig::default(),
+            plane: PlaneConfig::default(),
         }
     }
 }

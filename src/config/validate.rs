@@ -88,6 +88,9 @@ impl RunConfig {
         positive("track.support.sleeper_mass", s.sleeper_mass)?;
         positive("track.support.ballast_stiffness", s.ballast_stiffness)?;
         non_negative("track.support.ballast_damping", s.ballast_damping)?;
+        self.track
+            .plane
+            .validate(s.bays as f64 * s.sleeper_spacing, s.sleeper_spacing)?;
 
         let h = self.track.mesh.element_size;
         positive("track.mesh.element_size", h)?;

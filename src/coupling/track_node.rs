@@ -45,8 +45,23 @@ pub struct TrackNode {
 }
 
 impl TrackNode {
+    /// Refuses track models without time-domain stepping (the plane model, until its rolling
+    /// dynamics land).
+    pub fn check_model(cfg: &RunConfig) -> Result<(), crate::error::ConfigError> {
+        if cfg.track.model == crate::config::TrackModelKind::Beam {
+            return Ok(());
+        }
+        Err(crate::error::ConfigError::range(
+            "track.model",
+            "\"plane\"",
+            "\"beam\" for time-domain runs (the plane model's rolling dynamics are not \
+             available yet; use `railvib mesh` or `railvib receptance` with it)",
+        ))
+    }
+
     /// Builds the track of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Result<Self, RunError> {
+        Self::check_model(cfg)?;
         let track = BeamTrack::from_run_config(cfg)?;
         let gravity = cfg.gravity();
         Ok(Self {

@@ -37,6 +37,115 @@ pub struct QualityReport {
     pub min_jacobian_ratio: f64,
 }
 
+/// One element layer of a [`GradedPlan`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Layer {
+    /// Layer height (depth increment) [m].
+    pub height: f64,
+    /// Element thickness (out of plane) [m].
+    pub thickness: f64,
+    /// Material index.
+    pub material: usize,
+}
+
+/// Layers of a graded block from the finest edge inwards: `levels[k]` are the element layers
+/// of level k, `transitions[k]` the 3:1 transition layer between levels k and k + 1.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GradedPlan {
+    /// Element layers per level.
+    pub levels: Vec<Vec<Layer>>,
+    /// Transition layers (one fewer than levels).
+    pub transitions: Vec<Layer>,
+}
+
+/// A band of a graded part, from the finest edge inwards: `(height [m], thickness [m],
+/// material)`.
+pub type Band = (f64, f64, usize);
+
+impl GradedPlan {
+    /// Fits the layers of `transitions` 3:1 transitions to `bands` (top to bottom): level k has
+    /// elements `h0 · 3ᵏ` wide at the edge; its three layers are that high and each transition
+    /// twice the fine width (45°–135° template angles), all times `scale(depth)` (1 for a
+    /// straight edge, r/R for a disc). The last level fills what is left. In each band the
+    /// whole number of layers whose natural heights come closest to the band's height is
+    /// stretched to fit it, so every band boundary is a layer boundary.
+    pub fn fit(
+        h0: f64,
+        transitions: usize,
+        bands: &[Band],
+        scale: impl Fn(f64) -> f64,
+    ) -> Result<Self, MeshError> {
+        let mut plan = GradedPlan {
+            levels: vec![Vec::new(); transitions + 1],
+            transitions: Vec::new(),
+        };
+        // Position in the natural sequence: level and layers taken in it.
+        let (mut level, mut in_level) = (0usize, 0usize);
+        let mut depth = 0.0;
+        for &(height, thickness, material) in bands {
+            let mut taken: Vec<(usize, bool, f64)> = Vec::new();
+            let mut sum = 0.0;
+            loop {
+                let transition = level < transitions && in_level == 3;
+                let w = h0 * 3f64.powi(level as i32) * scale(depth + sum);
+                let h = if transition { 2.0 * w } else { w };
+                if h <= 0.0 || !h.is_finite() {
+                    return Err(MeshError::Layout(format!(
+                        "natural layer height {h} m at depth {} m",
+                        depth + sum
+                    )));
+                }
+                let over = sum + h - height;
+                if over > 0.0 && !taken.is_empty() && over >= height - sum {
+                    break;
+                }
+                taken.push((level, transition, h));
+                sum += h;
+                if transition {
+                    level += 1;
+                    in_level = 0;
+                } else {
+                    in_level += 1;
+                }
+                if over >= 0.0 {
+                    break;
+                }
+            }
+            let stretch = height / sum;
+            for (k, transition, h) in taken {
+                let layer = Layer {
+                    height: h * stretch,
+                    thickness,
+                    material,
+                };
+                if transition {
+                    plan.transitions.push(layer);
+                } else {
+                    plan.levels[k].push(layer);
+                }
+            }
+            depth += height;
+        }
+        if plan.transitions.len() != transitions || plan.levels[transitions].is_empty() {
+            return Err(MeshError::Layout(format!(
+                "{transitions} transitions from {h0} m elements do not fit in {depth} m; use fewer \
+                 transitions or a smaller contact element"
+            )));
+        }
+        Ok(plan)
+    }
+
+    /// Total depth [m].
+    pub fn depth(&self) -> f64 {
+        self.levels
+            .iter()
+            .flatten()
+            .chain(&self.transitions)
+            .map(|l| l.height)
+            .sum()
+    }
+}
+
 /// A mesh of Q4 elements; DOFs `(u, v)` per node, node-major.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlaneMesh {
@@ -88,6 +197,30 @@ impl PlaneMesh {
         }
     }
 
+    /// A structured block from x0 to x0 + length in `nx` columns with `layers` bottom to top
+    /// (height, thickness, material index into `materials`).
+    pub fn layered(
+        x0: f64,
+        z0: f64,
+        length: f64,
+        nx: usize,
+        layers: &[Layer],
+        materials: Vec<Material>,
+    ) -> Self {
+        let rows: Vec<(f64, f64)> = layers.iter().map(|l| (l.height, l.thickness)).collect();
+        let placeholder = Material {
+            youngs_modulus: 1.0,
+            poisson_ratio: 0.0,
+            density: 0.0,
+        };
+        let mut mesh = Self::grid(x0, z0, length, nx, &rows, placeholder);
+        mesh.materials = materials;
+        for (e, el) in mesh.elements.iter_mut().enumerate() {
+            el.material = layers[e / nx].material;
+        }
+        mesh
+    }
+
     /// A block from x0 to x0 + length whose top edge (at `z_top`) is finest and whose elements
     /// grow downwards by 3:1 transitions. `levels` lists, top to bottom, the element layers of
     /// each level as `(layers, layer height [m])`; level k has `columns · 3⁻ᵏ` elements along x
@@ -115,51 +248,106 @@ impl PlaneMesh {
                 transitions.len()
             )));
         }
-        let factor = 3usize.pow(levels.len() as u32 - 1);
-        if columns == 0 || !columns.is_multiple_of(factor) {
-            return Err(MeshError::Layout(format!(
-                "{columns} columns cannot be coarsened 3:1 {} times (need a multiple of {factor})",
-                levels.len() - 1
-            )));
-        }
-        let mut mesh = Self {
-            materials: vec![material],
-            ..Self::default()
-        };
-        let el = |nodes: [usize; 4]| PlaneElement {
-            nodes,
+        let layer = |height: f64| Layer {
+            height,
             thickness,
             material: 0,
         };
+        let plan = GradedPlan {
+            levels: levels.iter().map(|&(n, h)| vec![layer(h); n]).collect(),
+            transitions: transitions.iter().map(|&h| layer(h)).collect(),
+        };
+        Self::graded(columns, &plan, vec![material], false, |s, depth| {
+            [x0 + length * s, z_top - depth]
+        })
+    }
+
+    /// The general graded block: `plan` from the finest edge (depth 0) inwards, `columns`
+    /// elements along the finest edge, the 3:1 transition template between levels (see
+    /// [`PlaneMesh::graded_block`]). `map(s, depth)` places the point at parameter `s ∈ [0, 1]`
+    /// along the edge and `depth` [m] below it; it must keep the elements counter-clockwise
+    /// (s to the right, depth downwards). With `periodic` the edge is closed (s = 1 is s = 0),
+    /// as for a wheel.
+    pub fn graded(
+        columns: usize,
+        plan: &GradedPlan,
+        materials: Vec<Material>,
+        periodic: bool,
+        map: impl Fn(f64, f64) -> [f64; 2],
+    ) -> Result<Self, MeshError> {
+        if plan.levels.is_empty() || plan.transitions.len() + 1 != plan.levels.len() {
+            return Err(MeshError::Layout(format!(
+                "{} levels need {} transition layers, got {}",
+                plan.levels.len(),
+                plan.levels.len().saturating_sub(1),
+                plan.transitions.len()
+            )));
+        }
+        let factor = 3usize.pow(plan.levels.len() as u32 - 1);
+        if columns == 0 || !columns.is_multiple_of(factor) || (periodic && columns / factor < 3) {
+            return Err(MeshError::Layout(format!(
+                "{columns} columns cannot be coarsened 3:1 {} times (need a multiple of {factor}{})",
+                plan.levels.len() - 1,
+                if periodic { ", at least three coarse ones" } else { "" }
+            )));
+        }
+        if let Some(m) = plan
+            .levels
+            .iter()
+            .flatten()
+            .chain(&plan.transitions)
+            .map(|l| l.material)
+            .find(|&m| m >= materials.len())
+        {
+            return Err(MeshError::Layout(format!(
+                "layer material {m} of {} materials",
+                materials.len()
+            )));
+        }
+        let mut mesh = Self {
+            materials,
+            ..Self::default()
+        };
+        let node_row = |mesh: &mut Self, n: usize, depth: f64| -> Vec<usize> {
+            let last = if periodic { n - 1 } else { n };
+            let mut row: Vec<usize> = (0..=last)
+                .map(|i| mesh.add_node(map(i as f64 / n as f64, depth)))
+                .collect();
+            if periodic {
+                row.push(row[0]);
+            }
+            row
+        };
         let mut n = columns;
-        let mut z = z_top;
-        let mut row: Vec<usize> = (0..=n)
-            .map(|i| mesh.add_node([x0 + length * i as f64 / n as f64, z]))
-            .collect();
-        for (k, &(layers, height)) in levels.iter().enumerate() {
-            for _ in 0..layers {
-                z -= height;
-                let below: Vec<usize> = (0..=n)
-                    .map(|i| mesh.add_node([x0 + length * i as f64 / n as f64, z]))
-                    .collect();
+        let mut depth = 0.0;
+        let mut row = node_row(&mut mesh, n, depth);
+        for (k, level) in plan.levels.iter().enumerate() {
+            for l in level {
+                depth += l.height;
+                let below = node_row(&mut mesh, n, depth);
                 for i in 0..n {
-                    mesh.elements
-                        .push(el([below[i], below[i + 1], row[i + 1], row[i]]));
+                    mesh.elements.push(PlaneElement {
+                        nodes: [below[i], below[i + 1], row[i + 1], row[i]],
+                        thickness: l.thickness,
+                        material: l.material,
+                    });
                 }
                 row = below;
             }
-            if let Some(&h) = transitions.get(k) {
+            if let Some(t) = plan.transitions.get(k) {
                 let coarse = n / 3;
-                let zm = z - 0.5 * h;
-                z -= h;
-                let below: Vec<usize> = (0..=coarse)
-                    .map(|i| mesh.add_node([x0 + length * i as f64 / coarse as f64, z]))
-                    .collect();
+                let mid = depth + 0.5 * t.height;
+                depth += t.height;
+                let below = node_row(&mut mesh, coarse, depth);
+                let el = |nodes: [usize; 4]| PlaneElement {
+                    nodes,
+                    thickness: t.thickness,
+                    material: t.material,
+                };
                 for g in 0..coarse {
                     let f = &row[3 * g..3 * g + 4];
-                    let (xa, xb) = (mesh.nodes[f[1]][0], mesh.nodes[f[2]][0]);
-                    let p = mesh.add_node([xa, zm]);
-                    let q = mesh.add_node([xb, zm]);
+                    let p = mesh.add_node(map((3 * g + 1) as f64 / n as f64, mid));
+                    let q = mesh.add_node(map((3 * g + 2) as f64 / n as f64, mid));
                     let (c0, c1) = (below[g], below[g + 1]);
                     mesh.elements.push(el([c0, p, f[1], f[0]]));
                     mesh.elements.push(el([p, q, f[2], f[1]]));
@@ -171,6 +359,22 @@ impl PlaneMesh {
             }
         }
         Ok(mesh)
+    }
+
+    /// Appends `other` (its nodes, elements and materials renumbered after this mesh's) and
+    /// returns the offset of its node indices.
+    pub fn append(&mut self, other: &PlaneMesh) -> usize {
+        let node_offset = self.nodes.len();
+        let material_offset = self.materials.len();
+        self.nodes.extend_from_slice(&other.nodes);
+        self.materials.extend_from_slice(&other.materials);
+        self.elements
+            .extend(other.elements.iter().map(|e| PlaneElement {
+                nodes: e.nodes.map(|n| n + node_offset),
+                thickness: e.thickness,
+                material: e.material + material_offset,
+            }));
+        node_offset
     }
 
     fn add_node(&mut self, p: [f64; 2]) -> usize {

@@ -1,7 +1,14 @@
-//! The plane continuum model (rail, wheel, pads and sleepers as plane-stress Q4 elements).
-//! So far: the element ([`q4`]) and the mesh container with assembly and static solve
-//! ([`mesh`]); the mesh generator, contact and dynamics build on them.
+//! The plane continuum model: rail, wheel, pads and sleepers as plane-stress Q4 elements.
+//!
+//! - [`q4`]: the element (incompatible modes by default; full 2×2 Gauss for comparison);
+//! - [`mesh`]: the mesh container, structured and graded (3:1 transition) blocks, assembly;
+//! - [`constraint`]: ties and held DOFs by master–slave elimination;
+//! - [`track`], [`wheel`]: the generators of the track and the wheel;
+//! - [`vtk`]: `.vtu` output.
 
+pub mod constraint;
 pub mod mesh;
 pub mod q4;
+pub mod track;
 pub mod vtk;
+pub mod wheel;

@@ -1,0 +1,275 @@
+//! `[track.plane]`: geometry, materials and mesh of the plane continuum track and wheel.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+
+/// The plane continuum track: ladder rail in three tied parts, pads and sleepers as Q4
+/// blocks, ballast springs; and the deformable wheel it carries. The rail's E and ρ are
+/// `track.rail.youngs_modulus` and `track.rail.density`; sleeper spacing, bays, pad damping
+/// (as β = c_p/k_p) and the ballast come from `track.support`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlaneConfig {
+    /// Size of the square elements at the rail's running surface and the wheel's tread [m],
+    /// in [1e-4, 5e-3] (default 8.75e-4).
+    pub contact_element_size: f64,
+    /// 3:1 transition layers in the rail's middle part, in [0, 4] (default 3: the element
+    /// size grows 27-fold, 0.875 → 23.6 mm, within the 172 mm rail).
+    pub rail_transitions: usize,
+    /// Length of the rail's finely meshed middle part [m], in [0.05, track length / 2]
+    /// (default 1.4, two bays, centred on the mid-span of the central bay). Rounded up to a
+    /// whole number of coarsest elements; the generator reports the length it used.
+    pub middle_length: f64,
+    /// Element size of the rail's left and right parts [m], in [2e-3, 0.1] (default 0.0175).
+    pub rail_element_size: f64,
+    /// Poisson's ratio of rail and wheel steel [-], in (−1, 0.5) (default 0.3).
+    pub steel_poisson_ratio: f64,
+    /// Railhead band height [m], > 0 (default 0.0487).
+    pub head_height: f64,
+    /// Railhead band thickness (width of the head) [m], > 0 (default 0.072).
+    pub head_width: f64,
+    /// Web band height [m], > 0 (default 0.1062).
+    pub web_height: f64,
+    /// Web band thickness [m], > 0 (default 0.0165).
+    pub web_width: f64,
+    /// Foot band height [m], > 0 (default 0.0171).
+    pub foot_height: f64,
+    /// Foot band thickness (width of the foot) [m], > 0 (default 0.150).
+    pub foot_width: f64,
+    /// Pad height [m], in [1e-3, 0.05], or absent (default) to size it so that the bonded
+    /// pad's static vertical stiffness, computed by the FE model, is `track.support.
+    /// pad_stiffness`.
+    pub pad_height: Option<f64>,
+    /// Pad depth (out of plane) [m], > 0 (default 0.15).
+    pub pad_depth: f64,
+    /// Pad Young's modulus [Pa], > 0 (default 6.0e7).
+    pub pad_youngs_modulus: f64,
+    /// Pad Poisson's ratio [-], in [0, 0.5] (default 0.5; plane stress allows 0.5).
+    pub pad_poisson_ratio: f64,
+    /// Pad density [kg/m³], > 0 (default 1200).
+    pub pad_density: f64,
+    /// Sleeper (and pad) width along the rail [m], in (0, sleeper spacing) (default 0.22).
+    pub sleeper_width: f64,
+    /// Sleeper height [m], > 0 (default 0.198).
+    pub sleeper_height: f64,
+    /// Sleeper depth (out of plane) [m], > 0 (default 1.25; with the defaults a sleeper
+    /// weighs 2753 · 0.22 · 0.198 · 1.25 = 149.9 kg).
+    pub sleeper_depth: f64,
+    /// Sleeper Young's modulus [Pa], > 0 (default 4.3e10).
+    pub sleeper_youngs_modulus: f64,
+    /// Sleeper Poisson's ratio [-], in (−1, 0.5) (default 0.15).
+    pub sleeper_poisson_ratio: f64,
+    /// Sleeper density [kg/m³], > 0 (default 2753).
+    pub sleeper_density: f64,
+    /// Element size of pads and sleepers [m], in [2e-3, 0.1] (default 0.0275: 8 elements
+    /// across a sleeper).
+    pub support_element_size: f64,
+    /// The deformable wheel.
+    pub wheel: PlaneWheelConfig,
+}
+
+impl Default for PlaneConfig {
+    fn default() -> Self {
+        Self {
+            contact_element_size: 0.875e-3,
+            rail_transitions: 3,
+            middle_length: 1.4,
+            rail_element_size: 0.0175,
+            steel_poisson_ratio: 0.3,
+            head_height: 0.0487,
+            head_width: 0.072,
+            web_height: 0.1062,
+            web_width: 0.0165,
+            foot_height: 0.0171,
+            foot_width: 0.150,
+            pad_height: None,
+            pad_depth: 0.15,
+            pad_youngs_modulus: 6.0e7,
+            pad_poisson_ratio: 0.5,
+            pad_density: 1200.0,
+            sleeper_width: 0.22,
+            sleeper_height: 0.198,
+            sleeper_depth: 1.25,
+            sleeper_youngs_modulus: 4.3e10,
+            sleeper_poisson_ratio: 0.15,
+            sleeper_density: 2753.0,
+            support_element_size: 0.0275,
+            wheel: PlaneWheelConfig::default(),
+        }
+    }
+}
+
+/// The wheel disc: radial thickness bands (rim, web, hub) around a rigid axle circle.
+/// Steel as the rail. With the defaults disc + axle weigh 561 kg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlaneWheelConfig {
+    /// Rolling radius [m], in [0.2, 0.7] (default 0.46).
+    pub radius: f64,
+    /// Radial depth of the rim band [m], > 0 (default 0.06).
+    pub rim_depth: f64,
+    /// Rim band thickness [m], > 0 (default 0.072, the railhead width, so that the contact
+    /// elements of wheel and rail share one thickness).
+    pub rim_thickness: f64,
+    /// Web band thickness [m], > 0 (default 0.038).
+    pub web_thickness: f64,
+    /// Outer radius of the hub band [m], in (axle_radius, radius − rim_depth) (default 0.16).
+    pub hub_radius: f64,
+    /// Hub band thickness [m], > 0 (default 0.18).
+    pub hub_thickness: f64,
+    /// Radius of the rigid axle circle [m], in (0, hub_radius) (default 0.095).
+    pub axle_radius: f64,
+    /// Mass carried by the rigid axle (half an axle) [kg], ≥ 0 (default 270).
+    pub axle_mass: f64,
+    /// 3:1 transition layers from the tread inwards, in [0, 5] (default 4).
+    pub transitions: usize,
+}
+
+impl Default for PlaneWheelConfig {
+    fn default() -> Self {
+        Self {
+            radius: 0.46,
+            rim_depth: 0.06,
+            rim_thickness: 0.072,
+            web_thickness: 0.038,
+            hub_radius: 0.16,
+            hub_thickness: 0.18,
+            axle_radius: 0.095,
+            axle_mass: 270.0,
+            transitions: 4,
+        }
+    }
+}
+
+fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::range(
+            field,
+            v,
+            format!("a value in [{lo}, {hi}]"),
+        ))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::range(field, v, "a finite value > 0"))
+    }
+}
+
+fn poisson(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > -1.0 && v < 0.5 {
+        Ok(())
+    } else {
+        Err(ConfigError::range(field, v, "a value in (-1, 0.5)"))
+    }
+}
+
+impl PlaneConfig {
+    /// Rail height [m] (sum of the three bands).
+    pub fn rail_height(&self) -> f64 {
+        self.head_height + self.web_height + self.foot_height
+    }
+
+    /// Checks every field; `track_length` [m] and `sleeper_spacing` [m] bound the middle
+    /// part and the sleeper width.
+    pub fn validate(&self, track_length: f64, sleeper_spacing: f64) -> Result<(), ConfigError> {
+        let p = "track.plane.";
+        let f = |n: &str| format!("{p}{n}");
+        in_range(
+            &f("contact_element_size"),
+            self.contact_element_size,
+            1e-4,
+            5e-3,
+        )?;
+        if self.rail_transitions > 4 {
+            return Err(ConfigError::range(
+                &f("rail_transitions"),
+                self.rail_transitions,
+                "an integer in [0, 4]",
+            ));
+        }
+        in_range(
+            &f("middle_length"),
+            self.middle_length,
+            0.05,
+            0.5 * track_length,
+        )?;
+        in_range(&f("rail_element_size"), self.rail_element_size, 2e-3, 0.1)?;
+        poisson(&f("steel_poisson_ratio"), self.steel_poisson_ratio)?;
+        for (n, v) in [
+            ("head_height", self.head_height),
+            ("head_width", self.head_width),
+            ("web_height", self.web_height),
+            ("web_width", self.web_width),
+            ("foot_height", self.foot_height),
+            ("foot_width", self.foot_width),
+            ("pad_depth", self.pad_depth),
+            ("pad_youngs_modulus", self.pad_youngs_modulus),
+            ("pad_density", self.pad_density),
+            ("sleeper_height", self.sleeper_height),
+            ("sleeper_depth", self.sleeper_depth),
+            ("sleeper_youngs_modulus", self.sleeper_youngs_modulus),
+            ("sleeper_density", self.sleeper_density),
+        ] {
+            positive(&f(n), v)?;
+        }
+        if let Some(h) = self.pad_height {
+            in_range(&f("pad_height"), h, 1e-3, 0.05)?;
+        }
+        in_range(&f("pad_poisson_ratio"), self.pad_poisson_ratio, 0.0, 0.5)?;
+        if !(self.sleeper_width > 0.0 && self.sleeper_width < sleeper_spacing) {
+            return Err(ConfigError::range(
+                &f("sleeper_width"),
+                self.sleeper_width,
+                format!("a value in (0, {sleeper_spacing}) (the sleeper spacing)"),
+            ));
+        }
+        poisson(&f("sleeper_poisson_ratio"), self.sleeper_poisson_ratio)?;
+        in_range(
+            &f("support_element_size"),
+            self.support_element_size,
+            2e-3,
+            0.1,
+        )?;
+        let w = &self.wheel;
+        let g = |n: &str| format!("{p}wheel.{n}");
+        in_range(&g("radius"), w.radius, 0.2, 0.7)?;
+        positive(&g("rim_depth"), w.rim_depth)?;
+        positive(&g("rim_thickness"), w.rim_thickness)?;
+        positive(&g("web_thickness"), w.web_thickness)?;
+        positive(&g("hub_thickness"), w.hub_thickness)?;
+        positive(&g("axle_radius"), w.axle_radius)?;
+        let rim_inner = w.radius - w.rim_depth;
+        if !(w.hub_radius > w.axle_radius && w.hub_radius < rim_inner) {
+            return Err(ConfigError::range(
+                &g("hub_radius"),
+                w.hub_radius,
+                format!(
+                    "a value in ({}, {rim_inner}) (axle_radius, radius − rim_depth)",
+                    w.axle_radius
+                ),
+            ));
+        }
+        if !(w.axle_mass.is_finite() && w.axle_mass >= 0.0) {
+            return Err(ConfigError::range(
+                &g("axle_mass"),
+                w.axle_mass,
+                "a finite value >= 0",
+            ));
+        }
+        if w.transitions > 5 {
+            return Err(ConfigError::range(
+                &g("transitions"),
+                w.transitions,
+                "an integer in [0, 5]",
+            ));
+        }
+        Ok(())
+    }
+}

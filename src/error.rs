@@ -179,6 +179,17 @@ pub enum RunError {
     /// Telemetry could not start.
     #[error(transparent)]
     Telemetry(#[from] crate::telemetry::TelemetryError),
+    /// The plane model could not be built or solved.
+    #[error(transparent)]
+    Plane(#[from] crate::plane::track::PlaneError),
+    /// A frequency sweep was interrupted.
+    #[error("interrupted after {done} of {total} frequencies; nothing was written")]
+    SweepInterrupted {
+        /// Frequencies solved.
+        done: usize,
+        /// Frequencies planned.
+        total: usize,
+    },
 }
 
 /// Failure while writing the run folder.

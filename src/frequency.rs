@@ -1,5 +1,5 @@
-//! `railvib receptance`: the frequency-domain response of the beam track to a harmonic point
-//! force — receptance, mobility and accelerance at the loading point and at listed points, for
+//! `railvib receptance`: the frequency-domain response of the track (beam or plane model) to a
+//! harmonic point force — receptance, mobility and accelerance at the loading point and at listed points, for
 //! the track alone, with the wheel mass attached, and with the wheel on the linearised Hertz
 //! spring — plus deflection shapes, a summary of peaks, and plots.
 
@@ -31,7 +31,6 @@ pub struct CaseSweep {
 }
 
 /// A whole sweep.
-#[derive(Debug, Clone)]
 pub struct Sweep {
     /// Frequencies [Hz].
     pub frequencies: Vec<f64>,
@@ -42,7 +41,25 @@ pub struct Sweep {
     /// Wall time of the sweep [s].
     pub wall_time: f64,
     /// The track that was solved.
-    pub track: BeamTrack,
+    pub model: SweptModel,
+}
+
+/// The track model of a sweep.
+pub enum SweptModel {
+    /// Beam track.
+    Beam(BeamTrack),
+    /// Plane track, prepared for harmonic solves.
+    Plane(Box<crate::plane::harmonic::PlaneHarmonic>),
+}
+
+impl SweptModel {
+    /// Nodes of the model.
+    pub fn nodes(&self) -> usize {
+        match self {
+            SweptModel::Beam(t) => t.n_nodes(),
+            SweptModel::Plane(p) => p.track.mesh.nodes.len(),
+        }
+    }
 }
 
 /// A local extremum of a curve.
@@ -90,7 +107,8 @@ pub struct ReceptanceSummary {
     pub cases: Vec<CaseSummary>,
 }
 
-fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Option<f64>)> {
+/// The attached wheel of a case: mass [kg] and contact spring [N/m] if any.
+pub(crate) fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Option<f64>)> {
     let m = cfg.vehicle.wheel_mass;
     match case {
         ReceptanceCase::Track => None,
@@ -105,7 +123,8 @@ fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Option<f64>)>
     }
 }
 
-fn attached(wheel: Option<(f64, Option<f64>)>, omega: f64) -> C {
+/// Dynamic stiffness [N/m] of the attached wheel of a case at ω [rad/s].
+pub(crate) fn attached(wheel: Option<(f64, Option<f64>)>, omega: f64) -> C {
     match wheel {
         None => C::new(0.0, 0.0),
         Some((m, k)) => wheel_stiffness(omega, m, k),
@@ -123,7 +142,20 @@ pub fn frequencies(cfg: &RunConfig) -> Vec<f64> {
 
 /// Runs the sweep of every configured case, over both halves of the frequencies in parallel.
 pub fn sweep(cfg: &RunConfig) -> Result<Sweep, RunError> {
+    sweep_with(cfg, &(), &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`sweep`] reporting solved frequencies to `progress` and stopping with an error when
+/// `interrupt` is raised.
+pub fn sweep_with(
+    cfg: &RunConfig,
+    progress: &(dyn crate::run::Progress + Sync),
+    interrupt: &std::sync::atomic::AtomicBool,
+) -> Result<Sweep, RunError> {
     cfg.validate()?;
+    if cfg.track.model == crate::config::TrackModelKind::Plane {
+        return crate::plane::receptance::sweep(cfg, progress, interrupt);
+    }
     let track = BeamTrack::from_run_config(cfg)?;
     let freqs = frequencies(cfg);
     let load_x = cfg.receptance_load_x();
@@ -187,7 +219,7 @@ pub fn sweep(cfg: &RunConfig) -> Result<Sweep, RunError> {
         load_x,
         cases,
         wall_time: t0.elapsed().as_secs_f64(),
-        track,
+        model: SweptModel::Beam(track),
     })
 }
 
@@ -262,7 +294,6 @@ fn polar(z: C) -> (f64, f64, f64, f64) {
 pub fn write(cfg: &RunConfig, sw: &Sweep, dir: &Path) -> Result<ReceptanceSummary, RunError> {
     let folder = RunFolder::create(dir)?;
     folder.write("config.toml", cfg.to_toml().as_bytes())?;
-    let track = &sw.track;
     let f0 = cfg.receptance.force_amplitude;
     for (k, cs) in sw.cases.iter().enumerate() {
         let tag = cs.case.tag();
@@ -311,7 +342,7 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
                     .collect()
             };
             let title = format!(
-                "{} — rail acceleration at x = {:.3} m under {:.0} kN ({tag})",
+                "{} — rail acceleration at x = {:.4} m under {:.0} kN ({tag})",
                 cfg.name,
                 sw.load_x,
                 f0 * 1e-3
@@ -340,7 +371,7 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
             plot(&format!("acceleration_{tag}_0-400Hz.png"), 400.0)?;
         }
     }
-    let summary = sw.summary(cfg, track.n_nodes());
+    let summary = sw.summary(cfg, sw.model.nodes());
     for (cs, cases) in sw.cases.iter().zip(&summary.cases) {
         // The configured frequencies and every magnitude peak of this case.
         let mut fs = cfg.receptance.shape_frequencies.clone();
@@ -349,7 +380,12 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
                 fs.push(p.frequency);
             }
         }
-        write_shapes(cfg, track, sw, cs, &fs, &folder)?;
+        match &sw.model {
+            SweptModel::Beam(track) => write_shapes(cfg, track, sw, cs, &fs, &folder)?,
+            SweptModel::Plane(plane) => {
+                crate::plane::receptance::write_shapes(cfg, plane, sw, cs, &fs, &folder)?
+            }
+        }
     }
     let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Serialise {
         path: folder.path("summary.json"),

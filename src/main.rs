@@ -165,6 +165,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Generate the plane model's mesh (track and wheel, `[track.plane]`): `mesh.vtu` for
+    /// ParaView, `mesh.json` with counts, element quality and masses, and PNG pictures of the
+    /// whole model, the contact zone, the graded rail and a tie between rail parts.
+    Mesh {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Output folder (default runs/<name>-mesh-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No summary on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
     Config {
         #[command(flatten)]
@@ -391,6 +404,42 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
+        Command::Mesh { case, out, quiet } => {
+            let cfg = case.load()?;
+            let dir = out.unwrap_or_else(|| {
+                let mut c = cfg.clone();
+                c.name = format!("{}-mesh", cfg.name);
+                default_run_dir(&c)
+            });
+            let s = railvib::plane::export::write(&cfg, &dir)
+                .with_context(|| format!("cannot write the mesh to {}", dir.display()))?;
+            if !quiet {
+                println!(
+                    "railvib: mesh → {} (generated in {:.2} s, assembled in {:.2} s)",
+                    dir.display(),
+                    s.generation_time,
+                    s.assembly_time
+                );
+                println!(
+                    "  track {} elements, {} nodes, {} free DOFs; wheel {} elements, {} nodes, {:.2} kg with the axle",
+                    s.track_elements, s.track_nodes, s.track_free_dofs, s.wheel_elements, s.wheel_nodes, s.wheel_and_axle_mass
+                );
+                println!(
+                    "  contact elements {:.4} mm (rail), {:.4} mm (wheel); pad {:.3} mm → {:.1} MN/m",
+                    s.rail_contact_element_size * 1e3,
+                    s.wheel_contact_element_size * 1e3,
+                    s.pad_height * 1e3,
+                    s.pad_stiffness * 1e-6
+                );
+                for p in &s.parts {
+                    println!(
+                        "  {:<18} {:>6} elements {:>6} nodes {:>9.2} kg  aspect ≤ {:.2}, angles {:.1}–{:.1}°, Jacobian ratio ≥ {:.3}",
+                        p.part, p.elements, p.nodes, p.mass, p.max_aspect_ratio, p.min_angle, p.max_angle, p.min_jacobian_ratio
+                    );
+                }
+            }
+            Ok(0)
+        }
         Command::Receptance { case, out, quiet } => {
             let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| {
@@ -398,7 +447,22 @@ fn real_main(cli: Cli) -> Result<i32> {
                 c.name = format!("{}-receptance", cfg.name);
                 default_run_dir(&c)
             });
-            let sweep = railvib::frequency::sweep(&cfg)?;
+            let interrupt = interrupt_flag()?;
+            let bar =
+                progress_bar(quiet || cfg.track.model == railvib::config::TrackModelKind::Beam);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} frequencies ({eta} left)",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            let sweep = match railvib::frequency::sweep_with(&cfg, &Bar(bar), &interrupt) {
+                Err(e @ railvib::error::RunError::SweepInterrupted { .. }) => {
+                    eprintln!("railvib: {e}");
+                    return Ok(130);
+                }
+                r => r?,
+            };
             let summary = railvib::frequency::write(&cfg, &sweep, &dir).with_context(|| {
                 format!("cannot write the receptance outputs to {}", dir.display())
             })?;

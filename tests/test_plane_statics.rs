@@ -2,6 +2,8 @@
 //! the Timoshenko–Goodier tip deflection 102.625, and the bending stiffness of the rail's
 //! ladder-shaped strip against the UIC60 EI.
 
+mod common;
+
 use railvib::plane::mesh::PlaneMesh;
 use railvib::plane::q4::{Integration, Material};
 
@@ -76,19 +78,7 @@ fn the_deformed_cantilever_is_written_as_a_vtu_that_an_xml_reader_accepts() {
     )
     .unwrap();
     drop(file);
-    let python = std::env::var_os("RAILVIB_PYTHON")
-        .expect("RAILVIB_PYTHON is not set: run the tests with tools/test.sh");
-    let out = std::process::Command::new(python)
-        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_vtu.py"))
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "check_vtu.py: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rep: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rep = common::check_vtu(&path);
     assert_eq!(rep["points"], 21 * 9);
     assert_eq!(rep["cells"], 20 * 8);
     assert_eq!(
@@ -211,31 +201,7 @@ fn bonded_pad_stiffness(h: f64, nx: usize, nz: usize) -> f64 {
         poisson_ratio: 0.5,
         density: 1200.0,
     };
-    let mesh = PlaneMesh::grid(0.0, 0.0, 0.22, nx, &vec![(h / nz as f64, 0.15); nz], pad);
-    let id = |i: usize, j: usize| j * (nx + 1) + i;
-    let delta = -1.0e-4;
-    let mut prescribed = Vec::new();
-    for i in 0..=nx {
-        prescribed.extend([(2 * id(i, 0), 0.0), (2 * id(i, 0) + 1, 0.0)]);
-        prescribed.extend([(2 * id(i, nz), 0.0), (2 * id(i, nz) + 1, delta)]);
-    }
-    let u = mesh
-        .solve_static(
-            Integration::IncompatibleModes,
-            &vec![0.0; mesh.ndofs()],
-            &prescribed,
-        )
-        .unwrap();
-    // Reaction on the top face: Σ (K u) over its vertical DOFs.
-    let mut ku = vec![0.0; mesh.ndofs()];
-    for (r, c, k) in mesh
-        .stiffness_triplets(Integration::IncompatibleModes)
-        .unwrap()
-    {
-        ku[r] += k * u[c];
-    }
-    let force: f64 = (0..=nx).map(|i| ku[2 * id(i, nz) + 1]).sum();
-    force / delta
+    railvib::plane::track::bonded_pad_stiffness(pad, 0.22, 0.15, h, nx, nz).unwrap()
 }
 
 #[test]

@@ -10,7 +10,7 @@ use crate::error::OutputError;
 
 static FONT: Once = Once::new();
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     FONT.call_once(|| {
         // The embedded DejaVu Sans is a valid TrueType font; failure would leave text blank.
         let _ = plotters::style::register_font(

@@ -377,6 +377,29 @@ impl PlaneMesh {
         node_offset
     }
 
+    /// The mesh of the listed elements alone, with the original index of each of its nodes.
+    pub fn submesh(&self, elements: &[usize]) -> (PlaneMesh, Vec<usize>) {
+        let mut sub = PlaneMesh {
+            materials: self.materials.clone(),
+            ..PlaneMesh::default()
+        };
+        let mut new_of = vec![usize::MAX; self.nodes.len()];
+        let mut original = Vec::new();
+        for &e in elements {
+            let el = self.elements[e];
+            let nodes = el.nodes.map(|n| {
+                if new_of[n] == usize::MAX {
+                    new_of[n] = original.len();
+                    original.push(n);
+                    sub.nodes.push(self.nodes[n]);
+                }
+                new_of[n]
+            });
+            sub.elements.push(PlaneElement { nodes, ..el });
+        }
+        (sub, original)
+    }
+
     fn add_node(&mut self, p: [f64; 2]) -> usize {
         self.nodes.push(p);
         self.nodes.len() - 1

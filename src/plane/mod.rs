@@ -7,8 +7,11 @@
 //! - [`vtk`]: `.vtu` output.
 
 pub mod constraint;
+pub mod export;
+pub mod harmonic;
 pub mod mesh;
 pub mod q4;
+pub mod receptance;
 pub mod track;
 pub mod vtk;
 pub mod wheel;

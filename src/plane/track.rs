@@ -530,22 +530,7 @@ pub fn part_reports(mesh: &PlaneMesh, parts: &[Part]) -> Vec<PartReport> {
         if elements.is_empty() {
             continue;
         }
-        let mut sub = PlaneMesh {
-            nodes: Vec::new(),
-            elements: Vec::new(),
-            materials: mesh.materials.clone(),
-        };
-        let mut map = std::collections::HashMap::new();
-        for &e in &elements {
-            let el = mesh.elements[e];
-            let nodes = el.nodes.map(|n| {
-                *map.entry(n).or_insert_with(|| {
-                    sub.nodes.push(mesh.nodes[n]);
-                    sub.nodes.len() - 1
-                })
-            });
-            sub.elements.push(super::mesh::PlaneElement { nodes, ..el });
-        }
+        let (sub, _) = mesh.submesh(&elements);
         let mass = (0..sub.elements.len()).map(|e| sub.element(e).mass()).sum();
         out.push(PartReport {
             part,

@@ -69,3 +69,34 @@ pub const LONG: &[&str] = &[
     "--set",
     "output.plots=false",
 ];
+
+/// The Python interpreter of the test venv (`RAILVIB_PYTHON`, set by tools/test.sh).
+pub fn python() -> std::path::PathBuf {
+    std::path::PathBuf::from(std::env::var_os("RAILVIB_PYTHON").unwrap_or_else(|| {
+        panic!(
+            "RAILVIB_PYTHON is not set: run the tests with tools/test.sh, which makes the venv \
+             (tools/python_env.sh) and points RAILVIB_PYTHON at it"
+        )
+    }))
+}
+
+/// Reads a `.vtu` with the independent reader tools/check_vtu.py; its JSON report.
+pub fn check_vtu(path: &std::path::Path) -> serde_json::Value {
+    let out = std::process::Command::new(python())
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_vtu.py"))
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "check_vtu.py {}: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Whether the file starts with the PNG signature.
+pub fn is_png(path: &std::path::Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.len() > 100 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
+}

@@ -178,6 +178,23 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Static wheel-on-rail contact of the plane model under the dead load at 1.75, 0.875 and
+    /// 0.4375 mm contact elements, frictionless and with friction, against 2D Hertz line
+    /// contact: `contact_pressure.csv`, `contact_pressure.png`, `contact.json`.
+    Contact {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Coulomb friction coefficient of the frictional solves, in [0, 1] (0: frictionless
+        /// only).
+        #[arg(long, default_value_t = 0.3)]
+        friction: f64,
+        /// Output folder (default runs/<name>-contact-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No summary on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
     Config {
         #[command(flatten)]
@@ -401,6 +418,47 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             if !quiet {
                 eprintln!("railvib vehicle: {} steps in {:.2} s", end.steps, end.wall);
+            }
+            Ok(0)
+        }
+        Command::Contact {
+            case,
+            friction,
+            out,
+            quiet,
+        } => {
+            if !(0.0..=1.0).contains(&friction) {
+                anyhow::bail!("--friction {friction} is out of range: use a value in [0, 1]");
+            }
+            let cfg = case.load()?;
+            let dir = out.unwrap_or_else(|| {
+                let mut c = cfg.clone();
+                c.name = format!("{}-contact", cfg.name);
+                default_run_dir(&c)
+            });
+            let s = railvib::plane::contact::write_study(&cfg, friction, &dir)
+                .with_context(|| format!("static contact into {}", dir.display()))?;
+            if !quiet {
+                println!(
+                    "railvib: static contact → {} ({} solves in {:.1} s)",
+                    dir.display(),
+                    s.solves.len(),
+                    s.wall_time
+                );
+                for c in &s.solves {
+                    println!(
+                        "  {:.4} mm, μ = {}: {} nodes in contact ({} sticking), half-width {:.3} mm (Hertz {:.3}), peak {:.1} MPa (Hertz {:.1}), approach {:.4} mm",
+                        c.element_size * 1e3,
+                        c.friction_coefficient,
+                        c.contact_nodes,
+                        c.stick_nodes,
+                        c.half_width * 1e3,
+                        c.hertz_half_width * 1e3,
+                        c.peak_pressure * 1e-6,
+                        c.hertz_peak_pressure * 1e-6,
+                        c.approach * 1e3
+                    );
+                }
             }
             Ok(0)
         }

@@ -91,7 +91,16 @@ pub fn line_plot(
         .axis_desc_style(("sans-serif", 18))
         .draw()
         .map_err(|e| err(e.to_string()))?;
-    let colors = [BLUE, RED, GREEN, MAGENTA, BLACK];
+    let colors = [
+        BLUE,
+        RED,
+        GREEN,
+        MAGENTA,
+        BLACK,
+        RGBColor(230, 140, 0),
+        RGBColor(0, 160, 170),
+        RGBColor(140, 90, 40),
+    ];
     for (i, s) in series.iter().enumerate() {
         let c = colors[i % colors.len()];
         chart

@@ -7,6 +7,7 @@
 //! - [`vtk`]: `.vtu` output.
 
 pub mod constraint;
+pub mod contact;
 pub mod export;
 pub mod harmonic;
 pub mod mesh;

@@ -552,6 +552,11 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Command::Config { case } => {
             let cfg = case.load()?;
+            if cfg.track.model == railvib::config::TrackModelKind::Plane {
+                print!("{}", cfg.to_toml());
+                println!("# plane track: no time-domain stepping yet (railvib mesh / receptance / contact)");
+                return Ok(0);
+            }
             let prepared = railvib::run::Prepared::new(&cfg)?;
             print!("{}", cfg.to_toml());
             println!(

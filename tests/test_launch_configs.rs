@@ -16,6 +16,19 @@ fn every_launch_config_validates_and_sets_up() {
         }
         let cfg = RunConfig::from_file_with_overrides(&path, &[])
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(
+            path.file_stem().unwrap().to_str().unwrap(),
+            cfg.name,
+            "file name = case name"
+        );
+        n += 1;
+        if cfg.track.model == railvib::config::TrackModelKind::Plane {
+            // No time stepping yet: the mesh builds and the reduced operators assemble.
+            let (track, _, s) = railvib::plane::export::build(&cfg)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(s.track_free_dofs > 0 && track.mesh.elements.len() == s.track_elements);
+            continue;
+        }
         let p =
             railvib::run::Prepared::new(&cfg).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(
@@ -23,12 +36,6 @@ fn every_launch_config_validates_and_sets_up() {
             "{}",
             path.display()
         );
-        assert_eq!(
-            path.file_stem().unwrap().to_str().unwrap(),
-            cfg.name,
-            "file name = case name"
-        );
-        n += 1;
     }
     assert!(n >= 7, "only {n} launch configs");
 }

@@ -7,7 +7,7 @@
 mod plane;
 mod validate;
 
-pub use plane::{PlaneConfig, PlaneWheelConfig};
+pub use plane::{PlaneConfig, PlaneWheelConfig, TransitionScheme};
 
 pub(crate) use validate::whole_divisions;
 

@@ -14,9 +14,15 @@ pub struct PlaneConfig {
     /// Size of the square elements at the rail's running surface and the wheel's tread [m],
     /// in [1e-4, 5e-3] (default 8.75e-4).
     pub contact_element_size: f64,
-    /// 3:1 transition layers in the rail's middle part, in [0, 4] (default 3: the element
-    /// size grows 27-fold, 0.875 → 23.6 mm, within the 172 mm rail).
+    /// Transition layers in the rail's middle part, in [0, 4] (default 3: with the 3:1 scheme 3
+    /// the element size grows 27-fold, 0.875 → 23.6 mm, within the 172 mm rail; 8-fold with the
+    /// 2:1 scheme 2).
     pub rail_transitions: usize,
+    /// Transition template of the rail's middle part and of the wheel: `"scheme1"` (3:1, a
+    /// trapezoid and two triangles per coarse edge), `"scheme2"` (2:1, three triangles) or
+    /// `"scheme3"` (3:1, four quadrilaterals, the study's choice) (default `"scheme3"`).
+    /// Definitions and pictures in `docs/transition_schemes.md`.
+    pub transition_scheme: TransitionScheme,
     /// Length of the rail's finely meshed middle part [m], in [0.05, track length / 2]
     /// (default 1.4, two bays, centred on the mid-span of the central bay). Rounded up to a
     /// whole number of coarsest elements; the generator reports the length it used.
@@ -74,6 +80,7 @@ impl Default for PlaneConfig {
         Self {
             contact_element_size: 0.875e-3,
             rail_transitions: 3,
+            transition_scheme: TransitionScheme::Scheme3,
             middle_length: 1.4,
             rail_element_size: 0.0175,
             steel_poisson_ratio: 0.3,
@@ -122,7 +129,8 @@ pub struct PlaneWheelConfig {
     pub axle_radius: f64,
     /// Mass carried by the rigid axle (half an axle) [kg], ≥ 0 (default 270).
     pub axle_mass: f64,
-    /// 3:1 transition layers from the tread inwards, in [0, 5] (default 4).
+    /// Transition layers from the tread inwards, in [0, 5] (default 4), of the scheme
+    /// `track.plane.transition_scheme`.
     pub transitions: usize,
 }
 
@@ -271,5 +279,50 @@ impl PlaneConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// The transition template that takes the element size from one level of a graded block to
+/// the next (fine edges on top, one coarse edge below; corners `c0`, `c1` of the coarse edge,
+/// `f0, f1, …` of the fine edges, left to right). Triangles are collapsed Q4 elements
+/// (`[a, b, c, c]`). The pictures are in `docs/transition_schemes.md`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransitionScheme {
+    /// "Trapezoids", 3:1: per coarse edge (c0, c1) under three fine edges (f0 … f3), one
+    /// central trapezoid (c0, c1, f2, f1) and two triangles (c0, f1, f0) and (c1, f3, f2);
+    /// no interior nodes. Layer height: the fine width (trapezoid angles 45°–135°, right
+    /// isosceles triangles; the trapezoid's aspect ratio is at least 3 whatever the height).
+    Scheme1,
+    /// "Triangles", 2:1: per coarse edge (c0, c1) under two fine edges (f0, f1, f2), three
+    /// triangles (c0, f1, f0), (c0, c1, f1) and (c1, f2, f1); no interior nodes. Layer
+    /// height: the fine width (all three are right isosceles triangles).
+    Scheme2,
+    /// All quadrilaterals, 3:1 (the default, the study's choice): per coarse edge (c0, c1)
+    /// under three fine edges (f0 … f3), two interior nodes p, q at mid-height under f1, f2
+    /// and four quadrilaterals (c0, p, f1, f0), (p, q, f2, f1), (q, c1, f3, f2) and the
+    /// trapezoid (c0, c1, q, p). Layer height: twice the fine width (angles 45°–135°,
+    /// Jacobian ratio ≥ 0.5).
+    #[default]
+    Scheme3,
+}
+
+impl TransitionScheme {
+    /// Fine edges per coarse edge: 3, 2, 3.
+    pub fn ratio(self) -> usize {
+        match self {
+            Self::Scheme1 | Self::Scheme3 => 3,
+            Self::Scheme2 => 2,
+        }
+    }
+
+    /// Natural height [m] of a transition layer under fine elements `fine_width` [m] wide:
+    /// `fine_width` for schemes 1 and 2, `2 · fine_width` for scheme 3 (the heights with the
+    /// best template angles).
+    pub fn transition_height(self, fine_width: f64) -> f64 {
+        match self {
+            Self::Scheme1 | Self::Scheme2 => fine_width,
+            Self::Scheme3 => 2.0 * fine_width,
+        }
     }
 }

@@ -142,7 +142,7 @@ pub fn build(cfg: &RunConfig) -> Result<(PlaneTrack, PlaneWheel, MeshSummary), R
 fn quality_fields(mesh: &PlaneMesh) -> [Vec<f64>; 4] {
     let mut out: [Vec<f64>; 4] = Default::default();
     for e in 0..mesh.elements.len() {
-        let q = mesh.element(e).quality();
+        let q = mesh.element_quality(e);
         out[0].push(q.aspect_ratio);
         out[1].push(q.min_angle);
         out[2].push(q.max_angle);

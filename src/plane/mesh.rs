@@ -3,13 +3,18 @@
 //!
 //! This is the container the plane track's mesh generator fills; [`PlaneMesh::grid`] builds the
 //! structured blocks (a strip of rows with a thickness per row) that the element and strip
-//! checks use.
+//! checks use, [`PlaneMesh::graded`] the blocks graded by one of three transition templates
+//! ([`TransitionScheme`]; definitions and pictures in `docs/transition_schemes.md`).
 
 use super::q4::{Integration, JacobianError, Material, Quality, Q4};
 use crate::error::StaticSolveError;
 use crate::integrate::static_solve::solve_spd;
 
 /// One element: four node indices (counter-clockwise), thickness [m], material index.
+///
+/// A triangle is stored as a collapsed Q4 whose last node repeats the third, `[a, b, c, c]`
+/// (see [`PlaneElement::triangle`]): its bilinear field is then the constant-strain triangle's,
+/// and det J vanishes only on the collapsed edge η = 1, never at the Gauss points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaneElement {
     /// Node indices.
@@ -20,21 +25,48 @@ pub struct PlaneElement {
     pub material: usize,
 }
 
-/// Summary of the element quality of a mesh.
+impl PlaneElement {
+    /// The three corners, in the element's order (counter-clockwise), if the element is a
+    /// collapsed Q4 (exactly one pair of consecutive nodes, cyclically, is the same node), else
+    /// `None`: `[a, b, c, c]` and `[a, b, b, c]` give `[a, b, c]`.
+    pub fn triangle(&self) -> Option<[usize; 3]> {
+        let n = &self.nodes;
+        let repeats: Vec<usize> = (0..4).filter(|&i| n[i] == n[(i + 1) % 4]).collect();
+        match repeats[..] {
+            [i] => Some(std::array::from_fn(|k| n[if k < i { k } else { k + 1 }])),
+            _ => None,
+        }
+    }
+}
+
+pub use crate::config::TransitionScheme;
+
+/// Summary of the element quality of a mesh ([`PlaneMesh::element_quality`] per element).
+/// Triangles (collapsed Q4, see [`PlaneElement::triangle`]) enter the aspect ratio and the
+/// angles as triangles (three edges, three angles) but not the Jacobian ratio, which for the
+/// collapsed Q4 is zero on its collapsed edge by construction; [`QualityReport::inverted`]
+/// covers them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QualityReport {
-    /// Elements.
+    /// Elements (triangles included).
     pub elements: usize,
+    /// Of which triangles (collapsed Q4 elements).
+    pub triangles: usize,
     /// Nodes.
     pub nodes: usize,
-    /// Largest aspect ratio [-].
+    /// Largest aspect ratio (longest over shortest edge) [-].
     pub max_aspect_ratio: f64,
     /// Smallest interior angle [deg].
     pub min_angle: f64,
     /// Largest interior angle [deg].
     pub max_angle: f64,
-    /// Smallest Jacobian ratio (must be > 0) [-].
+    /// Smallest Jacobian ratio over the quadrilaterals only (must be > 0; ∞ if there are
+    /// none) [-].
     pub min_jacobian_ratio: f64,
+    /// Elements that are clockwise, folded or degenerate: a quadrilateral with a non-positive
+    /// area or corner Jacobian, a triangle with a non-positive area, or an element with more
+    /// than one collapsed edge (must be 0).
+    pub inverted: usize,
 }
 
 /// One element layer of a [`GradedPlan`].
@@ -49,7 +81,7 @@ pub struct Layer {
 }
 
 /// Layers of a graded block from the finest edge inwards: `levels[k]` are the element layers
-/// of level k, `transitions[k]` the 3:1 transition layer between levels k and k + 1.
+/// of level k, `transitions[k]` the transition layer between levels k and k + 1.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct GradedPlan {
     /// Element layers per level.
@@ -63,22 +95,26 @@ pub struct GradedPlan {
 pub type Band = (f64, f64, usize);
 
 impl GradedPlan {
-    /// Fits the layers of `transitions` 3:1 transitions to `bands` (top to bottom): level k has
-    /// elements `h0 · 3ᵏ` wide at the edge; its three layers are that high and each transition
-    /// twice the fine width (45°–135° template angles), all times `scale(depth)` (1 for a
-    /// straight edge, r/R for a disc). The last level fills what is left. In each band the
-    /// whole number of layers whose natural heights come closest to the band's height is
-    /// stretched to fit it, so every band boundary is a layer boundary.
+    /// Fits the layers of `transitions` transitions of `scheme` to `bands` (top to bottom):
+    /// level k has elements `h0 · ratioᵏ` wide at the edge (ratio 3, or 2 for scheme 2); its
+    /// three layers are that high and each transition
+    /// [`TransitionScheme::transition_height`] (the fine width for schemes 1 and 2, twice it
+    /// for scheme 3), all times `scale(depth)` (1 for a straight edge, r/R for a disc). The
+    /// last level fills what is left. In each band the whole number of layers whose natural
+    /// heights come closest to the band's height is stretched to fit it, so every band
+    /// boundary is a layer boundary.
     pub fn fit(
         h0: f64,
         transitions: usize,
         bands: &[Band],
+        scheme: TransitionScheme,
         scale: impl Fn(f64) -> f64,
     ) -> Result<Self, MeshError> {
         let mut plan = GradedPlan {
             levels: vec![Vec::new(); transitions + 1],
             transitions: Vec::new(),
         };
+        let ratio = scheme.ratio() as f64;
         // Position in the natural sequence: level and layers taken in it.
         let (mut level, mut in_level) = (0usize, 0usize);
         let mut depth = 0.0;
@@ -87,8 +123,12 @@ impl GradedPlan {
             let mut sum = 0.0;
             loop {
                 let transition = level < transitions && in_level == 3;
-                let w = h0 * 3f64.powi(level as i32) * scale(depth + sum);
-                let h = if transition { 2.0 * w } else { w };
+                let w = h0 * ratio.powi(level as i32) * scale(depth + sum);
+                let h = if transition {
+                    scheme.transition_height(w)
+                } else {
+                    w
+                };
                 if h <= 0.0 || !h.is_finite() {
                     return Err(MeshError::Layout(format!(
                         "natural layer height {h} m at depth {} m",
@@ -222,13 +262,8 @@ impl PlaneMesh {
     }
 
     /// A block from x0 to x0 + length whose top edge (at `z_top`) is finest and whose elements
-    /// grow downwards by 3:1 transitions. `levels` lists, top to bottom, the element layers of
-    /// each level as `(layers, layer height [m])`; level k has `columns · 3⁻ᵏ` elements along x
-    /// (`columns` divisible by 3^(levels − 1)). Between two levels a transition layer of height
-    /// `transitions[k]` takes three edges to one through four quadrilaterals: three under the
-    /// fine edges, whose lower corners are two interior nodes at mid-height, and one trapezoid
-    /// over the coarse edge (the all-quadrilateral "scheme 3" template; see the README).
-    /// All elements get `thickness` and `material`.
+    /// grow downwards by 3:1 transitions of [`TransitionScheme::Scheme3`] (see
+    /// [`PlaneMesh::graded_block_with`]).
     #[allow(clippy::too_many_arguments)]
     pub fn graded_block(
         x0: f64,
@@ -239,6 +274,38 @@ impl PlaneMesh {
         transitions: &[f64],
         thickness: f64,
         material: Material,
+    ) -> Result<Self, MeshError> {
+        Self::graded_block_with(
+            x0,
+            z_top,
+            length,
+            columns,
+            levels,
+            transitions,
+            thickness,
+            material,
+            TransitionScheme::Scheme3,
+        )
+    }
+
+    /// A block from x0 to x0 + length whose top edge (at `z_top`) is finest and whose elements
+    /// grow downwards by the transitions of `scheme`. `levels` lists, top to bottom, the
+    /// element layers of each level as `(layers, layer height [m])`; level k has
+    /// `columns · ratio⁻ᵏ` elements along x (`columns` divisible by ratio^(levels − 1), ratio
+    /// = [`TransitionScheme::ratio`]). Between two levels a transition layer of height
+    /// `transitions[k]` takes ratio fine edges to one coarse edge by the scheme's template.
+    /// All elements get `thickness` and `material`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn graded_block_with(
+        x0: f64,
+        z_top: f64,
+        length: f64,
+        columns: usize,
+        levels: &[(usize, f64)],
+        transitions: &[f64],
+        thickness: f64,
+        material: Material,
+        scheme: TransitionScheme,
     ) -> Result<Self, MeshError> {
         if levels.is_empty() || transitions.len() + 1 != levels.len() {
             return Err(MeshError::Layout(format!(
@@ -257,20 +324,21 @@ impl PlaneMesh {
             levels: levels.iter().map(|&(n, h)| vec![layer(h); n]).collect(),
             transitions: transitions.iter().map(|&h| layer(h)).collect(),
         };
-        Self::graded(columns, &plan, vec![material], false, |s, depth| {
+        Self::graded(columns, &plan, scheme, vec![material], false, |s, depth| {
             [x0 + length * s, z_top - depth]
         })
     }
 
     /// The general graded block: `plan` from the finest edge (depth 0) inwards, `columns`
-    /// elements along the finest edge, the 3:1 transition template between levels (see
-    /// [`PlaneMesh::graded_block`]). `map(s, depth)` places the point at parameter `s ∈ [0, 1]`
-    /// along the edge and `depth` [m] below it; it must keep the elements counter-clockwise
-    /// (s to the right, depth downwards). With `periodic` the edge is closed (s = 1 is s = 0),
-    /// as for a wheel.
+    /// elements along the finest edge, the template of `scheme` between levels (level k has
+    /// `columns · ratio⁻ᵏ` elements; `columns` must be a multiple of ratio^(levels − 1)).
+    /// `map(s, depth)` places the point at parameter `s ∈ [0, 1]` along the edge and `depth`
+    /// [m] below it; it must keep the elements counter-clockwise (s to the right, depth
+    /// downwards). With `periodic` the edge is closed (s = 1 is s = 0), as for a wheel.
     pub fn graded(
         columns: usize,
         plan: &GradedPlan,
+        scheme: TransitionScheme,
         materials: Vec<Material>,
         periodic: bool,
         map: impl Fn(f64, f64) -> [f64; 2],
@@ -283,12 +351,18 @@ impl PlaneMesh {
                 plan.transitions.len()
             )));
         }
-        let factor = 3usize.pow(plan.levels.len() as u32 - 1);
+        let ratio = scheme.ratio();
+        let factor = ratio.pow(plan.levels.len() as u32 - 1);
         if columns == 0 || !columns.is_multiple_of(factor) || (periodic && columns / factor < 3) {
             return Err(MeshError::Layout(format!(
-                "{columns} columns cannot be coarsened 3:1 {} times (need a multiple of {factor}{})",
+                "{columns} columns cannot be coarsened {ratio}:1 {} times (need a multiple of \
+                 {factor}{})",
                 plan.levels.len() - 1,
-                if periodic { ", at least three coarse ones" } else { "" }
+                if periodic {
+                    ", at least three coarse ones"
+                } else {
+                    ""
+                }
             )));
         }
         if let Some(m) = plan
@@ -335,7 +409,7 @@ impl PlaneMesh {
                 row = below;
             }
             if let Some(t) = plan.transitions.get(k) {
-                let coarse = n / 3;
+                let coarse = n / ratio;
                 let mid = depth + 0.5 * t.height;
                 depth += t.height;
                 let below = node_row(&mut mesh, coarse, depth);
@@ -345,14 +419,28 @@ impl PlaneMesh {
                     material: t.material,
                 };
                 for g in 0..coarse {
-                    let f = &row[3 * g..3 * g + 4];
-                    let p = mesh.add_node(map((3 * g + 1) as f64 / n as f64, mid));
-                    let q = mesh.add_node(map((3 * g + 2) as f64 / n as f64, mid));
+                    let f = &row[ratio * g..=ratio * (g + 1)];
                     let (c0, c1) = (below[g], below[g + 1]);
-                    mesh.elements.push(el([c0, p, f[1], f[0]]));
-                    mesh.elements.push(el([p, q, f[2], f[1]]));
-                    mesh.elements.push(el([q, c1, f[3], f[2]]));
-                    mesh.elements.push(el([c0, c1, q, p]));
+                    match scheme {
+                        TransitionScheme::Scheme1 => {
+                            mesh.elements.push(el([c0, f[1], f[0], f[0]]));
+                            mesh.elements.push(el([c0, c1, f[2], f[1]]));
+                            mesh.elements.push(el([c1, f[3], f[2], f[2]]));
+                        }
+                        TransitionScheme::Scheme2 => {
+                            mesh.elements.push(el([c0, f[1], f[0], f[0]]));
+                            mesh.elements.push(el([c0, c1, f[1], f[1]]));
+                            mesh.elements.push(el([c1, f[2], f[1], f[1]]));
+                        }
+                        TransitionScheme::Scheme3 => {
+                            let p = mesh.add_node(map((3 * g + 1) as f64 / n as f64, mid));
+                            let q = mesh.add_node(map((3 * g + 2) as f64 / n as f64, mid));
+                            mesh.elements.push(el([c0, p, f[1], f[0]]));
+                            mesh.elements.push(el([p, q, f[2], f[1]]));
+                            mesh.elements.push(el([q, c1, f[3], f[2]]));
+                            mesh.elements.push(el([c0, c1, q, p]));
+                        }
+                    }
                 }
                 row = below;
                 n = coarse;
@@ -451,22 +539,48 @@ impl PlaneMesh {
         Ok(m)
     }
 
-    /// Element and node counts and the extremes of element quality.
+    /// Quality of element `e`: [`Q4::quality`] for a quadrilateral; for a triangle (a
+    /// collapsed Q4, see [`PlaneElement::triangle`]) that of the triangle it is: longest over
+    /// shortest of its three edges, its three angles, and the Jacobian ratio of a linear
+    /// triangle, 1 (its Jacobian is constant; −1 if it is clockwise, 0 if degenerate) instead
+    /// of the collapsed Q4's 0 at the collapsed corner.
+    pub fn element_quality(&self, e: usize) -> Quality {
+        match self.elements[e].triangle() {
+            Some(t) => triangle_quality(t.map(|n| self.nodes[n])),
+            None => self.element(e).quality(),
+        }
+    }
+
+    /// Element, triangle and node counts and the extremes of element quality (see
+    /// [`QualityReport`] for how triangles count).
     pub fn quality(&self) -> QualityReport {
         let mut r = QualityReport {
             elements: self.elements.len(),
+            triangles: 0,
             nodes: self.nodes.len(),
             max_aspect_ratio: 0.0,
             min_angle: f64::INFINITY,
             max_angle: 0.0,
             min_jacobian_ratio: f64::INFINITY,
+            inverted: 0,
         };
-        for e in 0..self.elements.len() {
-            let q: Quality = self.element(e).quality();
+        for (e, el) in self.elements.iter().enumerate() {
+            let q = self.element_quality(e);
             r.max_aspect_ratio = r.max_aspect_ratio.max(q.aspect_ratio);
             r.min_angle = r.min_angle.min(q.min_angle);
             r.max_angle = r.max_angle.max(q.max_angle);
-            r.min_jacobian_ratio = r.min_jacobian_ratio.min(q.min_jacobian_ratio);
+            if el.triangle().is_some() {
+                r.triangles += 1;
+            } else {
+                r.min_jacobian_ratio = r.min_jacobian_ratio.min(q.min_jacobian_ratio);
+            }
+            // A clockwise quadrilateral has a positive Jacobian ratio (det J and the mean
+            // both negative): check the area too. Elements with two collapsed edges have none.
+            let counter_clockwise = self.element(e).area() > 0.0;
+            let unfolded = q.min_jacobian_ratio > 0.0;
+            if !(counter_clockwise && unfolded) {
+                r.inverted += 1;
+            }
         }
         r
     }
@@ -508,6 +622,37 @@ impl PlaneMesh {
         Ok((0..n)
             .map(|d| fixed[d].unwrap_or_else(|| x[index[d]]))
             .collect())
+    }
+}
+
+/// Aspect ratio (longest over shortest edge), angles and Jacobian ratio (1, −1 if clockwise,
+/// 0 if degenerate) of a triangle.
+fn triangle_quality(p: [[f64; 2]; 3]) -> Quality {
+    let edge = |a: usize, b: usize| (p[b][0] - p[a][0]).hypot(p[b][1] - p[a][1]);
+    let edges = [edge(0, 1), edge(1, 2), edge(2, 0)];
+    let (lo, hi) = edges
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &e| (l.min(e), h.max(e)));
+    let angles: [f64; 3] = std::array::from_fn(|i| {
+        let (prev, next) = ((i + 2) % 3, (i + 1) % 3);
+        let a = [p[prev][0] - p[i][0], p[prev][1] - p[i][1]];
+        let b = [p[next][0] - p[i][0], p[next][1] - p[i][1]];
+        let cos = (a[0] * b[0] + a[1] * b[1]) / (edge(i, prev) * edge(i, next));
+        cos.clamp(-1.0, 1.0).acos().to_degrees()
+    });
+    let twice_area =
+        (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+    Quality {
+        aspect_ratio: hi / lo,
+        min_angle: angles.iter().copied().fold(f64::INFINITY, f64::min),
+        max_angle: angles.iter().copied().fold(0.0, f64::max),
+        min_jacobian_ratio: if twice_area > 0.0 {
+            1.0
+        } else if twice_area < 0.0 {
+            -1.0
+        } else {
+            0.0
+        },
     }
 }
 

@@ -152,7 +152,8 @@ fn rail_top(track: &PlaneTrack) -> Vec<usize> {
 /// Writes the deflection shapes of case `cs` at `frequencies` (the configured ones first, then
 /// the peaks): rail running surface and sleepers as CSV and a line plot, and, for the
 /// configured frequencies and the largest [`MAX_PEAK_SHAPES`] peaks, the displacement field
-/// of the window ±`shape_plot_bays` around the load as `.vtu`.
+/// of the window ±`shape_plot_bays` around the load as `.vtu` and a picture of the deformed
+/// mesh (±1.2 bays, Re part, magnified so the largest displacement shows as 40 mm).
 pub fn write_shapes(
     cfg: &RunConfig,
     plane: &PlaneHarmonic,
@@ -302,6 +303,39 @@ pub fn write_shapes(
                 .iter()
                 .map(|&n| [u[2 * n].im * f0, u[2 * n + 1].im * f0])
                 .collect();
+            // The deformed mesh around the load (Re part, magnified).
+            let full_re: Vec<[f64; 2]> = (0..track.mesh.nodes.len())
+                .map(|n| [u[2 * n].re * f0, u[2 * n + 1].re * f0])
+                .collect();
+            let p = &cfg.track.plane;
+            let bottom = -p.rail_height() - track.pad_height - p.sleeper_height;
+            let x = (sw.load_x - 1.2 * d, sw.load_x + 1.2 * d);
+            let peak = original
+                .iter()
+                .filter(|&&n| (track.mesh.nodes[n][0] - sw.load_x).abs() <= 1.2 * d)
+                .map(|&n| full_re[n][0].hypot(full_re[n][1]))
+                .fold(0.0, f64::max);
+            let scale = if peak > 0.0 { 0.04 / peak } else { 1.0 };
+            let title = format!(
+                "{} — {f} Hz ({tag}), Re of the displacement under {:.0} kN, ×{scale:.0}",
+                cfg.name,
+                f0 * 1e-3
+            );
+            crate::output::mesh_plot::plot_mesh(
+                &folder.path(&format!("{name}_mesh.png")),
+                &[crate::output::mesh_plot::MeshLayer {
+                    mesh: &track.mesh,
+                    parts: &track.parts,
+                    displacement: Some(&full_re),
+                }],
+                &crate::output::mesh_plot::View {
+                    title: &title,
+                    x,
+                    z: (bottom - 0.06, 0.06),
+                    width_px: 1600,
+                    scale,
+                },
+            )?;
             let path = folder.path(&format!("{name}.vtu"));
             let file = std::fs::File::create(&path).map_err(|source| OutputError::Io {
                 path: path.clone(),

@@ -250,7 +250,7 @@ impl PlaneTrack {
 
         // Middle part: whole coarsest elements, centred on the mid-span of the central bay.
         let h0 = p.contact_element_size;
-        let factor = 3usize.pow(p.rail_transitions as u32);
+        let factor = p.transition_scheme.ratio().pow(p.rail_transitions as u32);
         let coarse = h0 * factor as f64;
         let n_coarse = (p.middle_length / coarse).ceil().max(1.0) as usize;
         let columns = n_coarse * factor;
@@ -268,7 +268,8 @@ impl PlaneTrack {
             (p.web_height, p.web_width, STEEL),
             (p.foot_height, p.foot_width, STEEL),
         ];
-        let middle_plan = GradedPlan::fit(h0, p.rail_transitions, &bands, |_| 1.0)?;
+        let middle_plan =
+            GradedPlan::fit(h0, p.rail_transitions, &bands, p.transition_scheme, |_| 1.0)?;
         let mut mesh = PlaneMesh {
             materials: materials(cfg),
             ..PlaneMesh::default()
@@ -285,10 +286,14 @@ impl PlaneTrack {
             parts.extend(std::iter::repeat_n(part, block.elements.len()));
             off
         };
-        let mid_block =
-            PlaneMesh::graded(columns, &middle_plan, materials(cfg), false, |u, depth| {
-                [middle.0 + length * u, -depth]
-            })?;
+        let mid_block = PlaneMesh::graded(
+            columns,
+            &middle_plan,
+            p.transition_scheme,
+            materials(cfg),
+            false,
+            |u, depth| [middle.0 + length * u, -depth],
+        )?;
         let running_top: Vec<usize> = (0..=columns).collect();
         let mid_off = add(&mut mesh, mid_block, Part::RailMiddle);
         let running_surface: Vec<usize> = running_top.iter().map(|n| n + mid_off).collect();

@@ -1,5 +1,5 @@
-//! The plane wheel: a disc of Q4 elements graded from the tread inwards by 3:1 transitions,
-//! with radial thickness bands (rim, web, hub) and a rigid axle circle at the centre.
+//! The plane wheel: a disc of Q4 elements graded from the tread inwards by transition layers
+//! (`track.plane.transition_scheme`), with radial thickness bands (rim, web, hub) and a rigid axle circle at the centre.
 //!
 //! The axle is a rigid body with three DOFs (u, w, θ about y, in the model's x–z plane)
 //! appended after the mesh DOFs; the nodes of the axle circle follow it exactly
@@ -45,7 +45,8 @@ impl PlaneWheel {
             density: cfg.track.rail.density,
         };
         let r = w.radius;
-        let factor = 3usize.pow(w.transitions as u32);
+        let scheme = cfg.track.plane.transition_scheme;
+        let factor = scheme.ratio().pow(w.transitions as u32);
         let coarse = ((2.0 * PI * r / h0 / factor as f64).round() as usize).max(3);
         let columns = coarse * factor;
         let tread_element_size = 2.0 * PI * r / columns as f64;
@@ -54,11 +55,11 @@ impl PlaneWheel {
             (r - w.rim_depth - w.hub_radius, w.web_thickness, 0),
             (w.hub_radius - w.axle_radius, w.hub_thickness, 0),
         ];
-        let plan = GradedPlan::fit(tread_element_size, w.transitions, &bands, |depth| {
+        let plan = GradedPlan::fit(tread_element_size, w.transitions, &bands, scheme, |depth| {
             (r - depth) / r
         })?;
         let [xc, zc] = centre;
-        let mesh = PlaneMesh::graded(columns, &plan, vec![steel], true, |s, depth| {
+        let mesh = PlaneMesh::graded(columns, &plan, scheme, vec![steel], true, |s, depth| {
             let theta = -0.5 * PI - 2.0 * PI * s;
             let rr = r - depth;
             [xc + rr * theta.cos(), zc + rr * theta.sin()]

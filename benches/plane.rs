@@ -1,0 +1,61 @@
+//! Plane-model benchmarks on the default plane track (0.875 mm contact zone; about 53 000
+//! nodes, 96 000 free DOFs) and wheel (23 000 nodes): mesh generation, assembly of the reduced
+//! operators, a static solve (sparse Cholesky), one harmonic frequency (complex sparse LU and
+//! solve), and the static wheel-rail contact solve. The full 0–1200 Hz sweep is timed by
+//! `tools/bench_plane.sh`.
+//!
+//! `cargo bench --bench plane`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use railvib::config::RunConfig;
+use railvib::integrate::static_solve::solve_spd;
+use railvib::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
+use railvib::plane::track::PlaneTrack;
+use railvib::plane::wheel::PlaneWheel;
+use rustfft::num_complex::Complex64 as C;
+
+fn cfg() -> RunConfig {
+    RunConfig::default_case(&["track.model=\"plane\"".to_string()]).expect("plane config")
+}
+
+fn plane(c: &mut Criterion) {
+    let cfg = cfg();
+    let mut g = c.benchmark_group("plane");
+    g.sample_size(10);
+    g.bench_function("generate_track", |b| {
+        b.iter(|| PlaneTrack::build(&cfg).expect("track"))
+    });
+    g.bench_function("generate_wheel", |b| {
+        b.iter(|| PlaneWheel::build(&cfg, [24.15, 0.46]).expect("wheel"))
+    });
+    let track = PlaneTrack::build(&cfg).expect("track");
+    g.bench_function("assemble_track", |b| {
+        b.iter(|| track.assemble().expect("assembly"))
+    });
+    let sys = track.assemble().expect("assembly");
+    let n = sys.reduction.n_free();
+    let node = track.surface_node_near(24.15);
+    let mut f = vec![0.0; sys.reduction.n_full()];
+    f[2 * node + 1] = -1.0e5;
+    let rhs = sys.reduction.reduce_vector(&f);
+    g.bench_function("static_solve_track", |b| {
+        b.iter(|| solve_spd(n, &sys.stiffness, &rhs).expect("solve"))
+    });
+    let h = PlaneHarmonic::new(track.clone()).expect("operator");
+    let load = h.surface_load(24.15).expect("load");
+    let mut solver = HarmonicSolver::new(&h.operator);
+    g.bench_function("harmonic_one_frequency", |b| {
+        b.iter(|| {
+            solver
+                .solve(2.0 * std::f64::consts::PI * 500.0, &load, C::new(0.0, 0.0))
+                .expect("solve")[0]
+        })
+    });
+    g.bench_function("static_contact_0p875mm_frictionless", |b| {
+        b.iter(|| railvib::plane::contact::solve(&cfg, 1.0e5, 0.0, 0.01).expect("contact"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, plane);
+criterion_main!(benches);

@@ -1,8 +1,8 @@
 //! Plane-model benchmarks on the default plane track (0.875 mm contact zone; about 53 000
 //! nodes, 96 000 free DOFs) and wheel (23 000 nodes): mesh generation, assembly of the reduced
 //! operators, a static solve (sparse Cholesky), one harmonic frequency (complex sparse LU and
-//! solve), and the static wheel-rail contact solve. The full 0–1200 Hz sweep is timed by
-//! `tools/bench_plane.sh`.
+//! solve), the static wheel-rail contact solve, and explicit steps of the track (element
+//! updates per second). The full 0–1200 Hz sweep is timed by `tools/bench_plane.sh`.
 //!
 //! `cargo bench --bench plane`
 
@@ -57,5 +57,24 @@ fn plane(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plane);
+/// Explicit steps of the default plane track: 45 760 element updates per step.
+fn plane_explicit(c: &mut Criterion) {
+    use criterion::Throughput;
+    use railvib::plane::explicit::PlaneExplicit;
+    let cfg = cfg();
+    let track = PlaneTrack::build(&cfg).expect("track");
+    let sys = track.assemble().expect("assembly");
+    let mut g = c.benchmark_group("plane_explicit");
+    g.sample_size(20);
+    for threads in [1usize, 2] {
+        let mut ex = PlaneExplicit::new(&track, &sys, 0.9, threads).expect("solver");
+        g.throughput(Throughput::Elements(10 * ex.elements() as u64));
+        g.bench_function(format!("10_steps_threads_{threads}"), |b| {
+            b.iter(|| ex.advance(10))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, plane, plane_explicit);
 criterion_main!(benches);

@@ -250,7 +250,7 @@ impl Reduction {
     /// The free DOF that DOF `d` is (None if held or tied).
     pub fn free_index(&self, d: usize) -> Option<usize> {
         let w = self.weights(d);
-        (w.len() == 1 && self.free_dofs[w[0].0] == d).then_some(w[0].0)
+        (w.len() == 1 && self.free_dofs[w[0].0] == d).then(|| w[0].0)
     }
 
     /// Row `d` of T: `(free index, weight)`.
@@ -315,6 +315,7 @@ mod tests {
         assert_eq!(r.weights(3), &[(1, 1.0)]);
         assert_eq!(r.free_index(1), Some(1));
         assert_eq!(r.free_index(2), None);
+        assert_eq!(r.free_index(4), None, "held");
         let u = r.expand(&[2.0, 4.0]);
         assert_eq!(u, vec![2.0, 4.0, 3.0, 4.0, 0.0]);
         assert_eq!(c.tie(2, vec![(0, 1.0)]), Err(ConstraintError::Twice(2)));

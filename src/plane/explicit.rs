@@ -113,6 +113,34 @@ impl PlaneExplicit {
         let mut halves = [Half::default(), Half::default()];
         let mut entries: Vec<(u32, f64)> = Vec::new();
         let ne = track.mesh.elements.len();
+        // Split the elements where the estimated work is half done (an element gathered
+        // through tie weights costs about three plain ones, a damped one one and a half).
+        let cost: Vec<f64> = (0..ne)
+            .map(|e| {
+                let el = &track.mesh.elements[e];
+                let tied = el
+                    .nodes
+                    .iter()
+                    .any(|&n| r.free_index(2 * n).is_none() || r.free_index(2 * n + 1).is_none());
+                let damped = track.parts[e] == Part::Pad && track.pad_beta > 0.0;
+                if tied {
+                    3.0
+                } else if damped {
+                    1.5
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let total: f64 = cost.iter().sum();
+        let mut acc = 0.0;
+        let split = cost
+            .iter()
+            .position(|&c| {
+                acc += c;
+                acc >= 0.5 * total
+            })
+            .map_or(ne, |i| i + 1);
         for e in 0..ne {
             let b = if track.parts[e] == Part::Pad {
                 track.pad_beta
@@ -139,7 +167,7 @@ impl PlaneExplicit {
             };
             let el = &track.mesh.elements[e];
             let dof = |a: usize| 2 * el.nodes[a / 2] + a % 2;
-            let half = &mut halves[usize::from(e >= ne / 2)];
+            let half = &mut halves[usize::from(e >= split)];
             let free: Option<[u32; 8]> = (0..8)
                 .map(|a| r.free_index(dof(a)).map(|i| i as u32))
                 .collect::<Option<Vec<u32>>>()
@@ -254,9 +282,16 @@ impl PlaneExplicit {
             let k = &self.kmats[el.kind as usize];
             let b = self.beta[el.kind as usize];
             let mut ue = [0.0; 8];
-            for a in 0..8 {
-                let d = el.dofs[a] as usize;
-                ue[a] = u[d] + b * v[d];
+            if b == 0.0 {
+                // Undamped elements (all but the pads) need no velocities: half the loads.
+                for a in 0..8 {
+                    ue[a] = u[el.dofs[a] as usize];
+                }
+            } else {
+                for a in 0..8 {
+                    let d = el.dofs[a] as usize;
+                    ue[a] = u[d] + b * v[d];
+                }
             }
             for a in 0..8 {
                 let row = &k[8 * a..8 * a + 8];

@@ -6,14 +6,12 @@ use faer::Side;
 
 use crate::error::StaticSolveError;
 
-/// Solves `K x = f` for a symmetric positive-definite `K` given as `(row, col, value)` triplets
-/// (duplicates add up).
-pub fn solve_spd(
+/// The sparse matrix of `(row, col, value)` triplets (duplicates add up, summed here so the
+/// matrix is well defined whatever faer's policy).
+pub fn sparse_from_triplets(
     n: usize,
     triplets: &[(usize, usize, f64)],
-    f: &[f64],
-) -> Result<Vec<f64>, StaticSolveError> {
-    // Sum duplicates ourselves so the matrix is well defined whatever faer's policy.
+) -> Result<SparseColMat<usize, f64>, StaticSolveError> {
     let mut t: Vec<(usize, usize, f64)> = triplets.to_vec();
     t.sort_unstable_by_key(|a| (a.1, a.0));
     let mut merged: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(t.len());
@@ -23,8 +21,18 @@ pub fn solve_spd(
             _ => merged.push(Triplet::new(r, c, v)),
         }
     }
-    let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &merged)
-        .map_err(|e| StaticSolveError::Assembly(format!("{e:?}")))?;
+    SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &merged)
+        .map_err(|e| StaticSolveError::Assembly(format!("{e:?}")))
+}
+
+/// Solves `K x = f` for a symmetric positive-definite `K` given as `(row, col, value)` triplets
+/// (duplicates add up).
+pub fn solve_spd(
+    n: usize,
+    triplets: &[(usize, usize, f64)],
+    f: &[f64],
+) -> Result<Vec<f64>, StaticSolveError> {
+    let k = sparse_from_triplets(n, triplets)?;
     let llt = k
         .sp_cholesky(Side::Lower)
         .map_err(|e| StaticSolveError::Factorisation(format!("{e:?}")))?;

@@ -18,7 +18,6 @@
 //! iteration (normal and stick/slip sets) solves it exactly for this small-deformation model.
 
 use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
 use faer::Side;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -93,17 +92,8 @@ fn compliance(
     k: &[(usize, usize, f64)],
     dofs: &[usize],
 ) -> Result<DMatrix<f64>, PlaneError> {
-    let mut t: Vec<(usize, usize, f64)> = k.to_vec();
-    t.sort_unstable_by_key(|a| (a.1, a.0));
-    let mut merged: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(t.len());
-    for (r, c, v) in t {
-        match merged.last_mut() {
-            Some(last) if last.row == r && last.col == c => last.val += v,
-            _ => merged.push(Triplet::new(r, c, v)),
-        }
-    }
-    let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &merged)
-        .map_err(|e| PlaneError::Solve(format!("{e:?}")))?;
+    let mat = crate::integrate::static_solve::sparse_from_triplets(n, k)
+        .map_err(|e| PlaneError::Solve(e.to_string()))?;
     let llt = mat
         .sp_cholesky(Side::Lower)
         .map_err(|e| PlaneError::Solve(format!("the body is not held: {e:?}")))?;

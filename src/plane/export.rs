@@ -163,26 +163,20 @@ pub fn write(cfg: &RunConfig, dir: &Path) -> Result<MeshSummary, RunError> {
     parts.extend(std::iter::repeat_n(Part::Wheel, wheel.mesh.elements.len()));
     let part_field: Vec<f64> = parts.iter().map(|&p| p as u8 as f64).collect();
     let [aspect, min_angle, max_angle, jac] = quality_fields(&all);
-    let path = folder.path("mesh.vtu");
-    let file = std::fs::File::create(&path).map_err(|source| OutputError::Io {
-        path: path.clone(),
-        source,
+    folder.write_with("mesh.vtu", |w| {
+        super::vtk::write_vtu(
+            &all,
+            &[],
+            &[
+                ("part", &part_field),
+                ("aspect_ratio", &aspect),
+                ("min_angle", &min_angle),
+                ("max_angle", &max_angle),
+                ("jacobian_ratio", &jac),
+            ],
+            w,
+        )
     })?;
-    let mut w = std::io::BufWriter::new(file);
-    super::vtk::write_vtu(
-        &all,
-        &[],
-        &[
-            ("part", &part_field),
-            ("aspect_ratio", &aspect),
-            ("min_angle", &min_angle),
-            ("max_angle", &max_angle),
-            ("jacobian_ratio", &jac),
-        ],
-        &mut w,
-    )
-    .and_then(|_| std::io::Write::flush(&mut w))
-    .map_err(|source| OutputError::Io { path, source })?;
     let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Serialise {
         path: folder.path("mesh.json"),
         message: e.to_string(),

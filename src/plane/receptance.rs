@@ -13,7 +13,7 @@ use rustfft::num_complex::Complex64 as C;
 use super::harmonic::{HarmonicSolver, PlaneHarmonic};
 use super::track::{Part, PlaneTrack};
 use crate::config::RunConfig;
-use crate::error::{OutputError, RunError};
+use crate::error::RunError;
 use crate::frequency::{attached, frequencies, wheel_of, CaseSweep, Sweep, SweptModel};
 use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::run_folder::RunFolder;
@@ -336,20 +336,14 @@ pub fn write_shapes(
                     scale,
                 },
             )?;
-            let path = folder.path(&format!("{name}.vtu"));
-            let file = std::fs::File::create(&path).map_err(|source| OutputError::Io {
-                path: path.clone(),
-                source,
+            folder.write_with(&format!("{name}.vtu"), |w| {
+                super::vtk::write_vtu(
+                    &sub,
+                    &[("displacement_re", &re), ("displacement_im", &im)],
+                    &[("part", &sub_parts)],
+                    w,
+                )
             })?;
-            let mut w = std::io::BufWriter::new(file);
-            super::vtk::write_vtu(
-                &sub,
-                &[("displacement_re", &re), ("displacement_im", &im)],
-                &[("part", &sub_parts)],
-                &mut w,
-            )
-            .and_then(|_| std::io::Write::flush(&mut w))
-            .map_err(|source| OutputError::Io { path, source })?;
         }
     }
     Ok(())

@@ -86,6 +86,13 @@ impl NodeArgs {
     }
 }
 
+/// The default folder of a non-run command: runs/<name>-<tag>-<UTC time>.
+fn tagged_run_dir(cfg: &RunConfig, tag: &str) -> PathBuf {
+    let mut c = cfg.clone();
+    c.name = format!("{}-{tag}", cfg.name);
+    default_run_dir(&c)
+}
+
 /// `cfg` with ROS 2 publishing switched off when `no_ros` is set.
 fn without_ros(mut cfg: RunConfig, no_ros: bool) -> RunConfig {
     if no_ros {
@@ -431,11 +438,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                 anyhow::bail!("--friction {friction} is out of range: use a value in [0, 1]");
             }
             let cfg = case.load()?;
-            let dir = out.unwrap_or_else(|| {
-                let mut c = cfg.clone();
-                c.name = format!("{}-contact", cfg.name);
-                default_run_dir(&c)
-            });
+            let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "contact"));
             let s = railvib::plane::contact::write_study(&cfg, friction, &dir)
                 .with_context(|| format!("static contact into {}", dir.display()))?;
             if !quiet {
@@ -464,11 +467,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Command::Mesh { case, out, quiet } => {
             let cfg = case.load()?;
-            let dir = out.unwrap_or_else(|| {
-                let mut c = cfg.clone();
-                c.name = format!("{}-mesh", cfg.name);
-                default_run_dir(&c)
-            });
+            let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "mesh"));
             let s = railvib::plane::export::write(&cfg, &dir)
                 .with_context(|| format!("cannot write the mesh to {}", dir.display()))?;
             if !quiet {
@@ -500,11 +499,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Command::Receptance { case, out, quiet } => {
             let cfg = case.load()?;
-            let dir = out.unwrap_or_else(|| {
-                let mut c = cfg.clone();
-                c.name = format!("{}-receptance", cfg.name);
-                default_run_dir(&c)
-            });
+            let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "receptance"));
             let interrupt = interrupt_flag()?;
             let bar =
                 progress_bar(quiet || cfg.track.model == railvib::config::TrackModelKind::Beam);

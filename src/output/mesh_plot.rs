@@ -64,14 +64,7 @@ const EDGE_COLOUR: [u8; 3] = [40, 40, 48];
 const EDGE_ALPHA: f64 = 0.9;
 const FULL_OUTLINE_PX: f64 = 6.0;
 
-const ALL_PARTS: [Part; 6] = [
-    Part::RailLeft,
-    Part::RailMiddle,
-    Part::RailRight,
-    Part::Pad,
-    Part::Sleeper,
-    Part::Wheel,
-];
+const ALL_PARTS: [Part; 6] = Part::ALL;
 
 /// Fill colour of a part.
 fn part_colour(part: Part) -> [u8; 3] {

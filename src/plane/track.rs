@@ -35,6 +35,16 @@ pub enum Part {
 }
 
 impl Part {
+    /// Every part, in report order.
+    pub const ALL: [Part; 6] = [
+        Part::RailLeft,
+        Part::RailMiddle,
+        Part::RailRight,
+        Part::Pad,
+        Part::Sleeper,
+        Part::Wheel,
+    ];
+
     /// Name used in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -521,14 +531,7 @@ pub struct ReducedSystem {
 /// Per-part counts, quality and mass of a tagged mesh.
 pub fn part_reports(mesh: &PlaneMesh, parts: &[Part]) -> Vec<PartReport> {
     let mut out: Vec<PartReport> = Vec::new();
-    for part in [
-        Part::RailLeft,
-        Part::RailMiddle,
-        Part::RailRight,
-        Part::Pad,
-        Part::Sleeper,
-        Part::Wheel,
-    ] {
+    for part in Part::ALL {
         let elements: Vec<usize> = (0..mesh.elements.len())
             .filter(|&e| parts[e] == part)
             .collect();

@@ -7,7 +7,7 @@
 mod plane;
 mod validate;
 
-pub use plane::{PlaneConfig, PlaneWheelConfig, TransitionScheme};
+pub use plane::{MiddlePlacement, PlaneConfig, PlaneWheelConfig, Rolling, TransitionScheme};
 
 pub(crate) use validate::whole_divisions;
 

@@ -27,6 +27,14 @@ pub struct PlaneConfig {
     /// (default 1.4, two bays, centred on the mid-span of the central bay). Rounded up to a
     /// whole number of coarsest elements; the generator reports the length it used.
     pub middle_length: f64,
+    /// Where the middle part lies: `"mid_span"` (default; `middle_length` long, centred on
+    /// the mid-span of the central bay: the frequency response) or `"path"` (from the
+    /// mid-span before the first wheel's start, less 0.1 m, to the mid-span after the last
+    /// wheel's end of travel, plus 0.1 m; `middle_length` is not used: time-domain runs).
+    pub middle_placement: MiddlePlacement,
+    /// Coulomb friction coefficient of the wheel-rail contact in time-domain runs
+    /// (static = dynamic) [-], in [0, 2] (default 0.3).
+    pub friction_coefficient: f64,
     /// Element size of the rail's left and right parts [m], in [2e-3, 0.1] (default 0.0175).
     pub rail_element_size: f64,
     /// Poisson's ratio of rail and wheel steel [-], in (−1, 0.5) (default 0.3).
@@ -82,6 +90,8 @@ impl Default for PlaneConfig {
             rail_transitions: 3,
             transition_scheme: TransitionScheme::Scheme3,
             middle_length: 1.4,
+            middle_placement: MiddlePlacement::MidSpan,
+            friction_coefficient: 0.3,
             rail_element_size: 0.0175,
             steel_poisson_ratio: 0.3,
             head_height: 0.0487,
@@ -132,6 +142,32 @@ pub struct PlaneWheelConfig {
     /// Transition layers from the tread inwards, in [0, 5] (default 4), of the scheme
     /// `track.plane.transition_scheme`.
     pub transitions: usize,
+    /// How the wheel turns in time-domain runs: `"no_slip"` (default; rotation = −distance /
+    /// radius, prescribed) or `"free"` (the axle turns freely, driven by the contact friction;
+    /// the rigid axle's rotary inertia is ½ · axle_mass · axle_radius²).
+    pub rolling: Rolling,
+}
+
+/// Placement of the rail's finely meshed middle part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MiddlePlacement {
+    /// `middle_length` long, centred on the mid-span of the central bay.
+    #[default]
+    MidSpan,
+    /// Covering the wheels' path between two mid-spans.
+    Path,
+}
+
+/// How the plane wheel turns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Rolling {
+    /// Rotation prescribed from the distance travelled: θ = −(x − x₀)/R.
+    #[default]
+    NoSlip,
+    /// The axle's rotation is a degree of freedom driven by the contact forces.
+    Free,
 }
 
 impl Default for PlaneWheelConfig {
@@ -146,6 +182,7 @@ impl Default for PlaneWheelConfig {
             axle_radius: 0.095,
             axle_mass: 270.0,
             transitions: 4,
+            rolling: Rolling::NoSlip,
         }
     }
 }
@@ -209,6 +246,12 @@ impl PlaneConfig {
             0.5 * track_length,
         )?;
         in_range(&f("rail_element_size"), self.rail_element_size, 2e-3, 0.1)?;
+        in_range(
+            &f("friction_coefficient"),
+            self.friction_coefficient,
+            0.0,
+            2.0,
+        )?;
         poisson(&f("steel_poisson_ratio"), self.steel_poisson_ratio)?;
         for (n, v) in [
             ("head_height", self.head_height),

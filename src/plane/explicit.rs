@@ -14,42 +14,17 @@
 //! elements are split into two fixed halves, each summed into its own force buffer, so results
 //! are bit-identical with one or two threads. No allocation per step.
 
-use std::collections::HashMap;
 use std::sync::Barrier;
 
+use super::elements::{DofMap, ElementTable, ElementTableBuilder};
 use super::track::{Part, PlaneError, PlaneTrack, ReducedSystem, INTEGRATION};
-
-/// One element's gather/scatter plan.
-#[derive(Debug, Clone, Copy)]
-struct Simple {
-    kind: u32,
-    dofs: [u32; 8],
-}
-
-#[derive(Debug, Clone)]
-struct General {
-    kind: u32,
-    /// Per element DOF, the range into `entries`.
-    ranges: [(u32, u32); 8],
-}
-
-/// A half of the elements.
-#[derive(Debug, Clone, Default)]
-struct Half {
-    simple: Vec<Simple>,
-    general: Vec<General>,
-}
 
 /// The explicit solver of a plane track.
 pub struct PlaneExplicit {
     n: usize,
     dt: f64,
     stable_dt: f64,
-    /// Distinct element stiffness matrices, row-major, and their damping factor β.
-    kmats: Vec<[f64; 64]>,
-    beta: Vec<f64>,
-    halves: [Half; 2],
-    entries: Vec<(u32, f64)>,
+    table: ElementTable,
     dt_over_m: Vec<f64>,
     spring_k: Vec<f64>,
     spring_c: Vec<f64>,
@@ -60,24 +35,6 @@ pub struct PlaneExplicit {
     f_ext: Vec<f64>,
     f: [Vec<f64>; 2],
     threads: usize,
-    elements: usize,
-}
-
-fn key(mesh: &super::mesh::PlaneMesh, e: usize, beta: f64) -> Vec<u64> {
-    let el = &mesh.elements[e];
-    let p0 = mesh.nodes[el.nodes[0]];
-    let mut k = Vec::with_capacity(12);
-    for &n in &el.nodes {
-        let p = mesh.nodes[n];
-        for c in 0..2 {
-            // Relative coordinates to 1e-12 m: equal shapes share one matrix.
-            k.push(((p[c] - p0[c]) * 1e12).round() as i64 as u64);
-        }
-    }
-    k.push(el.thickness.to_bits());
-    k.push(el.material as u64);
-    k.push(beta.to_bits());
-    k
 }
 
 /// Shared mutable access to a slice by disjoint index ranges from several threads.
@@ -107,84 +64,23 @@ impl PlaneExplicit {
     ) -> Result<Self, PlaneError> {
         let r = &sys.reduction;
         let n = r.n_free();
-        let mut table: HashMap<Vec<u64>, u32> = HashMap::new();
-        let mut kmats = Vec::new();
-        let mut beta = Vec::new();
-        let mut halves = [Half::default(), Half::default()];
-        let mut entries: Vec<(u32, f64)> = Vec::new();
-        let ne = track.mesh.elements.len();
-        // Split the elements where the estimated work is half done (an element gathered
-        // through tie weights costs about three plain ones, a damped one one and a half).
-        let cost: Vec<f64> = (0..ne)
-            .map(|e| {
-                let el = &track.mesh.elements[e];
-                let tied = el
-                    .nodes
-                    .iter()
-                    .any(|&n| r.free_index(2 * n).is_none() || r.free_index(2 * n + 1).is_none());
-                let damped = track.parts[e] == Part::Pad && track.pad_beta > 0.0;
-                if tied {
-                    3.0
-                } else if damped {
-                    1.5
+        let mut builder = ElementTableBuilder::default();
+        builder.add_mesh(
+            &track.mesh,
+            INTEGRATION,
+            |e| {
+                if track.parts[e] == Part::Pad {
+                    track.pad_beta
                 } else {
-                    1.0
+                    0.0
                 }
-            })
-            .collect();
-        let total: f64 = cost.iter().sum();
-        let mut acc = 0.0;
-        let split = cost
-            .iter()
-            .position(|&c| {
-                acc += c;
-                acc >= 0.5 * total
-            })
-            .map_or(ne, |i| i + 1);
-        for e in 0..ne {
-            let b = if track.parts[e] == Part::Pad {
-                track.pad_beta
-            } else {
-                0.0
-            };
-            let k = key(&track.mesh, e, b);
-            let kind = match table.get(&k) {
-                Some(&i) => i,
-                None => {
-                    let m = track.mesh.element(e).stiffness(INTEGRATION)?;
-                    let mut a = [0.0; 64];
-                    for i in 0..8 {
-                        for j in 0..8 {
-                            a[8 * i + j] = m[(i, j)];
-                        }
-                    }
-                    kmats.push(a);
-                    beta.push(b);
-                    let i = (kmats.len() - 1) as u32;
-                    table.insert(k, i);
-                    i
-                }
-            };
-            let el = &track.mesh.elements[e];
-            let dof = |a: usize| 2 * el.nodes[a / 2] + a % 2;
-            let half = &mut halves[usize::from(e >= split)];
-            let free: Option<[u32; 8]> = (0..8)
-                .map(|a| r.free_index(dof(a)).map(|i| i as u32))
-                .collect::<Option<Vec<u32>>>()
-                .map(|v| v.try_into().expect("eight DOFs"));
-            match free {
-                Some(dofs) => half.simple.push(Simple { kind, dofs }),
-                None => {
-                    let mut ranges = [(0u32, 0u32); 8];
-                    for (a, rg) in ranges.iter_mut().enumerate() {
-                        let s = entries.len() as u32;
-                        entries.extend(r.weights(dof(a)).iter().map(|&(i, w)| (i as u32, w)));
-                        *rg = (s, entries.len() as u32);
-                    }
-                    half.general.push(General { kind, ranges });
-                }
-            }
-        }
+            },
+            |d| match r.free_index(d) {
+                Some(i) => DofMap::Free(i),
+                None => DofMap::Weights(r.weights(d)),
+            },
+        )?;
+        let table = builder.finish(n);
         // Row-summed reduced mass.
         let mut mass = vec![0.0; n];
         for &(i, _, v) in &sys.mass {
@@ -205,10 +101,7 @@ impl PlaneExplicit {
             n,
             dt: 0.0,
             stable_dt: 0.0,
-            kmats,
-            beta,
-            halves,
-            entries,
+            table,
             dt_over_m: vec![0.0; n],
             spring_k,
             spring_c,
@@ -218,7 +111,6 @@ impl PlaneExplicit {
             f_ext: vec![0.0; n],
             f: [vec![0.0; n], vec![0.0; n]],
             threads: threads.clamp(1, 2),
-            elements: ne,
         };
         let lambda = solver.max_eigenvalue(80);
         solver.stable_dt = 2.0 / (1.02 * lambda).sqrt();
@@ -260,69 +152,9 @@ impl PlaneExplicit {
 
     /// K(u + βv) + springs into `out` (single-threaded; for set-up and checks).
     pub fn stiffness_force(&self, u: &[f64], v: &[f64], out: &mut [f64]) {
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for h in &self.halves {
-            self.half_force(h, u.as_ptr(), v.as_ptr(), out);
-        }
+        self.table.force(u, v, out);
         for i in 0..self.n {
             out[i] += self.spring_k[i] * u[i] + self.spring_c[i] * v[i];
-        }
-    }
-
-    /// Element forces of one half into `out` (not zeroed). `u`, `v` point at n values.
-    fn half_force(&self, h: &Half, u: *const f64, v: *const f64, out: &mut [f64]) {
-        // SAFETY: `u` and `v` point at `self.n` values that no thread writes during this call.
-        let (u, v) = unsafe {
-            (
-                std::slice::from_raw_parts(u, self.n),
-                std::slice::from_raw_parts(v, self.n),
-            )
-        };
-        for el in &h.simple {
-            let k = &self.kmats[el.kind as usize];
-            let b = self.beta[el.kind as usize];
-            let mut ue = [0.0; 8];
-            if b == 0.0 {
-                // Undamped elements (all but the pads) need no velocities: half the loads.
-                for a in 0..8 {
-                    ue[a] = u[el.dofs[a] as usize];
-                }
-            } else {
-                for a in 0..8 {
-                    let d = el.dofs[a] as usize;
-                    ue[a] = u[d] + b * v[d];
-                }
-            }
-            for a in 0..8 {
-                let row = &k[8 * a..8 * a + 8];
-                let mut s = 0.0;
-                for c in 0..8 {
-                    s += row[c] * ue[c];
-                }
-                out[el.dofs[a] as usize] += s;
-            }
-        }
-        for el in &h.general {
-            let k = &self.kmats[el.kind as usize];
-            let b = self.beta[el.kind as usize];
-            let mut ue = [0.0; 8];
-            for a in 0..8 {
-                let (s, e) = el.ranges[a];
-                for &(i, w) in &self.entries[s as usize..e as usize] {
-                    ue[a] += w * (u[i as usize] + b * v[i as usize]);
-                }
-            }
-            for a in 0..8 {
-                let row = &k[8 * a..8 * a + 8];
-                let mut fa = 0.0;
-                for c in 0..8 {
-                    fa += row[c] * ue[c];
-                }
-                let (s, e) = el.ranges[a];
-                for &(i, w) in &self.entries[s as usize..e as usize] {
-                    out[i as usize] += w * fa;
-                }
-            }
         }
     }
 
@@ -333,12 +165,12 @@ impl PlaneExplicit {
 
     /// Elements.
     pub fn elements(&self) -> usize {
-        self.elements
+        self.table.elements()
     }
 
     /// Distinct element matrices.
     pub fn distinct_elements(&self) -> usize {
-        self.kmats.len()
+        self.table.distinct()
     }
 
     /// The time step [s].
@@ -415,7 +247,8 @@ impl PlaneExplicit {
             // SAFETY: buffer h is written by this caller only, in this phase.
             let out = unsafe { std::slice::from_raw_parts_mut(f[h].ptr(), n) };
             out.iter_mut().for_each(|o| *o = 0.0);
-            this.half_force(&this.halves[h], u.ptr(), v.ptr(), out);
+            // SAFETY: u and v are not written in this phase.
+            unsafe { this.table.half_force(h, u.ptr(), v.ptr(), out) };
         };
         if self.threads == 1 {
             for _ in 0..steps {

@@ -11,6 +11,7 @@
 
 pub mod constraint;
 pub mod contact;
+pub mod elements;
 pub mod explicit;
 pub mod export;
 pub mod harmonic;

@@ -258,18 +258,16 @@ impl PlaneTrack {
         let beyond = s.overhang.max(0.5 * p.sleeper_width);
         let rail = (-beyond, s.bays as f64 * d + beyond);
 
-        // Middle part: whole coarsest elements, centred on the mid-span of the central bay.
+        // Middle part: whole coarsest elements around the placement's centre.
         let h0 = p.contact_element_size;
-        let factor = p.transition_scheme.ratio().pow(p.rail_transitions as u32);
-        let coarse = h0 * factor as f64;
-        let n_coarse = (p.middle_length / coarse).ceil().max(1.0) as usize;
-        let columns = n_coarse * factor;
-        let length = columns as f64 * h0;
-        let centre = ((s.bays / 2) as f64 + 0.5) * d;
-        let middle = (centre - 0.5 * length, centre + 0.5 * length);
+        let (middle, columns) = middle_layout(cfg);
+        let length = middle.1 - middle.0;
         if middle.0 <= rail.0 || middle.1 >= rail.1 {
             return Err(MeshError::Layout(format!(
-                "the middle part ({length:.4} m) does not fit on the rail; shorten track.plane.middle_length"
+                "the middle part x ∈ [{:.4}, {:.4}] m does not fit on the rail x ∈ [{:.4}, {:.4}] m; \
+                 shorten track.plane.middle_length, or the wheels' path (motion.start_x, \
+                 motion.end_time), or lengthen the track (track.support.bays)",
+                middle.0, middle.1, rail.0, rail.1
             ))
             .into());
         }
@@ -513,6 +511,48 @@ impl PlaneTrack {
             reduction,
         })
     }
+}
+
+/// Margin of the middle part beyond the wheels' path for `middle_placement = "path"` [m].
+pub const PATH_MARGIN: f64 = 0.1;
+
+/// The middle part `(x₀, x₁)` [m] of `cfg` and its columns of contact-size elements: whole
+/// coarsest elements around the centre of the placement (`track.plane.middle_placement`).
+pub fn middle_layout(cfg: &RunConfig) -> ((f64, f64), usize) {
+    use crate::config::MiddlePlacement;
+    let p = &cfg.track.plane;
+    let d = cfg.track.support.sleeper_spacing;
+    let h0 = p.contact_element_size;
+    let factor = p.transition_scheme.ratio().pow(p.rail_transitions as u32);
+    let coarse = h0 * factor as f64;
+    let (centre, wanted) = match p.middle_placement {
+        MiddlePlacement::MidSpan => (
+            ((cfg.track.support.bays / 2) as f64 + 0.5) * d,
+            p.middle_length,
+        ),
+        MiddlePlacement::Path => {
+            let (lo, hi) = wheel_path(cfg);
+            let lo = ((lo - PATH_MARGIN - 0.5 * d) / d).floor() * d + 0.5 * d;
+            let hi = ((hi + PATH_MARGIN - 0.5 * d) / d).ceil() * d + 0.5 * d;
+            (0.5 * (lo + hi), hi - lo)
+        }
+    };
+    let n_coarse = (wanted / coarse).ceil().max(1.0) as usize;
+    let columns = n_coarse * factor;
+    let length = columns as f64 * h0;
+    ((centre - 0.5 * length, centre + 0.5 * length), columns)
+}
+
+/// The span `[x_min, x_max]` [m] that the wheels' contact points of `cfg` cover over the run.
+pub fn wheel_path(cfg: &RunConfig) -> (f64, f64) {
+    let x0 = cfg.start_x();
+    let travel = cfg.path_length();
+    cfg.vehicle
+        .wheel_offsets()
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &o| {
+            (lo.min(x0 + o), hi.max(x0 + o + travel))
+        })
 }
 
 /// Reduced (free-DOF) operators of a plane model as triplets (duplicates add up).

@@ -19,24 +19,8 @@ use std::sync::Arc;
 
 use super::kernel::{rail_pass, RailRange, RailStep};
 use super::BeamTrack;
+use crate::integrate::wait_for;
 use crate::track::{RailPoint, SecondOrderSystem};
-
-/// Waits until `a` reaches `target`: spins, then yields, then sleeps briefly, so that an idle
-/// worker does not burn a core while the main thread waits for a peer.
-#[inline]
-fn wait_for(a: &AtomicU64, target: u64) {
-    let mut spins = 0u32;
-    while a.load(Ordering::Acquire) < target {
-        spins = spins.saturating_add(1);
-        if spins < 20_000 {
-            std::hint::spin_loop();
-        } else if spins < 40_000 {
-            std::thread::yield_now();
-        } else {
-            std::thread::sleep(std::time::Duration::from_micros(50));
-        }
-    }
-}
 
 /// A zeroed `f64` buffer whose first element is 64-byte aligned (a cache line, one AVX-512
 /// vector), so the kernel's eight-node blocks never straddle cache lines.

@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use super::constraint::Reduction;
-use super::track::{PlaneError, PlaneTrack, INTEGRATION};
+use super::track::{PlaneError, PlaneTrack, ReducedSystem, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::RunConfig;
 
@@ -85,26 +85,39 @@ pub fn hertz_line(f: f64, b: f64, r: f64, e: f64) -> (f64, f64) {
     (a, 2.0 * q / (std::f64::consts::PI * a))
 }
 
-/// Compliance of a reduced SPD system at the listed free DOFs: column j is the response (at
-/// the same DOFs) to a unit force at DOF j.
-fn compliance(
+/// A sparse Cholesky factor of a reduced SPD system.
+struct Factor {
     n: usize,
-    k: &[(usize, usize, f64)],
-    dofs: &[usize],
-) -> Result<DMatrix<f64>, PlaneError> {
-    let mat = crate::integrate::static_solve::sparse_from_triplets(n, k)
-        .map_err(|e| PlaneError::Solve(e.to_string()))?;
-    let llt = mat
-        .sp_cholesky(Side::Lower)
-        .map_err(|e| PlaneError::Solve(format!("the body is not held: {e:?}")))?;
-    let mut rhs = faer::Mat::<f64>::zeros(n, dofs.len());
-    for (j, &d) in dofs.iter().enumerate() {
-        rhs[(d, j)] = 1.0;
+    llt: faer::sparse::linalg::solvers::Llt<usize, f64>,
+}
+
+impl Factor {
+    fn new(n: usize, k: &[(usize, usize, f64)]) -> Result<Self, PlaneError> {
+        let mat = crate::integrate::static_solve::sparse_from_triplets(n, k)
+            .map_err(|e| PlaneError::Solve(e.to_string()))?;
+        let llt = mat
+            .sp_cholesky(Side::Lower)
+            .map_err(|e| PlaneError::Solve(format!("the body is not held: {e:?}")))?;
+        Ok(Self { n, llt })
     }
-    llt.solve_in_place(rhs.as_mut());
-    Ok(DMatrix::from_fn(dofs.len(), dofs.len(), |i, j| {
-        rhs[(dofs[i], j)]
-    }))
+
+    /// Compliance at the listed DOFs: column j is the response (at the same DOFs) to a unit
+    /// force at DOF j.
+    fn compliance(&self, dofs: &[usize]) -> DMatrix<f64> {
+        let mut rhs = faer::Mat::<f64>::zeros(self.n, dofs.len());
+        for (j, &d) in dofs.iter().enumerate() {
+            rhs[(d, j)] = 1.0;
+        }
+        self.llt.solve_in_place(rhs.as_mut());
+        DMatrix::from_fn(dofs.len(), dofs.len(), |i, j| rhs[(dofs[i], j)])
+    }
+
+    /// The displacements under the loads `f`.
+    fn solve(&self, f: &[f64]) -> Vec<f64> {
+        let mut rhs = faer::Mat::<f64>::from_fn(self.n, 1, |i, _| f[i]);
+        self.llt.solve_in_place(rhs.as_mut());
+        (0..self.n).map(|i| rhs[(i, 0)]).collect()
+    }
 }
 
 fn free(r: &Reduction, dof: usize) -> Result<usize, PlaneError> {
@@ -112,29 +125,62 @@ fn free(r: &Reduction, dof: usize) -> Result<usize, PlaneError> {
         .ok_or_else(|| PlaneError::Solve(format!("contact DOF {dof} is not free")))
 }
 
-/// Solves the static contact of the wheel of `cfg` on its track under the axle load `load` [N]
-/// with friction coefficient `mu`; candidate nodes within `window` [m] of the wheel centre.
-pub fn solve(
-    cfg: &RunConfig,
-    load: f64,
+/// One wheel's part of a [`StaticSolution`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelStatic {
+    /// Candidate tread nodes of the wheel mesh, by increasing x.
+    pub nodes: Vec<usize>,
+    /// Normal contact force on each candidate node [N] (on the wheel, upwards).
+    pub normal: Vec<f64>,
+    /// Tangential contact force on each candidate node [N] (on the wheel, along +x).
+    pub tangential: Vec<f64>,
+    /// Stick (true) or slip of each node in contact.
+    pub stick: Vec<bool>,
+    /// Rigid approach of the axle towards the rail [m] (the axle moves by −approach in z).
+    pub approach: f64,
+    /// Displacements of every wheel mesh DOF with the axle held [m] (`2·node + {0: x, 1: z}`).
+    pub displacement: Vec<f64>,
+}
+
+/// The static contact of one or more wheels on the plane track: forces and fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticSolution {
+    /// Per wheel.
+    pub wheels: Vec<WheelStatic>,
+    /// Track displacements of the free DOFs [m].
+    pub track_displacement: Vec<f64>,
+    /// Active-set iterations.
+    pub iterations: usize,
+}
+
+/// Solves the static contact of `wheels` (built at their axle positions over the running
+/// surface z = 0) on `track` (operators `sys`) under the axle loads `loads` [N], with friction
+/// coefficient `mu`; candidate nodes within `window` [m] of each wheel centre. The rail is
+/// condensed onto its running-surface nodes near the wheels (sparse Cholesky of the reduced
+/// track: the wheels interact through it), each wheel onto its tread nodes with the axle held.
+pub fn solve_static(
+    track: &PlaneTrack,
+    sys: &ReducedSystem,
+    wheels: &[PlaneWheel],
+    loads: &[f64],
     mu: f64,
     window: f64,
-) -> Result<StaticContact, PlaneError> {
-    let track = PlaneTrack::build(cfg)?;
-    let xc = 0.5 * (track.middle.0 + track.middle.1);
-    let radius = cfg.track.plane.wheel.radius;
-    let wheel = PlaneWheel::build(cfg, [xc, radius])?;
-
-    // Rail: compliance at the running-surface nodes within the window (+ one node margin).
+) -> Result<StaticSolution, PlaneError> {
+    let nw = wheels.len();
     let h = track.contact_element_size;
+    let r = &sys.reduction;
+    // Rail: compliance at the running-surface nodes within the windows (+ one node margin).
     let rail_nodes: Vec<usize> = track
         .running_surface
         .iter()
         .copied()
-        .filter(|&n| (track.mesh.nodes[n][0] - xc).abs() <= window + 1.5 * h)
+        .filter(|&n| {
+            wheels
+                .iter()
+                .any(|w| (track.mesh.nodes[n][0] - w.centre[0]).abs() <= window + 1.5 * h)
+        })
         .collect();
-    let sys = track.assemble()?;
-    let r = &sys.reduction;
+    let rail = Factor::new(r.n_free(), &sys.stiffness)?;
     let mut rail_dofs = Vec::new();
     for &n in &rail_nodes {
         rail_dofs.push(free(r, 2 * n)?);
@@ -142,43 +188,67 @@ pub fn solve(
     for &n in &rail_nodes {
         rail_dofs.push(free(r, 2 * n + 1)?);
     }
-    let a_rail = compliance(r.n_free(), &sys.stiffness, &rail_dofs)?;
+    let a_rail = rail.compliance(&rail_dofs);
+    let nr = rail_nodes.len();
 
-    // Wheel: axle held, compliance at the tread nodes within the window.
-    let mut wc = wheel.constraints()?;
-    let a = wheel.axle_dof();
-    for d in a..a + 3 {
+    // Wheels: axle held; all wheels have the same mesh, so one factor serves them all.
+    let mut wc = wheels[0].constraints()?;
+    let ax = wheels[0].axle_dof();
+    for d in ax..ax + 3 {
         wc.hold(d)?;
     }
     let wr = wc.reduce()?;
-    let kw = wr.reduce_triplets(&wheel.mesh.stiffness_triplets(INTEGRATION)?);
-    let mut tread: Vec<usize> = wheel
-        .tread
-        .iter()
-        .copied()
-        .filter(|&n| {
-            let [x, z] = wheel.mesh.nodes[n];
-            (x - xc).abs() <= window && z < radius
-        })
-        .collect();
-    tread.sort_by(|&p, &q| wheel.mesh.nodes[p][0].total_cmp(&wheel.mesh.nodes[q][0]));
-    let m = tread.len();
-    let mut wheel_dofs = Vec::new();
-    for &n in &tread {
-        wheel_dofs.push(free(&wr, 2 * n)?);
+    let kw = wr.reduce_triplets(&wheels[0].mesh.stiffness_triplets(INTEGRATION)?);
+    let wheel_factor = Factor::new(wr.n_free(), &kw)?;
+    let mut cand: Vec<(usize, usize)> = Vec::new(); // (wheel, mesh node)
+    let mut per_wheel: Vec<Vec<usize>> = Vec::new();
+    let mut a_wheel = None;
+    for (w, wheel) in wheels.iter().enumerate() {
+        let [xc, zc] = wheel.centre;
+        let mut tread: Vec<usize> = wheel
+            .tread
+            .iter()
+            .copied()
+            .filter(|&n| {
+                let [x, z] = wheel.mesh.nodes[n];
+                (x - xc).abs() <= window && z < zc
+            })
+            .collect();
+        tread.sort_by(|&p, &q| wheel.mesh.nodes[p][0].total_cmp(&wheel.mesh.nodes[q][0]));
+        if a_wheel.is_none() {
+            let mut dofs = Vec::new();
+            for &n in &tread {
+                dofs.push(free(&wr, 2 * n)?);
+            }
+            for &n in &tread {
+                dofs.push(free(&wr, 2 * n + 1)?);
+            }
+            a_wheel = Some(wheel_factor.compliance(&dofs));
+        }
+        cand.extend(tread.iter().map(|&n| (w, n)));
+        per_wheel.push(tread);
     }
-    for &n in &tread {
-        wheel_dofs.push(free(&wr, 2 * n + 1)?);
+    let a_wheel = a_wheel.ok_or_else(|| PlaneError::Solve("no wheel".into()))?;
+    let mw = per_wheel[0].len();
+    if per_wheel.iter().any(|t| t.len() != mw) {
+        return Err(PlaneError::Solve(
+            "the wheels' candidate nodes differ; place every wheel centre at the same height"
+                .into(),
+        ));
     }
-    let a_wheel = compliance(wr.n_free(), &kw, &wheel_dofs)?;
-
+    let m = cand.len();
     // Interpolation N (m × rail nodes) of the rail surface at the wheel nodes' x.
-    let nr = rail_nodes.len();
     let mut interp = DMatrix::<f64>::zeros(m, nr);
-    for (i, &n) in tread.iter().enumerate() {
-        let x = wheel.mesh.nodes[n][0];
+    for (i, &(w, n)) in cand.iter().enumerate() {
+        let x = wheels[w].mesh.nodes[n][0];
         let k = (0..nr - 1)
-            .find(|&k| track.mesh.nodes[rail_nodes[k + 1]][0] >= x)
+            .find(|&k| {
+                let (x0, x1) = (
+                    track.mesh.nodes[rail_nodes[k]][0],
+                    track.mesh.nodes[rail_nodes[k + 1]][0],
+                );
+                x0 <= x + 1e-12 && x1 >= x - 1e-12 && x1 - x0 < 1.5 * h
+            })
             .ok_or_else(|| {
                 PlaneError::Solve(format!("wheel node at x = {x} m is off the rail window"))
             })?;
@@ -195,31 +265,33 @@ pub fn solve(
         a.view((r0 * n, c0 * n), (n, n)).into_owned()
     };
     let rail_block = |r0, c0| &interp * blk(&a_rail, nr, r0, c0) * interp.transpose();
-    let (rxx, rxz, rzx, rzz) = (
-        rail_block(0, 0),
-        rail_block(0, 1),
-        rail_block(1, 0),
-        rail_block(1, 1),
-    );
-    let (wxx, wxz, wzx, wzz) = (
-        blk(&a_wheel, m, 0, 0),
-        blk(&a_wheel, m, 0, 1),
-        blk(&a_wheel, m, 1, 0),
-        blk(&a_wheel, m, 1, 1),
-    );
-    let czz = wzz + rzz;
-    let czx = wzx + rzx;
-    let cxz = wxz + rxz;
-    let cxx = wxx + rxx;
-    let g0: Vec<f64> = tread.iter().map(|&n| wheel.mesh.nodes[n][1]).collect();
+    let wheel_block = |r0, c0| {
+        let b = blk(&a_wheel, mw, r0, c0);
+        DMatrix::from_fn(m, m, |i, j| {
+            if cand[i].0 == cand[j].0 {
+                b[(i % mw, j % mw)]
+            } else {
+                0.0
+            }
+        })
+    };
+    let cxx = wheel_block(0, 0) + rail_block(0, 0);
+    let cxz = wheel_block(0, 1) + rail_block(0, 1);
+    let czx = wheel_block(1, 0) + rail_block(1, 0);
+    let czz = wheel_block(1, 1) + rail_block(1, 1);
+    let g0: Vec<f64> = cand
+        .iter()
+        .map(|&(w, n)| wheels[w].mesh.nodes[n][1])
+        .collect();
 
     // Active-set iteration. State per node: 0 open, 1 stick, 2 slip +x traction, 3 slip −x.
     let mut state: Vec<u8> = g0.iter().map(|&g| if g < 1e-9 { 1 } else { 0 }).collect();
     let mut p = vec![0.0; m];
     let mut q = vec![0.0; m];
-    let mut delta = 0.0;
+    let mut delta = vec![0.0; nw];
     let mut iterations = 0;
     let mut converged = false;
+    let load_scale = loads.iter().fold(0.0f64, |a, &l| a.max(l.abs())).max(1.0);
     while iterations < 200 {
         iterations += 1;
         let act: Vec<usize> = (0..m).filter(|&i| state[i] != 0).collect();
@@ -230,7 +302,7 @@ pub fn solve(
             .collect();
         let na = act.len();
         let ns = stick.len();
-        // Unknowns: p_act (na), q_stick (ns), δ. Slip nodes: q = σ μ p.
+        // Unknowns: p_act (na), q_stick (ns), δ per wheel. Slip nodes: q = σ μ p.
         let sigma = |i: usize| -> f64 {
             match state[i] {
                 2 => mu,
@@ -238,7 +310,7 @@ pub fn solve(
                 _ => 0.0,
             }
         };
-        let dim = na + ns + 1;
+        let dim = na + ns + nw;
         let mut k = DMatrix::<f64>::zeros(dim, dim);
         let mut rhs = DVector::<f64>::zeros(dim);
         for (ri, &i) in act.iter().enumerate() {
@@ -248,7 +320,7 @@ pub fn solve(
             for (cj, &j) in stick.iter().enumerate() {
                 k[(ri, na + cj)] = czx[(i, j)];
             }
-            k[(ri, na + ns)] = -1.0;
+            k[(ri, na + ns + cand[i].0)] = -1.0;
             rhs[ri] = -g0[i];
         }
         for (ri, &i) in stick.iter().enumerate() {
@@ -259,14 +331,15 @@ pub fn solve(
                 k[(na + ri, na + cj)] = cxx[(i, j)];
             }
         }
-        for cj in 0..na {
-            k[(dim - 1, cj)] = 1.0;
+        for (cj, &j) in act.iter().enumerate() {
+            k[(na + ns + cand[j].0, cj)] = 1.0;
         }
-        rhs[dim - 1] = load;
-        let sol = k
-            .lu()
-            .solve(&rhs)
-            .ok_or_else(|| PlaneError::Solve("singular contact system".into()))?;
+        for w in 0..nw {
+            rhs[na + ns + w] = loads[w];
+        }
+        let sol = k.lu().solve(&rhs).ok_or_else(|| {
+            PlaneError::Solve("singular contact system (is a wheel off the rail?)".into())
+        })?;
         p.iter_mut().for_each(|v| *v = 0.0);
         q.iter_mut().for_each(|v| *v = 0.0);
         for (ri, &i) in act.iter().enumerate() {
@@ -276,12 +349,14 @@ pub fn solve(
         for (ri, &i) in stick.iter().enumerate() {
             q[i] = sol[na + ri];
         }
-        delta = sol[dim - 1];
+        for w in 0..nw {
+            delta[w] = sol[na + ns + w];
+        }
         // Gaps and slips of the solution.
         let mut changed = false;
         let gap: Vec<f64> = (0..m)
             .map(|i| {
-                g0[i] - delta
+                g0[i] - delta[cand[i].0]
                     + (0..m)
                         .map(|j| czz[(i, j)] * p[j] + czx[(i, j)] * q[j])
                         .sum::<f64>()
@@ -294,7 +369,7 @@ pub fn solve(
                     .sum::<f64>()
             })
             .collect();
-        let tol_p = 1e-9 * load;
+        let tol_p = 1e-9 * load_scale;
         let tol_g = 1e-12;
         for i in 0..m {
             match state[i] {
@@ -332,19 +407,85 @@ pub fn solve(
             "the contact active set did not settle in {iterations} iterations"
         )));
     }
+    // Fields: the rail under all contact forces, each wheel under its own.
+    let mut f_rail = vec![0.0; r.n_free()];
+    for i in 0..m {
+        for k in 0..nr {
+            let c = interp[(i, k)];
+            if c != 0.0 {
+                f_rail[rail_dofs[k]] -= c * q[i];
+                f_rail[rail_dofs[nr + k]] -= c * p[i];
+            }
+        }
+    }
+    let track_displacement = rail.solve(&f_rail);
+    let mut out = Vec::with_capacity(nw);
+    for (w, tread) in per_wheel.into_iter().enumerate() {
+        let idx: Vec<usize> = (0..m).filter(|&i| cand[i].0 == w).collect();
+        let mut f = vec![0.0; wr.n_free()];
+        for (j, &i) in idx.iter().enumerate() {
+            let n = tread[j];
+            f[free(&wr, 2 * n)?] += q[i];
+            f[free(&wr, 2 * n + 1)?] += p[i];
+        }
+        let x = wheel_factor.solve(&f);
+        let full = wr.expand(&x);
+        out.push(WheelStatic {
+            normal: idx.iter().map(|&i| p[i]).collect(),
+            tangential: idx.iter().map(|&i| q[i]).collect(),
+            stick: idx.iter().map(|&i| state[i] == 1).collect(),
+            approach: delta[w],
+            displacement: full[..wheels[w].mesh.ndofs()].to_vec(),
+            nodes: tread,
+        });
+    }
+    Ok(StaticSolution {
+        wheels: out,
+        track_displacement,
+        iterations,
+    })
+}
+
+/// Solves the static contact of the wheel of `cfg` on its track under the axle load `load` [N]
+/// with friction coefficient `mu`; candidate nodes within `window` [m] of the wheel centre.
+pub fn solve(
+    cfg: &RunConfig,
+    load: f64,
+    mu: f64,
+    window: f64,
+) -> Result<StaticContact, PlaneError> {
+    let track = PlaneTrack::build(cfg)?;
+    let xc = 0.5 * (track.middle.0 + track.middle.1);
+    let radius = cfg.track.plane.wheel.radius;
+    let wheel = PlaneWheel::build(cfg, [xc, radius])?;
+    let sys = track.assemble()?;
+    let sol = solve_static(
+        &track,
+        &sys,
+        std::slice::from_ref(&wheel),
+        &[load],
+        mu,
+        window,
+    )?;
+    let w = &sol.wheels[0];
     let b = cfg.track.plane.wheel.rim_thickness;
     let spacing = wheel.tread_element_size;
-    let pressure: Vec<f64> = p.iter().map(|v| v / (spacing * b)).collect();
-    let shear: Vec<f64> = q.iter().map(|v| -v / (spacing * b)).collect();
-    let x: Vec<f64> = tread.iter().map(|&n| wheel.mesh.nodes[n][0] - xc).collect();
-    let loaded: Vec<usize> = (0..m).filter(|&i| p[i] > 1e-9 * load).collect();
+    let pressure: Vec<f64> = w.normal.iter().map(|v| v / (spacing * b)).collect();
+    let shear: Vec<f64> = w.tangential.iter().map(|v| -v / (spacing * b)).collect();
+    let x: Vec<f64> = w
+        .nodes
+        .iter()
+        .map(|&n| wheel.mesh.nodes[n][0] - xc)
+        .collect();
+    let m = x.len();
+    let loaded: Vec<usize> = (0..m).filter(|&i| w.normal[i] > 1e-9 * load).collect();
     let half_width = match (loaded.first(), loaded.last()) {
         (Some(&i0), Some(&i1)) => 0.5 * (x[i1] - x[i0]) + 0.5 * spacing,
         _ => 0.0,
     };
     let (ha, hp) = hertz_line(load, b, radius, cfg.track.rail.youngs_modulus);
     Ok(StaticContact {
-        element_size: h,
+        element_size: track.contact_element_size,
         friction_coefficient: mu,
         load,
         peak_pressure: pressure.iter().copied().fold(0.0, f64::max),
@@ -353,15 +494,13 @@ pub fn solve(
         shear,
         contact_nodes: loaded.len(),
         stick_nodes: if mu > 0.0 {
-            (0..m)
-                .filter(|&i| state[i] == 1 && p[i] > 1e-9 * load)
-                .count()
+            loaded.iter().filter(|&&i| w.stick[i]).count()
         } else {
             0
         },
         half_width,
-        approach: delta,
-        iterations,
+        approach: w.approach,
+        iterations: sol.iterations,
         hertz_half_width: ha,
         hertz_peak_pressure: hp,
         thickness: b,

@@ -18,6 +18,7 @@ pub mod harmonic;
 pub mod mesh;
 pub mod q4;
 pub mod receptance;
+pub mod rolling;
 pub mod track;
 pub mod vtk;
 pub mod wheel;

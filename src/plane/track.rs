@@ -94,6 +94,9 @@ pub enum PlaneError {
     /// A sparse solve failed.
     #[error("{0}")]
     Solve(String),
+    /// A rolling run cannot go on (e.g. a wheel left the finely meshed middle part).
+    #[error("{0}")]
+    Rolling(String),
 }
 
 /// Element and node counts and quality of one part.

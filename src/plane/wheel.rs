@@ -91,6 +91,19 @@ impl PlaneWheel {
             .sum()
     }
 
+    /// Lumped (row-summed) mass of each node [kg].
+    pub fn node_masses(&self) -> Result<Vec<f64>, PlaneError> {
+        let m = self.mesh.lumped_mass()?;
+        Ok((0..self.mesh.nodes.len()).map(|n| m[2 * n]).collect())
+    }
+
+    /// Mass the disc lumps on the axle circle's nodes [kg]: in a rolling run it moves with the
+    /// rigid axle, so the vehicle's axle body carries it (with `axle_mass`).
+    pub fn ring_mass(&self) -> Result<f64, PlaneError> {
+        let m = self.node_masses()?;
+        Ok(self.axle_ring.iter().map(|&n| m[n]).sum())
+    }
+
     /// Index of the axle's first DOF (u; then w, θ).
     pub fn axle_dof(&self) -> usize {
         self.mesh.ndofs()

@@ -1,0 +1,960 @@
+//! The plane model in the time domain: deformable wheels rolling on the plane track with
+//! frictional contact, explicit central differences with lumped masses.
+//!
+//! **Wheel kinematics (one corotational frame per wheel).** A wheel node's inertial position
+//! is `y = C₀ + X + d` (reference centre C₀, reference offset X, inertial displacement d). The
+//! wheel is linear elastic in the frame that moves with its rigid axle: centre `C₀ + a`,
+//! rotation θ, so the body-frame deformation is `q = Rᵀ(θ)(X + d − a) − X` and the internal
+//! force `f = R(θ) K q`. The axle circle is rigid: its nodes sit at `q = 0`. Rigid motion of
+//! any size gives no strain, so the wheel may turn by many radians; strains stay small
+//! (≈ 1e-3), so `K` is the small-strain stiffness. Inertia is integrated in the inertial frame,
+//! so centrifugal and Coriolis effects come out of the scheme exactly, with no fictitious
+//! forces.
+//!
+//! **Axle.** The vehicle owns the axle's vertical motion (interface kind "axle"): each step it
+//! sends the axle height; the track returns the vertical force the disc exerts on the axle,
+//! `F = −Σ_ring (R K q)_z`. The axle's x is the prescribed travel; θ is `−(x − x₀)/R` (rolling
+//! without slip) or a degree of freedom driven by the disc's torque (free rolling, rotary
+//! inertia `½ m_axle r_axle²` plus the axle circle's nodes). The disc's mass lumped on the
+//! axle circle moves with the axle, so the vehicle carries it ([`axle_body_mass`]).
+//!
+//! **Contact (kinematic, node to segment).** After the predictor (every node advanced without
+//! contact) each wheel's tread nodes near its lowest point are checked against the rail's
+//! running surface (linear between the deformed surface nodes, normal along z: the surface
+//! slope under load stays below 1e-3). Penetrating nodes get the normal forces λ ≥ 0 that
+//! close the predicted gaps exactly, solved by projected Gauss–Seidel over the slave node and
+//! its two master nodes' lumped masses, then the tangential forces that cancel the predicted
+//! slip, capped at μλ (Coulomb, static = dynamic). The forces act as loads of step n, so the
+//! corrected positions at n+1 have no penetration beyond the solver tolerance
+//! ([`PENETRATION_TOLERANCE`]).
+//!
+//! **Start.** From the static contact solution of [`super::contact::solve_static`] (rail and
+//! wheels under the static axle loads), at rest or rolling rigidly at the initial speed.
+//!
+//! **Threads.** The element loop over track and wheels is one table
+//! ([`super::elements::ElementTable`]); a [`ForcePool`] worker sums the second half. Node
+//! updates and contact run on the calling thread. Bit-identical for one or two threads.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use super::contact::solve_static;
+use super::elements::{DofMap, ElementTable, ElementTableBuilder, ForcePool};
+use super::track::{Part, PlaneError, PlaneTrack, INTEGRATION};
+use super::wheel::PlaneWheel;
+use crate::config::{Rolling, RunConfig};
+
+/// Largest penetration the contact solver leaves [m]: its Gauss–Seidel sweeps stop when no
+/// force changes the gap by more than this.
+pub const PENETRATION_TOLERANCE: f64 = 1e-12;
+
+/// Largest projected Gauss–Seidel sweeps per step and direction.
+const MAX_SWEEPS: usize = 500;
+
+/// Mass of the vehicle's axle body for the plane model [kg]: the rigid axle
+/// (`track.plane.wheel.axle_mass`) plus the disc's mass lumped on the axle circle.
+pub fn axle_body_mass(cfg: &RunConfig) -> Result<f64, PlaneError> {
+    let w = PlaneWheel::build(cfg, [0.0, cfg.track.plane.wheel.radius])?;
+    Ok(cfg.track.plane.wheel.axle_mass + w.ring_mass()?)
+}
+
+/// The contact of one wheel at the last step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactState {
+    /// Total normal force on the wheel [N] (Σ λ).
+    pub normal: f64,
+    /// Total tangential force on the wheel along +x [N].
+    pub tangential: f64,
+    /// Tread nodes in contact.
+    pub nodes: usize,
+    /// Tread nodes sticking.
+    pub stick: usize,
+    /// Largest nodal pressure λ/(tread spacing × contact thickness) [Pa].
+    pub peak_pressure: f64,
+    /// Contact length: from the first to the last loaded node, plus one node spacing [m].
+    pub length: f64,
+    /// x of the force centroid of the contact [m].
+    pub centroid: f64,
+    /// Largest penetration of a candidate node after the correction [m] (≥ 0).
+    pub penetration: f64,
+}
+
+/// Energy terms of a rolling run [J].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energy {
+    /// Kinetic energy of track and discs (inertial velocities v_{n−½}).
+    pub kinetic: f64,
+    /// Strain energy of elements and ballast springs.
+    pub strain: f64,
+    /// Dissipated by the ballast dashpots.
+    pub dashpots: f64,
+    /// Dissipated by friction (slip work).
+    pub friction: f64,
+    /// Lost in the contact's normal direction (closing gaps at impact).
+    pub contact: f64,
+    /// Work done on the discs by the axles (the prescribed motion and the vehicle's force).
+    pub external: f64,
+}
+
+impl Energy {
+    /// kinetic + strain + dissipated − external work: constant for an exact balance.
+    pub fn balance(&self) -> f64 {
+        self.kinetic + self.strain + self.dashpots + self.friction + self.contact - self.external
+    }
+}
+
+/// A running-surface node of the middle part.
+#[derive(Debug, Clone, Copy)]
+struct Surface {
+    x: f64,
+    dof_x: usize,
+    dof_z: usize,
+}
+
+/// One contact candidate during a step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Candidate {
+    node: usize,
+    seg: usize,
+    t: f64,
+    gap: f64,
+    gap_before: f64,
+    slip: f64,
+    w_n: f64,
+    lambda: f64,
+    tau: f64,
+}
+
+/// One wheel of a rolling run.
+#[derive(Debug, Clone)]
+struct Wheel {
+    off: usize,
+    xref: Vec<[f64; 2]>,
+    centre0: [f64; 2],
+    radius: f64,
+    d: Vec<f64>,
+    vd: Vec<f64>,
+    mass: Vec<f64>,
+    free: Vec<u32>,
+    ring: Vec<u32>,
+    tread: Vec<u32>,
+    tread_h: f64,
+    a: [f64; 2],
+    theta: f64,
+    omega: f64,
+    inertia: f64,
+    force: [f64; 2],
+    torque: f64,
+    static_approach: f64,
+    contact: ContactState,
+    ring_prev: Vec<[f64; 4]>,
+    ring_started: bool,
+}
+
+/// The rolling plane model: track and wheels.
+pub struct PlaneRolling {
+    track: PlaneTrack,
+    nt: usize,
+    n: usize,
+    table: Arc<ElementTable>,
+    pool: ForcePool,
+    threads: usize,
+    s: Vec<f64>,
+    v: Vec<f64>,
+    f0: Vec<f64>,
+    f1: Vec<f64>,
+    mass: Vec<f64>,
+    spring_k: Vec<f64>,
+    spring_c: Vec<f64>,
+    damped: Vec<u32>,
+    surface: Vec<Surface>,
+    surface_h: f64,
+    wheels: Vec<Wheel>,
+    cand: Vec<Candidate>,
+    fz: Vec<f64>,
+    fx: Vec<f64>,
+    dt: f64,
+    stable_dt: f64,
+    mu: f64,
+    rolling: Rolling,
+    thickness: f64,
+    window: usize,
+    energy: Energy,
+    step: u64,
+    error: Option<String>,
+}
+
+#[inline]
+fn rot(c: f64, s: f64, v: [f64; 2]) -> [f64; 2] {
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+#[inline]
+fn rot_t(c: f64, s: f64, v: [f64; 2]) -> [f64; 2] {
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
+}
+
+impl PlaneRolling {
+    /// The track of `cfg` with one wheel at each of `x_start` [m] in static contact under the
+    /// axle loads `loads` [N]; the step is `safety` × the stable limit, or `time_step` [s] when
+    /// given; `threads` 1 or 2.
+    pub fn new(
+        cfg: &RunConfig,
+        x_start: &[f64],
+        loads: &[f64],
+        threads: usize,
+    ) -> Result<Self, PlaneError> {
+        let track = PlaneTrack::build(cfg)?;
+        let sys = track.assemble()?;
+        let red = &sys.reduction;
+        let nt = red.n_free();
+        let radius = cfg.track.plane.wheel.radius;
+        let h = track.contact_element_size;
+        for &x in x_start {
+            let (lo, hi) = (x - 0.05, x + 0.05);
+            if lo < track.middle.0 || hi > track.middle.1 {
+                return Err(PlaneError::Rolling(format!(
+                    "a wheel starts at x = {x} m, outside the middle part x ∈ [{:.4}, {:.4}] m; \
+                     set track.plane.middle_placement = \"path\"",
+                    track.middle.0, track.middle.1
+                )));
+            }
+        }
+        let built: Vec<PlaneWheel> = x_start
+            .iter()
+            .map(|&x| PlaneWheel::build(cfg, [x, radius]))
+            .collect::<Result<_, _>>()?;
+        let mu = cfg.track.plane.friction_coefficient;
+        let b = cfg.track.plane.wheel.rim_thickness;
+        let (a_hertz, _) = super::contact::hertz_line(
+            loads.iter().fold(0.0f64, |a, &l| a.max(l)).max(1.0),
+            b,
+            radius,
+            cfg.track.rail.youngs_modulus,
+        );
+        let window = (3.0 * a_hertz).max(0.01);
+        let stat = solve_static(&track, &sys, &built, loads, mu, window)?;
+
+        // State layout: track free DOFs, then each wheel's mesh DOFs.
+        let mut n = nt;
+        let mut wheels = Vec::with_capacity(built.len());
+        for (w, st) in built.iter().zip(&stat.wheels) {
+            let nn = w.mesh.nodes.len();
+            let masses = w.node_masses()?;
+            let mut is_ring = vec![false; nn];
+            for &r in &w.axle_ring {
+                is_ring[r] = true;
+            }
+            let xref: Vec<[f64; 2]> = w
+                .mesh
+                .nodes
+                .iter()
+                .map(|p| [p[0] - w.centre[0], p[1] - w.centre[1]])
+                .collect();
+            let ring_mass: f64 = w.axle_ring.iter().map(|&r| masses[r]).sum();
+            let ar = cfg.track.plane.wheel.axle_radius;
+            let inertia = 0.5 * cfg.track.plane.wheel.axle_mass * ar * ar + ring_mass * ar * ar;
+            let a = [0.0, -st.approach];
+            let mut d = vec![0.0; 2 * nn];
+            for i in 0..nn {
+                if !is_ring[i] {
+                    d[2 * i] = st.displacement[2 * i];
+                    d[2 * i + 1] = st.displacement[2 * i + 1];
+                }
+                d[2 * i] += a[0];
+                d[2 * i + 1] += a[1];
+            }
+            wheels.push(Wheel {
+                off: n,
+                xref,
+                centre0: w.centre,
+                radius,
+                vd: vec![0.0; 2 * nn],
+                d,
+                mass: (0..nn)
+                    .map(|i| if is_ring[i] { 0.0 } else { masses[i] })
+                    .collect(),
+                free: (0..nn as u32).filter(|&i| !is_ring[i as usize]).collect(),
+                ring: w.axle_ring.iter().map(|&r| r as u32).collect(),
+                tread: w.tread.iter().map(|&t| t as u32).collect(),
+                tread_h: w.tread_element_size,
+                a,
+                theta: 0.0,
+                omega: 0.0,
+                inertia,
+                force: [0.0; 2],
+                torque: 0.0,
+                static_approach: st.approach,
+                contact: ContactState::default(),
+                ring_prev: vec![[0.0; 4]; w.axle_ring.len()],
+                ring_started: false,
+            });
+            n += 2 * nn;
+        }
+
+        let mut builder = ElementTableBuilder::default();
+        builder.add_mesh(
+            &track.mesh,
+            INTEGRATION,
+            |e| {
+                if track.parts[e] == Part::Pad {
+                    track.pad_beta
+                } else {
+                    0.0
+                }
+            },
+            |d| match red.free_index(d) {
+                Some(i) => DofMap::Free(i),
+                None => DofMap::Weights(red.weights(d)),
+            },
+        )?;
+        for (w, wb) in built.iter().zip(&wheels) {
+            let off = wb.off;
+            builder.add_mesh(&w.mesh, INTEGRATION, |_| 0.0, |d| DofMap::Free(off + d))?;
+        }
+        let table = Arc::new(builder.finish(n));
+
+        let mut mass = vec![0.0; n];
+        for &(i, _, v) in &sys.mass {
+            mass[i] += v;
+        }
+        if let Some(i) = mass[..nt].iter().position(|&m| m <= 0.0) {
+            return Err(PlaneError::Solve(format!("free track DOF {i} has no mass")));
+        }
+        for wb in &wheels {
+            for (i, &m) in wb.mass.iter().enumerate() {
+                mass[wb.off + 2 * i] = m;
+                mass[wb.off + 2 * i + 1] = m;
+            }
+        }
+        let mut spring_k = vec![0.0; nt];
+        let mut spring_c = vec![0.0; nt];
+        for sp in &track.springs {
+            for &(i, w) in red.weights(sp.dof) {
+                spring_k[i] += w * w * sp.stiffness;
+                spring_c[i] += w * w * sp.damping;
+            }
+        }
+        let damped = (0..nt as u32)
+            .filter(|&i| spring_c[i as usize] != 0.0)
+            .collect();
+        let surface = track
+            .running_surface
+            .iter()
+            .map(|&node| Surface {
+                x: track.mesh.nodes[node][0],
+                dof_x: red.free_index(2 * node).unwrap_or(usize::MAX),
+                dof_z: red.free_index(2 * node + 1).unwrap_or(usize::MAX),
+            })
+            .collect::<Vec<_>>();
+        let n_surface = surface.len();
+        let tread_h = wheels.first().map_or(h, |w| w.tread_h);
+        let window_nodes = ((window / tread_h).ceil() as usize).max(3) + 2;
+
+        let mut s = vec![0.0; n];
+        s[..nt].copy_from_slice(&stat.track_displacement);
+        let pool = ForcePool::new(Arc::clone(&table));
+        let mut solver = Self {
+            track,
+            nt,
+            n,
+            table,
+            pool,
+            threads: threads.clamp(1, 2),
+            s,
+            v: vec![0.0; n],
+            f0: vec![0.0; n],
+            f1: vec![0.0; n],
+            mass,
+            spring_k,
+            spring_c,
+            damped,
+            surface,
+            surface_h: h,
+            wheels,
+            cand: Vec::with_capacity(4 * window_nodes + 8),
+            fz: vec![0.0; n_surface],
+            fx: vec![0.0; n_surface],
+            dt: 0.0,
+            stable_dt: 0.0,
+            mu,
+            rolling: cfg.track.plane.wheel.rolling,
+            thickness: b,
+            window: window_nodes,
+            energy: Energy::default(),
+            step: 0,
+            error: None,
+        };
+        let lambda = solver.max_eigenvalue(80);
+        solver.stable_dt = 2.0 / (1.02 * lambda).sqrt();
+        Ok(solver)
+    }
+
+    /// Largest eigenvalue of M⁻¹K with the axle circles held [1/s²] (power iteration).
+    fn max_eigenvalue(&self, iterations: usize) -> f64 {
+        let n = self.n;
+        let held = |i: usize| self.mass[i] == 0.0;
+        let mut x: Vec<f64> = (0..n)
+            .map(|i| {
+                if held(i) {
+                    0.0
+                } else if (i * 2654435761) % 7 < 3 {
+                    1.0
+                } else {
+                    -1.0
+                }
+            })
+            .collect();
+        let zero = vec![0.0; n];
+        let mut kx = vec![0.0; n];
+        let mut lambda = 0.0;
+        for _ in 0..iterations {
+            self.table.force(&x, &zero, &mut kx);
+            for i in 0..self.nt {
+                kx[i] += self.spring_k[i] * x[i];
+            }
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..n {
+                if !held(i) {
+                    num += x[i] * kx[i];
+                    den += x[i] * self.mass[i] * x[i];
+                }
+            }
+            lambda = num / den;
+            let mut norm = 0.0;
+            for i in 0..n {
+                x[i] = if held(i) { 0.0 } else { kx[i] / self.mass[i] };
+                norm += x[i] * x[i] * if held(i) { 0.0 } else { self.mass[i] };
+            }
+            let s = 1.0 / norm.sqrt();
+            x.iter_mut().for_each(|v| *v *= s);
+        }
+        lambda
+    }
+
+    /// Sets the time step [s] (at most the stable limit).
+    pub fn set_dt(&mut self, dt: f64) {
+        self.dt = dt;
+    }
+
+    /// Starts every wheel rolling rigidly at `speed` [m/s] along +x (no slip: ω = −V/R); the
+    /// track at rest in its static deflection.
+    pub fn set_rolling_speed(&mut self, speed: f64) {
+        for w in &mut self.wheels {
+            let omega = -speed / w.radius;
+            w.omega = omega;
+            for i in 0..w.xref.len() {
+                let r = [
+                    w.xref[i][0] + w.d[2 * i] - w.a[0],
+                    w.xref[i][1] + w.d[2 * i + 1] - w.a[1],
+                ];
+                w.vd[2 * i] = speed - omega * r[1];
+                w.vd[2 * i + 1] = omega * r[0];
+            }
+        }
+    }
+
+    /// Sets wheel `i`'s angular velocity ω_{−½} [rad/s] for free rolling, with the disc
+    /// spinning rigidly about its axle.
+    pub fn set_spin(&mut self, i: usize, omega: f64) {
+        let w = &mut self.wheels[i];
+        w.omega = omega;
+        for k in 0..w.xref.len() {
+            let r = [
+                w.xref[k][0] + w.d[2 * k] - w.a[0],
+                w.xref[k][1] + w.d[2 * k + 1] - w.a[1],
+            ];
+            w.vd[2 * k] = -omega * r[1];
+            w.vd[2 * k + 1] = omega * r[0];
+        }
+    }
+
+    /// Lifts wheel `i` and its axle by `dz` [m] (e.g. clear of the rail for a spin test).
+    pub fn lift_wheel(&mut self, i: usize, dz: f64) {
+        let w = &mut self.wheels[i];
+        w.a[1] += dz;
+        for k in 0..w.xref.len() {
+            w.d[2 * k + 1] += dz;
+        }
+    }
+
+    /// Places the axles and computes the internal forces of step n: `x` [m] the axle centres
+    /// along the track, `z` [m] their vertical displacements (z up) from the reference height
+    /// (the radius above the undeformed running surface).
+    pub fn forces(&mut self, x: &[f64], z: &[f64]) {
+        for (k, w) in self.wheels.iter_mut().enumerate() {
+            let ax = x
+                .get(k)
+                .map_or(w.centre0[0] + w.a[0], |&x| x - w.centre0[0]);
+            let az = z.get(k).copied().unwrap_or(w.a[1]);
+            w.a = [ax, az];
+            if self.rolling == Rolling::NoSlip {
+                w.theta = -ax / w.radius;
+            }
+            let (c, sn) = (w.theta.cos(), w.theta.sin());
+            for &r in &w.ring {
+                let i = r as usize;
+                let p = rot(c, sn, w.xref[i]);
+                w.d[2 * i] = ax + p[0] - w.xref[i][0];
+                w.d[2 * i + 1] = az + p[1] - w.xref[i][1];
+                self.s[w.off + 2 * i] = 0.0;
+                self.s[w.off + 2 * i + 1] = 0.0;
+            }
+            for &f in &w.free {
+                let i = f as usize;
+                let p = [
+                    w.xref[i][0] + w.d[2 * i] - ax,
+                    w.xref[i][1] + w.d[2 * i + 1] - az,
+                ];
+                let q = rot_t(c, sn, p);
+                self.s[w.off + 2 * i] = q[0] - w.xref[i][0];
+                self.s[w.off + 2 * i + 1] = q[1] - w.xref[i][1];
+            }
+        }
+        if self.threads == 2 {
+            self.pool
+                .force(&self.s, &self.v, &mut self.f0, &mut self.f1);
+        } else {
+            self.table.force(&self.s, &self.v, &mut self.f0);
+            self.f1.iter_mut().for_each(|f| *f = 0.0);
+        }
+        // Ring reactions: the force and torque the disc exerts on each axle; their work.
+        for w in &mut self.wheels {
+            let (c, sn) = (w.theta.cos(), w.theta.sin());
+            let (mut fx, mut fz, mut tq) = (0.0, 0.0, 0.0);
+            for (j, &r) in w.ring.iter().enumerate() {
+                let i = r as usize;
+                let k = w.off + 2 * i;
+                let fi = rot(
+                    c,
+                    sn,
+                    [self.f0[k] + self.f1[k], self.f0[k + 1] + self.f1[k + 1]],
+                );
+                let lever = rot(c, sn, w.xref[i]);
+                fx -= fi[0];
+                fz -= fi[1];
+                tq -= lever[0] * fi[1] - lever[1] * fi[0];
+                // The axle pushes the disc with fi: trapezoidal work over the last step.
+                let y = [w.d[2 * i], w.d[2 * i + 1]];
+                let prev = w.ring_prev[j];
+                if w.ring_started {
+                    self.energy.external += 0.5
+                        * ((prev[2] + fi[0]) * (y[0] - prev[0])
+                            + (prev[3] + fi[1]) * (y[1] - prev[1]));
+                }
+                w.ring_prev[j] = [y[0], y[1], fi[0], fi[1]];
+            }
+            w.ring_started = true;
+            w.force = [fx, fz];
+            w.torque = tq;
+        }
+    }
+
+    /// Vertical force the disc of wheel `i` exerts on its axle at the last [`forces`] [N]
+    /// (upwards positive).
+    ///
+    /// [`forces`]: Self::forces
+    pub fn axle_force(&self, i: usize) -> f64 {
+        self.wheels[i].force[1]
+    }
+
+    /// Advances track and wheels from step n to n+1 with the forces of [`forces`] and the
+    /// contact forces that keep the wheels on the rail.
+    ///
+    /// [`forces`]: Self::forces
+    pub fn advance(&mut self) {
+        let dt = self.dt;
+        // Track predictor.
+        for i in 0..self.nt {
+            let f = self.f0[i]
+                + self.f1[i]
+                + self.spring_k[i] * self.s[i]
+                + self.spring_c[i] * self.v[i];
+            let vn = self.v[i] - dt * f / self.mass[i];
+            self.v[i] = vn;
+            self.s[i] += dt * vn;
+        }
+        // Dashpots: power c·v_{n−½}·v_{n+½} is approximated by c·v_{n+½}² (one step late).
+        for &i in &self.damped {
+            let i = i as usize;
+            self.energy.dashpots += dt * self.spring_c[i] * self.v[i] * self.v[i];
+        }
+        // Wheel predictor.
+        for w in &mut self.wheels {
+            let (c, sn) = (w.theta.cos(), w.theta.sin());
+            for &f in &w.free {
+                let i = f as usize;
+                let k = w.off + 2 * i;
+                let fi = rot(
+                    c,
+                    sn,
+                    [self.f0[k] + self.f1[k], self.f0[k + 1] + self.f1[k + 1]],
+                );
+                let dm = dt / w.mass[i];
+                w.vd[2 * i] -= dm * fi[0];
+                w.vd[2 * i + 1] -= dm * fi[1];
+                w.d[2 * i] += dt * w.vd[2 * i];
+                w.d[2 * i + 1] += dt * w.vd[2 * i + 1];
+            }
+        }
+        for k in 0..self.wheels.len() {
+            if let Err(e) = self.contact(k) {
+                self.error.get_or_insert(e);
+            }
+        }
+        // Free rolling: the axle turns under the disc's torque.
+        if self.rolling == Rolling::Free {
+            for w in &mut self.wheels {
+                w.omega += dt * w.torque / w.inertia;
+                w.theta += dt * w.omega;
+            }
+        }
+        self.step += 1;
+    }
+
+    /// The error that stopped the contact, if any (e.g. a wheel off the middle part).
+    pub fn take_error(&mut self) -> Option<String> {
+        self.error.take()
+    }
+
+    /// Deformed rail surface at surface node `j` (predicted state): (x, z).
+    #[inline]
+    fn surface_at(&self, j: usize) -> [f64; 2] {
+        let sf = &self.surface[j];
+        [sf.x + self.s[sf.dof_x], self.s[sf.dof_z]]
+    }
+
+    fn contact(&mut self, k: usize) -> Result<(), String> {
+        let dt2 = self.dt * self.dt;
+        let ns = self.surface.len();
+        let h = self.surface_h;
+        let x_first = self.surface[0].x;
+        let w = &self.wheels[k];
+        let nt = w.tread.len();
+        let k0 = ((w.theta * nt as f64 / (2.0 * PI)).round() as i64).rem_euclid(nt as i64);
+        self.cand.clear();
+        for o in -(self.window as i64)..=(self.window as i64) {
+            let node = w.tread[(k0 + o).rem_euclid(nt as i64) as usize] as usize;
+            let p = [
+                w.centre0[0] + w.xref[node][0] + w.d[2 * node],
+                w.centre0[1] + w.xref[node][1] + w.d[2 * node + 1],
+            ];
+            if p[1] > 0.01 {
+                continue;
+            }
+            let mut j = (((p[0] - x_first) / h).floor().max(0.0) as usize).min(ns - 2);
+            while j + 2 < ns && self.surface_at(j + 1)[0] < p[0] {
+                j += 1;
+            }
+            while j > 0 && self.surface_at(j)[0] > p[0] {
+                j -= 1;
+            }
+            let (s0, s1) = (self.surface_at(j), self.surface_at(j + 1));
+            if p[0] < s0[0] || p[0] > s1[0] {
+                return Err(format!(
+                    "wheel {k} at x = {:.4} m has left the rail's middle part x ∈ [{:.4}, {:.4}] m",
+                    w.centre0[0] + w.a[0],
+                    self.track.middle.0,
+                    self.track.middle.1
+                ));
+            }
+            if self.surface[j].dof_z == usize::MAX || self.surface[j + 1].dof_z == usize::MAX {
+                return Err(format!(
+                    "wheel {k} reached the tied end of the middle part at x = {:.4} m",
+                    p[0]
+                ));
+            }
+            let t = (p[0] - s0[0]) / (s1[0] - s0[0]);
+            let gap = p[1] - ((1.0 - t) * s0[1] + t * s1[1]);
+            if gap >= 0.0 {
+                continue;
+            }
+            let m_s = w.mass[node];
+            let (m0, m1) = (
+                self.mass[self.surface[j].dof_z],
+                self.mass[self.surface[j + 1].dof_z],
+            );
+            let w_n = dt2 * (1.0 / m_s + (1.0 - t) * (1.0 - t) / m0 + t * t / m1);
+            // Gap and slip increment over the step before the correction.
+            let (sv0, sv1) = (
+                [self.v[self.surface[j].dof_x], self.v[self.surface[j].dof_z]],
+                [
+                    self.v[self.surface[j + 1].dof_x],
+                    self.v[self.surface[j + 1].dof_z],
+                ],
+            );
+            let rel_vz = w.vd[2 * node + 1] - ((1.0 - t) * sv0[1] + t * sv1[1]);
+            let rel_vx = w.vd[2 * node] - ((1.0 - t) * sv0[0] + t * sv1[0]);
+            self.cand.push(Candidate {
+                node,
+                seg: j,
+                t,
+                gap,
+                gap_before: gap - self.dt * rel_vz,
+                slip: self.dt * rel_vx,
+                w_n,
+                lambda: 0.0,
+                tau: 0.0,
+            });
+        }
+        let mut out = ContactState::default();
+        if self.cand.is_empty() {
+            self.wheels[k].contact = out;
+            return Ok(());
+        }
+        // Normal: projected Gauss–Seidel on λ ≥ 0 (the rail nodes' loads in fz).
+        for sweep in 0..MAX_SWEEPS {
+            let mut change = 0.0f64;
+            for c in 0..self.cand.len() {
+                let cd = self.cand[c];
+                let j = cd.seg;
+                let (m0, m1) = (
+                    self.mass[self.surface[j].dof_z],
+                    self.mass[self.surface[j + 1].dof_z],
+                );
+                let m_s = self.wheels[k].mass[cd.node];
+                let gap = cd.gap
+                    + dt2
+                        * (cd.lambda / m_s
+                            + (1.0 - cd.t) * self.fz[j] / m0
+                            + cd.t * self.fz[j + 1] / m1);
+                let new = (cd.lambda - gap / cd.w_n).max(0.0);
+                let dl = new - cd.lambda;
+                if dl != 0.0 {
+                    self.fz[j] += (1.0 - cd.t) * dl;
+                    self.fz[j + 1] += cd.t * dl;
+                    self.cand[c].lambda = new;
+                    change = change.max((dl * cd.w_n).abs());
+                }
+            }
+            if change <= PENETRATION_TOLERANCE || sweep + 1 == MAX_SWEEPS {
+                break;
+            }
+        }
+        // Tangential: cancel the slip, capped at μλ.
+        if self.mu > 0.0 {
+            for sweep in 0..MAX_SWEEPS {
+                let mut change = 0.0f64;
+                for c in 0..self.cand.len() {
+                    let cd = self.cand[c];
+                    if cd.lambda <= 0.0 {
+                        continue;
+                    }
+                    let j = cd.seg;
+                    let (m0, m1) = (
+                        self.mass[self.surface[j].dof_x],
+                        self.mass[self.surface[j + 1].dof_x],
+                    );
+                    let m_s = self.wheels[k].mass[cd.node];
+                    let slip = cd.slip
+                        + dt2
+                            * (cd.tau / m_s
+                                + (1.0 - cd.t) * self.fx[j] / m0
+                                + cd.t * self.fx[j + 1] / m1);
+                    let w_t = dt2 * (1.0 / m_s + (1.0 - cd.t).powi(2) / m0 + cd.t * cd.t / m1);
+                    let cap = self.mu * cd.lambda;
+                    let new = (cd.tau - slip / w_t).clamp(-cap, cap);
+                    let dt_ = new - cd.tau;
+                    if dt_ != 0.0 {
+                        self.fx[j] += (1.0 - cd.t) * dt_;
+                        self.fx[j + 1] += cd.t * dt_;
+                        self.cand[c].tau = new;
+                        change = change.max((dt_ * w_t).abs());
+                    }
+                }
+                if change <= PENETRATION_TOLERANCE || sweep + 1 == MAX_SWEEPS {
+                    break;
+                }
+            }
+        }
+        // Apply: the wheel nodes get (τ, λ), the rail nodes −(fx, fz), as loads of step n.
+        let dt = self.dt;
+        let (mut first, mut last) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut moment = 0.0;
+        for c in 0..self.cand.len() {
+            let cd = self.cand[c];
+            let w = &mut self.wheels[k];
+            let m_s = w.mass[cd.node];
+            let i = cd.node;
+            w.vd[2 * i] += dt * cd.tau / m_s;
+            w.d[2 * i] += dt2 * cd.tau / m_s;
+            w.vd[2 * i + 1] += dt * cd.lambda / m_s;
+            w.d[2 * i + 1] += dt2 * cd.lambda / m_s;
+            if cd.lambda > 0.0 {
+                let x = w.centre0[0] + w.xref[i][0] + w.d[2 * i];
+                first = first.min(x);
+                last = last.max(x);
+                moment += cd.lambda * x;
+                out.nodes += 1;
+                out.normal += cd.lambda;
+                out.tangential += cd.tau;
+                if cd.tau.abs() < self.mu * cd.lambda * (1.0 - 1e-12) {
+                    out.stick += 1;
+                }
+                out.peak_pressure = out
+                    .peak_pressure
+                    .max(cd.lambda / (w.tread_h * self.thickness));
+            }
+            // Friction: the slip left after the correction does work against τ.
+            let j = cd.seg;
+            let (m0, m1) = (
+                self.mass[self.surface[j].dof_x],
+                self.mass[self.surface[j + 1].dof_x],
+            );
+            let slip = cd.slip
+                + dt2
+                    * (cd.tau / m_s + (1.0 - cd.t) * self.fx[j] / m0 + cd.t * self.fx[j + 1] / m1);
+            self.energy.friction -= cd.tau * slip;
+            self.energy.contact -= cd.lambda * cd.gap_before;
+        }
+        for c in 0..self.cand.len() {
+            let j = self.cand[c].seg;
+            for jj in [j, j + 1] {
+                let (fx, fz) = (self.fx[jj], self.fz[jj]);
+                if fx != 0.0 || fz != 0.0 {
+                    let sf = self.surface[jj];
+                    let (mx, mz) = (self.mass[sf.dof_x], self.mass[sf.dof_z]);
+                    self.v[sf.dof_x] -= dt * fx / mx;
+                    self.s[sf.dof_x] -= dt2 * fx / mx;
+                    self.v[sf.dof_z] -= dt * fz / mz;
+                    self.s[sf.dof_z] -= dt2 * fz / mz;
+                    self.fx[jj] = 0.0;
+                    self.fz[jj] = 0.0;
+                }
+            }
+        }
+        // Penetration left after the correction.
+        for c in 0..self.cand.len() {
+            let cd = self.cand[c];
+            let w = &self.wheels[k];
+            let pz = w.centre0[1] + w.xref[cd.node][1] + w.d[2 * cd.node + 1];
+            let (s0, s1) = (self.surface_at(cd.seg), self.surface_at(cd.seg + 1));
+            let gap = pz - ((1.0 - cd.t) * s0[1] + cd.t * s1[1]);
+            out.penetration = out.penetration.max(-gap);
+        }
+        if out.nodes > 0 {
+            out.length = last - first + self.wheels[k].tread_h;
+            out.centroid = moment / out.normal;
+        }
+        self.wheels[k].contact = out;
+        Ok(())
+    }
+
+    /// Contact of wheel `i` at the last step.
+    pub fn contact_state(&self, i: usize) -> ContactState {
+        self.wheels[i].contact
+    }
+
+    /// Static approach of wheel `i`'s axle [m]: its static vertical displacement is −approach.
+    pub fn static_approach(&self, i: usize) -> f64 {
+        self.wheels[i].static_approach
+    }
+
+    /// Rail running surface under x [m]: vertical displacement [m] and velocity v_{n−½} [m/s],
+    /// linear between the surface nodes.
+    pub fn rail_point(&self, x: f64) -> (f64, f64) {
+        let ns = self.surface.len();
+        let j = (((x - self.surface[0].x) / self.surface_h).floor().max(0.0) as usize).min(ns - 2);
+        let (a, b) = (self.surface[j], self.surface[j + 1]);
+        let t = ((x - a.x) / (b.x - a.x)).clamp(0.0, 1.0);
+        let get = |v: &[f64], d: usize| if d == usize::MAX { 0.0 } else { v[d] };
+        (
+            (1.0 - t) * get(&self.s, a.dof_z) + t * get(&self.s, b.dof_z),
+            (1.0 - t) * get(&self.v, a.dof_z) + t * get(&self.v, b.dof_z),
+        )
+    }
+
+    /// Energy terms at the current step (kinetic from v_{n−½}; strain from the current state).
+    pub fn energy(&self) -> Energy {
+        let mut e = self.energy;
+        let mut kin = 0.0;
+        for i in 0..self.nt {
+            kin += self.mass[i] * self.v[i] * self.v[i];
+        }
+        for w in &self.wheels {
+            for &f in &w.free {
+                let i = f as usize;
+                kin += w.mass[i] * (w.vd[2 * i].powi(2) + w.vd[2 * i + 1].powi(2));
+            }
+        }
+        e.kinetic = 0.5 * kin;
+        let mut ks = vec![0.0; self.n];
+        let zero = vec![0.0; self.n];
+        self.table.force(&self.s, &zero, &mut ks);
+        let mut u = 0.0;
+        for i in 0..self.n {
+            u += self.s[i] * ks[i];
+        }
+        for i in 0..self.nt {
+            u += self.spring_k[i] * self.s[i] * self.s[i];
+        }
+        e.strain = 0.5 * u;
+        e
+    }
+
+    /// Body-frame deformation of wheel `i`'s nodes at the last [`forces`] (x, z per node) [m].
+    ///
+    /// [`forces`]: Self::forces
+    pub fn wheel_deformation(&self, i: usize) -> &[f64] {
+        let w = &self.wheels[i];
+        &self.s[w.off..w.off + 2 * w.xref.len()]
+    }
+
+    /// Angle of wheel `i` [rad] (counter-clockwise in the x–z plane; rolling along +x turns
+    /// it negative) and its angular velocity ω_{n−½} [rad/s] (free rolling).
+    pub fn wheel_angle(&self, i: usize) -> (f64, f64) {
+        (self.wheels[i].theta, self.wheels[i].omega)
+    }
+
+    /// The track model.
+    pub fn track(&self) -> &PlaneTrack {
+        &self.track
+    }
+
+    /// The time step [s].
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The stable limit 2/√λ_max of track and discs with the axle circles held [s].
+    pub fn stable_dt(&self) -> f64 {
+        self.stable_dt
+    }
+
+    /// Elements (track and wheels).
+    pub fn elements(&self) -> usize {
+        self.table.elements()
+    }
+
+    /// Distinct element matrices.
+    pub fn distinct_elements(&self) -> usize {
+        self.table.distinct()
+    }
+
+    /// State entries (track free DOFs and wheel DOFs).
+    pub fn dofs(&self) -> usize {
+        self.n
+    }
+
+    /// Threads of the element loop.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Steps taken.
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// Wheels.
+    pub fn n_wheels(&self) -> usize {
+        self.wheels.len()
+    }
+
+    /// Axle x-position [m] of wheel `i` at the last [`forces`].
+    ///
+    /// [`forces`]: Self::forces
+    pub fn axle_x(&self, i: usize) -> f64 {
+        self.wheels[i].centre0[0] + self.wheels[i].a[0]
+    }
+}

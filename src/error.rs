@@ -83,6 +83,9 @@ pub enum CouplingError {
     /// The handshake found the two sides incompatible.
     #[error("handshake refused: {0}")]
     Handshake(String),
+    /// The track model cannot go on.
+    #[error("the track stopped: {0}")]
+    Track(String),
     /// The peer aborted the run.
     #[error("the {peer} aborted the run: {reason}")]
     PeerAborted {

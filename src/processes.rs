@@ -74,7 +74,10 @@ pub fn execute_track(
 ) -> Result<Simulated, RunError> {
     cfg.validate()?;
     let mut node_cfg = cfg.clone();
-    node_cfg.integration.threads = cfg.coupling.resolved_track_threads(cfg.integration.threads);
+    node_cfg.integration.threads = cfg.coupling.resolved_track_threads(
+        cfg.integration.threads,
+        cfg.track.model == crate::config::TrackModelKind::Plane,
+    );
     let mut track = TrackNode::new(&node_cfg)?;
     let mut port = IpcTrack::open(opts, Arc::clone(&interrupt))?;
     announce();

@@ -19,11 +19,10 @@ use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
 use crate::output::spectrum::AmplitudeSpectrum;
-use crate::output::summary::{wheel_summary, RunFigures, Summary, TrackFigures};
+use crate::output::summary::{wheel_summary, RunFigures, Summary};
 use crate::telemetry::msgs::RunStatus;
 use crate::telemetry::sample::TrackSampler;
 use crate::telemetry::{Record, Role, Telemetry, TELEMETRY_MCAP};
-use crate::track::SecondOrderSystem;
 use crate::vehicle::wheel_label;
 
 /// Progress reporting; `()` reports nothing.
@@ -84,7 +83,7 @@ pub(crate) fn record_track(
             TimeRow {
                 t: ws.time,
                 x: ws.x[i],
-                force: f.force[i],
+                force: track.contact_force(i, f),
                 z_wheel: ws.z[i],
                 z_rail: f.z_rail[i],
                 a_rail: track.rail_acceleration(i),
@@ -147,10 +146,9 @@ pub(crate) fn summarise(
     } else {
         0.0
     };
-    let solver = track_node.solver().expect("handshake done");
-    let track = solver.track();
-    let d = track.sleeper_spacing();
-    let h = track.element_size();
+    let track = track_node.figures();
+    let d = track_node.sleeper_spacing();
+    let h = track.element_size;
     let static_load = track_node.static_load(0);
     let wall = ctx.wall;
     let figures = RunFigures {
@@ -171,15 +169,7 @@ pub(crate) fn summarise(
         } else {
             0.0
         },
-        track: TrackFigures {
-            nodes: track.n_nodes(),
-            elements: track.n_elements(),
-            sleepers: track.n_sleepers(),
-            dofs: track.ndofs(),
-            element_size: h,
-            threads: solver.threads(),
-            kernel: solver.kernel_isa().into(),
-        },
+        track,
         analysis_window: [w0, w1],
         speed_in_window: speed,
         sleeper_passing_frequency: speed / d,

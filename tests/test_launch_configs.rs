@@ -22,8 +22,10 @@ fn every_launch_config_validates_and_sets_up() {
             "file name = case name"
         );
         n += 1;
-        if cfg.track.model == railvib::config::TrackModelKind::Plane {
-            // No time stepping yet: the mesh builds and the reduced operators assemble.
+        if cfg.track.plane.middle_placement == railvib::config::MiddlePlacement::MidSpan
+            && cfg.track.model == railvib::config::TrackModelKind::Plane
+        {
+            // A frequency-domain case: the mesh builds and the reduced operators assemble.
             let (track, _, s) = railvib::plane::export::build(&cfg)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert!(s.track_free_dofs > 0 && track.mesh.elements.len() == s.track_elements);
@@ -32,12 +34,12 @@ fn every_launch_config_validates_and_sets_up() {
         let p =
             railvib::run::Prepared::new(&cfg).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(
-            p.dt() <= p.dt_limit() && p.n_steps() > 1000,
+            p.dt() <= p.dt_limit() && p.n_steps() > 1000 && p.dt() > 0.0,
             "{}",
             path.display()
         );
     }
-    assert!(n >= 7, "only {n} launch configs");
+    assert!(n >= 12, "only {n} launch configs");
 }
 
 #[test]

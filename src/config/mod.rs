@@ -116,16 +116,21 @@ pub struct CouplingConfig {
     /// [s], 0.1 ≤ connect_timeout ≤ 3600 (default 60).
     pub connect_timeout: f64,
     /// Track solver threads when the nodes run as separate processes, 1 ≤ track_threads ≤
-    /// 64. Default: one core is left to the vehicle process, so min(integration.threads,
-    /// available cores − 1), at least 1 (1 on a 2-core machine). The in-process transport uses
-    /// `integration.threads`. Results are bit-identical for every thread count.
+    /// 64. Default for the beam track: one core is left to the vehicle process, so
+    /// min(integration.threads, available cores − 1), at least 1 (1 on a 2-core machine); for
+    /// the plane track, whose element loop dwarfs the vehicle, `integration.threads`. The
+    /// in-process transport uses `integration.threads`. Results are bit-identical for every
+    /// thread count.
     pub track_threads: Option<usize>,
 }
 
 impl CouplingConfig {
     /// Track solver threads of a two-process run (see [`CouplingConfig::track_threads`]).
-    pub fn resolved_track_threads(&self, integration_threads: usize) -> usize {
+    pub fn resolved_track_threads(&self, integration_threads: usize, plane: bool) -> usize {
         self.track_threads.unwrap_or_else(|| {
+            if plane {
+                return integration_threads;
+            }
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             integration_threads.min(cores.saturating_sub(1)).max(1)
         })

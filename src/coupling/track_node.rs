@@ -7,9 +7,12 @@ use super::messages::{
     WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
 use crate::config::RunConfig;
+use crate::config::TrackModelKind;
 use crate::contact::Hertz;
 use crate::error::{CouplingError, RunError};
 use crate::integrate::stability::{choose_step, critical_step};
+use crate::output::summary::TrackFigures;
+use crate::plane::rolling::PlaneRolling;
 use crate::track::beam::explicit::BeamExplicit;
 use crate::track::beam::BeamTrack;
 use crate::track::SecondOrderSystem;
@@ -24,6 +27,8 @@ pub struct TrackNode {
     cfg: RunConfig,
     track: Option<BeamTrack>,
     solver: Option<BeamExplicit>,
+    /// The plane model (built at the handshake, which fixes the wheels' start).
+    plane: Option<PlaneRolling>,
     hertz: Hertz,
     n_wheels: usize,
     step: u64,
@@ -45,29 +50,49 @@ pub struct TrackNode {
 }
 
 impl TrackNode {
-    /// Refuses track models without time-domain stepping (the plane model, until its rolling
-    /// dynamics land).
+    /// Refuses configurations the time-domain track cannot run: a plane model whose fine
+    /// middle part does not cover the wheels' path, or with gravity (its static start has no
+    /// body weights yet).
     pub fn check_model(cfg: &RunConfig) -> Result<(), crate::error::ConfigError> {
-        if cfg.track.model == crate::config::TrackModelKind::Beam {
+        if cfg.track.model == TrackModelKind::Beam {
             return Ok(());
         }
-        Err(crate::error::ConfigError::range(
-            "track.model",
-            "\"plane\"",
-            "\"beam\" for time-domain runs (the plane model's rolling dynamics are not \
-             available yet; use `railvib mesh` or `railvib receptance` with it)",
-        ))
+        if cfg.integration.gravity {
+            return Err(crate::error::ConfigError::range(
+                "integration.gravity",
+                "true",
+                "false with track.model = \"plane\" (the plane model's static start carries \
+                 the dead loads only)",
+            ));
+        }
+        let ((m0, m1), _) = crate::plane::track::middle_layout(cfg);
+        let (p0, p1) = crate::plane::track::wheel_path(cfg);
+        if p0 - 0.05 < m0 || p1 + 0.05 > m1 {
+            return Err(crate::error::ConfigError::range(
+                "track.plane.middle_placement",
+                format!("{:?}", cfg.track.plane.middle_placement),
+                format!(
+                    "\"path\": the wheels travel over x ∈ [{p0:.3}, {p1:.3}] m, the fine middle \
+                     part covers only x ∈ [{m0:.3}, {m1:.3}] m"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Builds the track of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Result<Self, RunError> {
         Self::check_model(cfg)?;
-        let track = BeamTrack::from_run_config(cfg)?;
+        let track = match cfg.track.model {
+            TrackModelKind::Beam => Some(BeamTrack::from_run_config(cfg)?),
+            TrackModelKind::Plane => None,
+        };
         let gravity = cfg.gravity();
         Ok(Self {
             cfg: cfg.clone(),
-            track: Some(track),
+            track,
             solver: None,
+            plane: None,
             hertz: Hertz {
                 constant: cfg.contact.hertz_constant,
             },
@@ -88,11 +113,18 @@ impl TrackNode {
 
     /// Model identity sent in the handshake.
     pub fn model_id(&self) -> String {
-        format!(
-            "railvib {} beam h={:e}",
-            env!("CARGO_PKG_VERSION"),
-            self.cfg.track.mesh.element_size
-        )
+        match self.cfg.track.model {
+            TrackModelKind::Beam => format!(
+                "railvib {} beam h={:e}",
+                env!("CARGO_PKG_VERSION"),
+                self.cfg.track.mesh.element_size
+            ),
+            TrackModelKind::Plane => format!(
+                "railvib {} plane h={:e}",
+                env!("CARGO_PKG_VERSION"),
+                self.cfg.track.plane.contact_element_size
+            ),
+        }
     }
 
     /// Answers the vehicle's handshake: checks compatibility, chooses Δt (the stable limit of
@@ -147,6 +179,9 @@ impl TrackNode {
                 )
                 .into());
             }
+        }
+        if self.cfg.track.model == TrackModelKind::Plane {
+            return self.accept_plane(hello, welcome);
         }
         if hello.interface_kind != InterfaceKind::ContactPoint as u32 {
             return Err(refuse(
@@ -223,6 +258,87 @@ impl TrackNode {
         Ok(welcome)
     }
 
+    /// The plane model's part of [`accept`](Self::accept): the axle interface, the wheels in
+    /// static contact at their start, Δt from the mesh.
+    fn accept_plane(
+        &mut self,
+        hello: &VehicleHello,
+        mut welcome: TrackWelcome,
+    ) -> Result<TrackWelcome, RunError> {
+        let refuse = |w: &mut TrackWelcome, why: String| {
+            w.reason = text_field(&why);
+            CouplingError::Handshake(why)
+        };
+        if hello.interface_kind != InterfaceKind::Axle as u32 {
+            return Err(refuse(
+                &mut welcome,
+                format!(
+                    "interface kind {} (the plane track needs {} = axle: the deformable wheel \
+                     lives in the track process)",
+                    hello.interface_kind,
+                    InterfaceKind::Axle as u32
+                ),
+            )
+            .into());
+        }
+        let n = hello.n_wheels as usize;
+        if n == 0 || n > MAX_WHEELS {
+            return Err(refuse(&mut welcome, format!("{n} wheels (1 ..= {MAX_WHEELS})")).into());
+        }
+        if self.plane.is_some() {
+            return Err(CouplingError::Handshake("handshake repeated".into()).into());
+        }
+        let axle = crate::plane::rolling::axle_body_mass(&self.cfg)?;
+        for i in 0..n {
+            let m = hello.interface_mass[i];
+            if (m - axle).abs() > 1e-9 * axle {
+                return Err(refuse(
+                    &mut welcome,
+                    format!(
+                        "wheel {i}'s axle body is {m} kg; the plane track needs {axle} kg \
+                         (track.plane.wheel.axle_mass plus the disc's mass on the axle circle)"
+                    ),
+                )
+                .into());
+            }
+        }
+        let mut plane = PlaneRolling::new(
+            &self.cfg,
+            &hello.start_x[..n],
+            &hello.static_load[..n],
+            self.cfg.integration.threads,
+        )?;
+        let lambda_vehicle = if hello.dt_limit.is_finite() && hello.dt_limit > 0.0 {
+            4.0 / (hello.dt_limit * hello.dt_limit)
+        } else {
+            0.0
+        };
+        let lambda_track = 4.0 / (plane.stable_dt() * plane.stable_dt());
+        self.dt_limit = critical_step(lambda_track.max(lambda_vehicle));
+        self.dt = choose_step(
+            self.dt_limit,
+            self.cfg.integration.safety_factor,
+            self.cfg.integration.time_step,
+        )?;
+        self.n_steps = (self.cfg.motion.end_time / self.dt).round() as u64;
+        plane.set_dt(self.dt);
+        let v0 = crate::vehicle::motion::Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
+        if v0 != 0.0 {
+            plane.set_rolling_speed(v0);
+        }
+        for i in 0..n {
+            welcome.static_z[i] = -plane.static_approach(i);
+        }
+        self.plane = Some(plane);
+        self.n_wheels = n;
+        self.static_load = hello.static_load;
+        self.vehicle_model = field_text(&hello.model_id);
+        welcome.accepted = 1;
+        welcome.dt = self.dt;
+        welcome.n_steps = self.n_steps;
+        Ok(welcome)
+    }
+
     /// The welcome that refuses `hello` for `reason`. The transport fills in its own wait
     /// strategy.
     pub fn refusal(&self, hello: &VehicleHello, reason: &str) -> TrackWelcome {
@@ -266,16 +382,32 @@ impl TrackNode {
                 found: ws.step,
             });
         }
-        let solver = self
-            .solver
-            .as_mut()
-            .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
         let mut out = InterfaceForce {
             step: ws.step,
             time: ws.time,
             n_wheels: self.n_wheels as u32,
             ..InterfaceForce::default()
         };
+        if let Some(plane) = self.plane.as_mut() {
+            if let Some(e) = plane.take_error() {
+                return Err(CouplingError::Track(e));
+            }
+            let n = self.n_wheels;
+            plane.forces(&ws.x[..n], &ws.z[..n]);
+            for i in 0..n {
+                let (z, vz) = plane.rail_point(ws.x[i]);
+                out.force[i] = plane.axle_force(i);
+                out.z_rail[i] = z;
+                out.vz_rail[i] = vz;
+                out.in_contact[i] = u32::from(plane.contact_state(i).nodes > 0);
+                self.vz_before[i] = vz;
+            }
+            return Ok(out);
+        }
+        let solver = self
+            .solver
+            .as_mut()
+            .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
         for i in 0..self.n_wheels {
             let weights = &mut self.weights[i];
             solver
@@ -307,6 +439,9 @@ impl TrackNode {
         if let Some(solver) = self.solver.as_mut() {
             solver.begin_advance();
         }
+        if let Some(plane) = self.plane.as_mut() {
+            plane.advance();
+        }
     }
 
     /// Completes the advance to step n + 1.
@@ -316,6 +451,13 @@ impl TrackNode {
             solver.finish_advance();
             for i in 0..self.n_wheels {
                 let vz = solver.rail_point_weighted(&self.weights[i]).vz;
+                self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
+            }
+            self.step += 1;
+        }
+        if let Some(plane) = self.plane.as_ref() {
+            for i in 0..self.n_wheels {
+                let vz = plane.rail_point(plane.axle_x(i)).1;
                 self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
             }
             self.step += 1;
@@ -355,6 +497,94 @@ impl TrackNode {
     /// Contact law.
     pub fn hertz(&self) -> &Hertz {
         &self.hertz
+    }
+
+    /// The plane model (after the handshake of a plane run).
+    pub fn plane(&self) -> Option<&PlaneRolling> {
+        self.plane.as_ref()
+    }
+
+    /// The wheel-rail contact force of wheel `i` at the last step [N]: the interface force
+    /// of the beam track, the sum of the nodal contact forces of the plane track (there the
+    /// interface force acts on the axle and includes the disc's inertia).
+    pub fn contact_force(&self, i: usize, f: &InterfaceForce) -> f64 {
+        match &self.plane {
+            Some(p) => p.contact_state(i).normal,
+            None => f.force[i],
+        }
+    }
+
+    /// Penetration of wheel `i` at the last step [m]: rail minus wheel contact point on the
+    /// beam track (the Hertz spring's compression), the largest nodal penetration left by the
+    /// plane track's kinematic contact.
+    pub fn penetration(&self, i: usize, ws: &WheelState, f: &InterfaceForce) -> f64 {
+        match &self.plane {
+            Some(p) => p.contact_state(i).penetration,
+            None => f.z_rail[i] - ws.z[i],
+        }
+    }
+
+    /// Size figures of the track model (after the handshake).
+    pub fn figures(&self) -> TrackFigures {
+        if let Some(p) = &self.plane {
+            let t = p.track();
+            return TrackFigures {
+                nodes: t.mesh.nodes.len(),
+                elements: p.elements(),
+                sleepers: self.cfg.track.support.bays + 1,
+                dofs: p.dofs(),
+                element_size: t.contact_element_size,
+                threads: p.threads(),
+                kernel: "plane Q4 element table".into(),
+            };
+        }
+        match &self.solver {
+            Some(s) => {
+                let t = s.track();
+                TrackFigures {
+                    nodes: t.n_nodes(),
+                    elements: t.n_elements(),
+                    sleepers: t.n_sleepers(),
+                    dofs: t.ndofs(),
+                    element_size: t.element_size(),
+                    threads: s.threads(),
+                    kernel: s.kernel_isa().into(),
+                }
+            }
+            None => TrackFigures {
+                nodes: 0,
+                elements: 0,
+                sleepers: 0,
+                dofs: 0,
+                element_size: 0.0,
+                threads: 0,
+                kernel: String::new(),
+            },
+        }
+    }
+
+    /// Sleeper spacing [m].
+    pub fn sleeper_spacing(&self) -> f64 {
+        self.cfg.track.support.sleeper_spacing
+    }
+
+    /// Span of the rail that [`rail_z`](Self::rail_z) describes [m]: the whole rail of the
+    /// beam, the fine middle part of the plane track.
+    pub fn rail_extent(&self) -> (f64, f64) {
+        if let Some(p) = &self.plane {
+            return p.track().middle;
+        }
+        self.solver
+            .as_ref()
+            .map_or((0.0, 0.0), |s| s.track().rail_extent())
+    }
+
+    /// Rail (running-surface) displacement at `x` [m].
+    pub fn rail_z(&self, x: f64) -> f64 {
+        if let Some(p) = &self.plane {
+            return p.rail_point(x).0;
+        }
+        self.solver.as_ref().map_or(0.0, |s| s.rail_point(x).z)
     }
 }
 

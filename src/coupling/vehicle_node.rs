@@ -31,6 +31,8 @@ pub struct VehicleNode {
     last_force: [f64; MAX_WHEELS],
     /// u_n and v_{n−½} of the step before the last advance (telemetry and `vehicle.csv`).
     before: ExplicitState,
+    /// The contact point (beam track) or the axle (plane track).
+    interface_kind: InterfaceKind,
 }
 
 impl VehicleNode {
@@ -63,6 +65,10 @@ impl VehicleNode {
             last_force: [0.0; MAX_WHEELS],
             before: ExplicitState::zeros(n),
             vehicle,
+            interface_kind: match cfg.track.model {
+                crate::config::TrackModelKind::Beam => InterfaceKind::ContactPoint,
+                crate::config::TrackModelKind::Plane => InterfaceKind::Axle,
+            },
         }
     }
 
@@ -80,7 +86,7 @@ impl VehicleNode {
         }
         VehicleHello {
             protocol_version: PROTOCOL_VERSION,
-            interface_kind: InterfaceKind::ContactPoint as u32,
+            interface_kind: self.interface_kind as u32,
             n_wheels: self.n_wheels as u32,
             // The transport announces its own wait strategy.
             wait_strategy: WaitCode::Busy as u32,

@@ -294,8 +294,9 @@ pub struct ForcePool {
 }
 
 impl ForcePool {
-    /// A pool for `table`.
-    pub fn new(table: Arc<ElementTable>) -> Self {
+    /// A pool for `table`, with its worker thread if `threads` is 2 or more (with one thread
+    /// both halves are summed by the caller, into the same two buffers: the same bits).
+    pub fn new(table: Arc<ElementTable>, threads: usize) -> Self {
         let shared = Arc::new(PoolShared {
             table,
             go: AtomicU64::new(0),
@@ -306,6 +307,13 @@ impl ForcePool {
             out: AtomicPtr::new(std::ptr::null_mut()),
         });
         let sh = Arc::clone(&shared);
+        if threads < 2 {
+            return Self {
+                shared,
+                step: 0,
+                worker: None,
+            };
+        }
         let worker = std::thread::Builder::new()
             .name("railvib-plane-elements".into())
             .spawn(move || {

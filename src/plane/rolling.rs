@@ -25,8 +25,7 @@
 //! close the predicted gaps exactly, solved by projected Gauss–Seidel over the slave node and
 //! its two master nodes' lumped masses, then the tangential forces that cancel the predicted
 //! slip, capped at μλ (Coulomb, static = dynamic). The forces act as loads of step n, so the
-//! corrected positions at n+1 have no penetration beyond the solver tolerance
-//! ([`PENETRATION_TOLERANCE`]).
+//! corrected positions at n+1 have no penetration beyond [`PENETRATION_BOUND`] (1e-11 m).
 //!
 //! **Start.** From the static contact solution of [`super::contact::solve_static`] (rail and
 //! wheels under the static axle loads), at rest or rolling rigidly at the initial speed.
@@ -44,9 +43,13 @@ use super::track::{Part, PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::{Rolling, RunConfig};
 
-/// Largest penetration the contact solver leaves [m]: its Gauss–Seidel sweeps stop when no
-/// force changes the gap by more than this.
+/// Convergence tolerance of the contact solver [m]: its Gauss–Seidel sweeps stop when no
+/// force changes a gap by more than this.
 pub const PENETRATION_TOLERANCE: f64 = 1e-12;
+
+/// The stated bound on the penetration a step leaves behind [m] (ten sweeps' tolerance; the
+/// tests check it on rolling runs).
+pub const PENETRATION_BOUND: f64 = 1e-11;
 
 /// Largest projected Gauss–Seidel sweeps per step and direction.
 const MAX_SWEEPS: usize = 500;
@@ -84,6 +87,9 @@ pub struct ContactState {
 pub struct Energy {
     /// Kinetic energy of track and discs (inertial velocities v_{n−½}).
     pub kinetic: f64,
+    /// Kinetic energy of the axles' rotation, ½ I ω² (free rolling only; with rolling without
+    /// slip the rotation is prescribed and its work on the discs is external).
+    pub axles: f64,
     /// Strain energy of elements and ballast springs.
     pub strain: f64,
     /// Dissipated by the ballast dashpots.
@@ -99,7 +105,8 @@ pub struct Energy {
 impl Energy {
     /// kinetic + strain + dissipated − external work: constant for an exact balance.
     pub fn balance(&self) -> f64 {
-        self.kinetic + self.strain + self.dashpots + self.friction + self.contact - self.external
+        self.kinetic + self.axles + self.strain + self.dashpots + self.friction + self.contact
+            - self.external
     }
 }
 
@@ -149,6 +156,7 @@ struct Wheel {
     contact: ContactState,
     ring_prev: Vec<[f64; 4]>,
     ring_started: bool,
+    a_prev: [f64; 2],
 }
 
 /// The rolling plane model: track and wheels.
@@ -288,6 +296,7 @@ impl PlaneRolling {
                 contact: ContactState::default(),
                 ring_prev: vec![[0.0; 4]; w.axle_ring.len()],
                 ring_started: false,
+                a_prev: a,
             });
             n += 2 * nn;
         }
@@ -353,7 +362,7 @@ impl PlaneRolling {
 
         let mut s = vec![0.0; n];
         s[..nt].copy_from_slice(&stat.track_displacement);
-        let pool = ForcePool::new(Arc::clone(&table));
+        let pool = ForcePool::new(Arc::clone(&table), threads);
         let mut solver = Self {
             track,
             nt,
@@ -511,13 +520,8 @@ impl PlaneRolling {
                 self.s[w.off + 2 * i + 1] = q[1] - w.xref[i][1];
             }
         }
-        if self.threads == 2 {
-            self.pool
-                .force(&self.s, &self.v, &mut self.f0, &mut self.f1);
-        } else {
-            self.table.force(&self.s, &self.v, &mut self.f0);
-            self.f1.iter_mut().for_each(|f| *f = 0.0);
-        }
+        self.pool
+            .force(&self.s, &self.v, &mut self.f0, &mut self.f1);
         // Ring reactions: the force and torque the disc exerts on each axle; their work.
         for w in &mut self.wheels {
             let (c, sn) = (w.theta.cos(), w.theta.sin());
@@ -534,17 +538,34 @@ impl PlaneRolling {
                 fx -= fi[0];
                 fz -= fi[1];
                 tq -= lever[0] * fi[1] - lever[1] * fi[0];
-                // The axle pushes the disc with fi: trapezoidal work over the last step.
+                // The axle pushes the disc with fi: trapezoidal work over the last step. With
+                // free rolling the axle's rotation belongs to the system (its kinetic energy
+                // is metered), so only the work of its translation is external.
                 let y = [w.d[2 * i], w.d[2 * i + 1]];
                 let prev = w.ring_prev[j];
                 if w.ring_started {
-                    self.energy.external += 0.5
-                        * ((prev[2] + fi[0]) * (y[0] - prev[0])
-                            + (prev[3] + fi[1]) * (y[1] - prev[1]));
+                    let fm = [0.5 * (prev[2] + fi[0]), 0.5 * (prev[3] + fi[1])];
+                    let moved = if self.rolling == Rolling::Free {
+                        [w.a[0] - w.a_prev[0], w.a[1] - w.a_prev[1]]
+                    } else {
+                        [y[0] - prev[0], y[1] - prev[1]]
+                    };
+                    self.energy.external += fm[0] * moved[0] + fm[1] * moved[1];
                 }
                 w.ring_prev[j] = [y[0], y[1], fi[0], fi[1]];
             }
             w.ring_started = true;
+            w.a_prev = w.a;
+            if self.rolling == Rolling::Free {
+                // The torque is −∂U/∂θ = Σ (X + q) × K q over every node: the ring term above
+                // is the Σ X × Kq part (Σ X × Kq = 0 over the whole disc); the second-order
+                // Σ q × Kq keeps the exchange between axle and disc energy-consistent.
+                for &f in &w.free {
+                    let k = w.off + 2 * f as usize;
+                    let (q0, q1) = (self.s[k], self.s[k + 1]);
+                    tq += q0 * (self.f0[k + 1] + self.f1[k + 1]) - q1 * (self.f0[k] + self.f1[k]);
+                }
+            }
             w.force = [fx, fz];
             w.torque = tq;
         }
@@ -864,20 +885,16 @@ impl PlaneRolling {
         )
     }
 
-    /// Energy terms at the current step (kinetic from v_{n−½}; strain from the current state).
-    pub fn energy(&self) -> Energy {
+    /// Advances like [`advance`](Self::advance) and returns the energy terms of step n with
+    /// the kinetic energy in the scheme's own discrete form `½ Σ m v_{n−½}·v_{n+½}` (for the
+    /// undamped linear scheme `½ v_{n−½}ᵀ M v_{n+½} + ½ uₙᵀ K uₙ` is exactly conserved), the
+    /// strain energy of uₙ, and the metered work and dissipation up to step n. Call it after
+    /// [`forces`](Self::forces); it copies the velocities, so meter only some steps.
+    pub fn advance_metered(&mut self) -> Energy {
         let mut e = self.energy;
-        let mut kin = 0.0;
-        for i in 0..self.nt {
-            kin += self.mass[i] * self.v[i] * self.v[i];
-        }
-        for w in &self.wheels {
-            for &f in &w.free {
-                let i = f as usize;
-                kin += w.mass[i] * (w.vd[2 * i].powi(2) + w.vd[2 * i + 1].powi(2));
-            }
-        }
-        e.kinetic = 0.5 * kin;
+        let v_before = self.v[..self.nt].to_vec();
+        let vd_before: Vec<Vec<f64>> = self.wheels.iter().map(|w| w.vd.clone()).collect();
+        let omega_before: Vec<f64> = self.wheels.iter().map(|w| w.omega).collect();
         let mut ks = vec![0.0; self.n];
         let zero = vec![0.0; self.n];
         self.table.force(&self.s, &zero, &mut ks);
@@ -889,6 +906,26 @@ impl PlaneRolling {
             u += self.spring_k[i] * self.s[i] * self.s[i];
         }
         e.strain = 0.5 * u;
+        self.advance();
+        let mut kin = 0.0;
+        for i in 0..self.nt {
+            kin += self.mass[i] * v_before[i] * self.v[i];
+        }
+        for (w, vb) in self.wheels.iter().zip(&vd_before) {
+            for &f in &w.free {
+                let i = f as usize;
+                kin += w.mass[i] * (vb[2 * i] * w.vd[2 * i] + vb[2 * i + 1] * w.vd[2 * i + 1]);
+            }
+        }
+        e.kinetic = 0.5 * kin;
+        if self.rolling == Rolling::Free {
+            e.axles = self
+                .wheels
+                .iter()
+                .zip(&omega_before)
+                .map(|(w, &o)| 0.5 * w.inertia * o * w.omega)
+                .sum();
+        }
         e
     }
 

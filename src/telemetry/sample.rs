@@ -48,8 +48,8 @@ impl TrackSampler {
                     step: n,
                     wheel_id: i as u32,
                     position: ws.x[i],
-                    contact_force: f.force[i],
-                    penetration: f.z_rail[i] - ws.z[i],
+                    contact_force: track.contact_force(i, f),
+                    penetration: track.penetration(i, ws, f),
                     rail_z: f.z_rail[i],
                     wheel_z: ws.z[i],
                     in_contact: f.in_contact[i] != 0,
@@ -73,9 +73,8 @@ impl TrackSampler {
 
     /// The rail deflection at step `done` over the window around the wheels of `ws`.
     fn rail(&self, tel: &mut Telemetry, done: u64, ws: &WheelState, track: &TrackNode) {
-        let Some(solver) = track.solver() else { return };
         let nw = (ws.n_wheels as usize).clamp(1, MAX_WHEELS);
-        let (lo, hi) = solver.track().rail_extent();
+        let (lo, hi) = track.rail_extent();
         let (wmin, wmax) = ws.x[..nw]
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
@@ -89,7 +88,7 @@ impl TrackSampler {
             return;
         };
         let dx = (x1 - x0) / (m - 1) as f64;
-        buf.extend((0..m).map(|k| solver.rail_point(x0 + k as f64 * dx).z));
+        buf.extend((0..m).map(|k| track.rail_z(x0 + k as f64 * dx)));
         let mut wheels = [0.0; MAX_WHEELS];
         wheels[..nw].copy_from_slice(&ws.x[..nw]);
         tel.send(Record::Rail(RailSample {

@@ -73,16 +73,24 @@ pub trait VehicleModel: SecondOrderSystem + Send {
 }
 
 /// Builds the vehicle of a validated configuration.
+///
+/// On the plane track the wheel DOF is the axle (interface kind "axle"): its mass is
+/// [`crate::plane::rolling::axle_body_mass`] instead of `vehicle.wheel_mass`, because the
+/// deformable disc lives in the track process. (Should the wheel mesh not build, the track
+/// reports why at the handshake.)
 pub fn build(cfg: &RunConfig) -> Box<dyn VehicleModel> {
     let g = cfg.gravity();
-    match cfg.vehicle.model {
-        VehicleModelKind::SingleWheel => Box::new(SingleWheelVehicle::new(&cfg.vehicle, g)),
-        VehicleModelKind::Bogie => Box::new(BogieVehicle::new(&cfg.vehicle, g)),
-        VehicleModelKind::TwoSingleWheels => Box::new(IndependentWheels::new(
-            &cfg.vehicle,
-            cfg.vehicle.wheel_offsets(),
-            g,
-        )),
+    let mut v = cfg.vehicle.clone();
+    if cfg.track.model == crate::config::TrackModelKind::Plane {
+        v.wheel_mass =
+            crate::plane::rolling::axle_body_mass(cfg).unwrap_or(cfg.track.plane.wheel.axle_mass);
+    }
+    match v.model {
+        VehicleModelKind::SingleWheel => Box::new(SingleWheelVehicle::new(&v, g)),
+        VehicleModelKind::Bogie => Box::new(BogieVehicle::new(&v, g)),
+        VehicleModelKind::TwoSingleWheels => {
+            Box::new(IndependentWheels::new(&v, v.wheel_offsets(), g))
+        }
     }
 }
 

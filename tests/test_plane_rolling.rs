@@ -194,7 +194,15 @@ fn a_slow_roll_matches_the_static_contact_solution() {
     let track = PlaneTrack::build(&c).unwrap();
     let sys = track.assemble().unwrap();
     let wheel = PlaneWheel::build(&c, [x_end, c.track.plane.wheel.radius]).unwrap();
-    let st = solve_static(&track, &sys, &[wheel.clone()], &[1.0e5], 0.3, 0.01).unwrap();
+    let st = solve_static(
+        &track,
+        &sys,
+        std::slice::from_ref(&wheel),
+        &[1.0e5],
+        0.3,
+        0.01,
+    )
+    .unwrap();
     let w = &st.wheels[0];
     let b = c.track.plane.wheel.rim_thickness;
     let h = wheel.tread_element_size;

@@ -157,8 +157,9 @@ pub enum TrackModelKind {
     /// Timoshenko rail on discrete pad–sleeper–ballast supports.
     Beam,
     /// Plane continuum (Q4) rail, pads and sleepers on ballast springs; see [`PlaneConfig`].
-    /// Mesh, statics and frequency response so far (`railvib mesh`, `railvib receptance`);
-    /// `railvib run` refuses it until the rolling dynamics land.
+    /// Mesh, statics and frequency response (`railvib mesh`, `railvib contact`, `railvib
+    /// receptance`), and rolling runs (`railvib run`, with `track.plane.middle_placement =
+    /// "path"`): the deformable wheel lives in the track process, coupled at the axle.
     Plane,
 }
 

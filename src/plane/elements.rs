@@ -43,11 +43,21 @@ struct General {
     ranges: [(u32, u32); 8],
 }
 
+/// An element stored as a rotated copy of a canonical one: `f = Q K₀ Qᵀ u` with Q the
+/// rotation by the element's angle (cos, sin) about the body's centre.
+#[derive(Debug, Clone, Copy)]
+struct Rotated {
+    kind: u32,
+    dofs: [u32; 8],
+    cs: [f64; 2],
+}
+
 /// A half of the elements.
 #[derive(Debug, Clone, Default)]
 struct Half {
     simple: Vec<Simple>,
     general: Vec<General>,
+    rotated: Vec<Rotated>,
 }
 
 /// Elements of one or more meshes over one state vector.
@@ -65,6 +75,7 @@ pub struct ElementTable {
 enum Pending {
     Simple(Simple),
     General(General),
+    Rotated(Rotated),
 }
 
 /// Collects the elements of several meshes, then splits them ([`ElementTableBuilder::finish`]).
@@ -79,17 +90,25 @@ pub struct ElementTableBuilder {
 
 fn key(mesh: &PlaneMesh, e: usize, beta: f64) -> Vec<u64> {
     let el = &mesh.elements[e];
-    let p0 = mesh.nodes[el.nodes[0]];
+    shape_key(
+        &std::array::from_fn(|i| mesh.nodes[el.nodes[i]]),
+        el.thickness,
+        el.material,
+        beta,
+    )
+}
+
+fn shape_key(nodes: &[[f64; 2]; 4], thickness: f64, material: usize, beta: f64) -> Vec<u64> {
+    let p0 = nodes[0];
     let mut k = Vec::with_capacity(12);
-    for &n in &el.nodes {
-        let p = mesh.nodes[n];
+    for p in nodes {
         for c in 0..2 {
             // Relative coordinates to 1e-12 m: equal shapes share one matrix.
             k.push(((p[c] - p0[c]) * 1e12).round() as i64 as u64);
         }
     }
-    k.push(el.thickness.to_bits());
-    k.push(el.material as u64);
+    k.push(thickness.to_bits());
+    k.push(material as u64);
     k.push(beta.to_bits());
     k
 }
@@ -163,6 +182,62 @@ impl ElementTableBuilder {
         Ok(())
     }
 
+    /// Adds every element of the undamped `mesh` of a body with rotational symmetry about
+    /// `centre` (the wheel), each DOF at state entry `offset + mesh DOF`. Each element is
+    /// stored as its canonical shape (turned back by the angle of its first node about
+    /// `centre`) and that angle, so that the rotated copies of one shape share a matrix: the
+    /// wheel's 21 607 elements need a few hundred instead of one each.
+    pub fn add_rotational_mesh(
+        &mut self,
+        mesh: &PlaneMesh,
+        integration: Integration,
+        centre: [f64; 2],
+        offset: usize,
+    ) -> Result<(), JacobianError> {
+        for e in 0..mesh.elements.len() {
+            let el = &mesh.elements[e];
+            let p0 = mesh.nodes[el.nodes[0]];
+            let phi = (p0[1] - centre[1]).atan2(p0[0] - centre[0]);
+            let (sn, c) = phi.sin_cos();
+            let canon: [[f64; 2]; 4] = std::array::from_fn(|i| {
+                let p = mesh.nodes[el.nodes[i]];
+                let (x, z) = (p[0] - centre[0], p[1] - centre[1]);
+                [c * x + sn * z, -sn * x + c * z]
+            });
+            let k = shape_key(&canon, el.thickness, el.material, 0.0);
+            let kind = match self.table.get(&k) {
+                Some(&i) => i,
+                None => {
+                    let mut q = mesh.element(e);
+                    q.nodes = canon;
+                    let m = q.stiffness(integration)?;
+                    let mut a = [0.0; 64];
+                    for i in 0..8 {
+                        for j in 0..8 {
+                            a[8 * i + j] = m[(i, j)];
+                        }
+                    }
+                    self.kmats.push(a);
+                    self.beta.push(0.0);
+                    let i = (self.kmats.len() - 1) as u32;
+                    self.table.insert(k, i);
+                    i
+                }
+            };
+            let dofs: [u32; 8] =
+                std::array::from_fn(|a| (offset + 2 * el.nodes[a / 2] + a % 2) as u32);
+            self.pending.push((
+                Pending::Rotated(Rotated {
+                    kind,
+                    dofs,
+                    cs: [c, sn],
+                }),
+                1.2,
+            ));
+        }
+        Ok(())
+    }
+
     /// The table over a state of `n` entries, split where the estimated work is half done.
     pub fn finish(self, n: usize) -> ElementTable {
         let total: f64 = self.pending.iter().map(|(_, c)| c).sum();
@@ -175,6 +250,7 @@ impl ElementTableBuilder {
             match p {
                 Pending::Simple(s) => halves[h].simple.push(s),
                 Pending::General(g) => halves[h].general.push(g),
+                Pending::Rotated(r) => halves[h].rotated.push(r),
             }
         }
         ElementTable {
@@ -248,6 +324,26 @@ impl ElementTable {
                     f += row[c] * ue[c];
                 }
                 out[el.dofs[a] as usize] += f;
+            }
+        }
+        for el in &half.rotated {
+            let k = &self.kmats[el.kind as usize];
+            let [c, sn] = el.cs;
+            let mut ue = [0.0; 8];
+            for a in 0..4 {
+                let (x, z) = (s[el.dofs[2 * a] as usize], s[el.dofs[2 * a + 1] as usize]);
+                ue[2 * a] = c * x + sn * z;
+                ue[2 * a + 1] = -sn * x + c * z;
+            }
+            for a in 0..4 {
+                let (r0, r1) = (&k[16 * a..16 * a + 8], &k[16 * a + 8..16 * a + 16]);
+                let (mut fx, mut fz) = (0.0, 0.0);
+                for j in 0..8 {
+                    fx += r0[j] * ue[j];
+                    fz += r1[j] * ue[j];
+                }
+                out[el.dofs[2 * a] as usize] += c * fx - sn * fz;
+                out[el.dofs[2 * a + 1] as usize] += sn * fx + c * fz;
             }
         }
         for el in &half.general {

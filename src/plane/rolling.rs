@@ -318,8 +318,7 @@ impl PlaneRolling {
             },
         )?;
         for (w, wb) in built.iter().zip(&wheels) {
-            let off = wb.off;
-            builder.add_mesh(&w.mesh, INTEGRATION, |_| 0.0, |d| DofMap::Free(off + d))?;
+            builder.add_rotational_mesh(&w.mesh, INTEGRATION, w.centre, wb.off)?;
         }
         let table = Arc::new(builder.finish(n));
 

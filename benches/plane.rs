@@ -76,5 +76,40 @@ fn plane_explicit(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, plane, plane_explicit);
+/// One rolling step (forces + advance with contact) of the default `plane_single_21` mesh:
+/// 0.875 mm contact zone, the fine middle part over the 4.2 m path, the deformable wheel.
+fn plane_rolling(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("launch_configs/plane_single_21.toml");
+    let cfg = RunConfig::from_file_with_overrides(&path, &[]).expect("launch config");
+    let mut g = c.benchmark_group("plane_rolling");
+    g.sample_size(10);
+    for threads in [1, 2] {
+        let x0 = cfg.start_x();
+        let mut r = railvib::plane::rolling::PlaneRolling::new(&cfg, &[x0], &[1.0e5], threads)
+            .expect("rolling model");
+        let dt = 0.9 * r.stable_dt();
+        r.set_dt(dt);
+        r.set_rolling_speed(21.0);
+        let z = -r.static_approach(0);
+        let mut n = 0u64;
+        eprintln!(
+            "plane_rolling: {} elements, {} distinct",
+            r.elements(),
+            r.distinct_elements()
+        );
+        g.bench_function(format!("10_steps_threads_{threads}"), |b| {
+            b.iter(|| {
+                for _ in 0..10 {
+                    r.forces(&[x0 + 21.0 * n as f64 * dt], &[z]);
+                    r.advance();
+                    n += 1;
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, plane, plane_explicit, plane_rolling);
 criterion_main!(benches);

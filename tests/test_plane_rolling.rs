@@ -48,6 +48,15 @@ fn a_wheel_at_rest_stays_in_its_static_equilibrium() {
         r.stable_dt(),
         -z
     );
+    let axle = railvib::plane::rolling::axle_body_mass(&c).unwrap();
+    eprintln!("axle body {axle:.3} kg");
+    // The rigid axle plus the disc's share on the axle circle; the masses add up to wheel +
+    // axle.
+    let wheel = PlaneWheel::build(&c, [x0, c.track.plane.wheel.radius]).unwrap();
+    let lumped: f64 = wheel.node_masses().unwrap().iter().sum();
+    assert!((lumped - wheel.disc_mass()).abs() < 1e-9 * lumped);
+    assert!((axle - 270.0 - wheel.ring_mass().unwrap()).abs() < 1e-9 * axle);
+    assert!(wheel.ring_mass().unwrap() < 0.2 * lumped);
     let (mut worst_axle, mut worst_contact, mut pen) = (0.0f64, 0.0f64, 0.0f64);
     for _ in 0..400 {
         r.forces(&[x0], &[z]);
@@ -298,4 +307,27 @@ fn railvib_run_smoke_cases_are_bit_identical_in_one_process_or_two() {
         let mean = s["wheels"][w]["contact_force"]["mean"].as_f64().unwrap();
         assert!((mean - 1.0e5).abs() < 0.02 * 1.0e5, "wheel {w}: {mean} N");
     }
+}
+
+#[test]
+fn a_plane_run_whose_fine_part_misses_the_path_or_with_gravity_is_refused_naming_the_field() {
+    // 2.1 m of travel: more than the 1.4 m mid-span part covers.
+    let c = cfg(&[
+        "track.plane.middle_placement=\"mid_span\"",
+        "motion.end_time=0.1",
+    ]);
+    let e = railvib::run::Prepared::new(&c)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("track.plane.middle_placement") && e.contains("path"),
+        "{e}"
+    );
+    let c = cfg(&["integration.gravity=true"]);
+    let e = railvib::run::Prepared::new(&c)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("integration.gravity"), "{e}");
 }

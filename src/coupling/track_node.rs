@@ -180,16 +180,22 @@ impl TrackNode {
                 .into());
             }
         }
-        if self.cfg.track.model == TrackModelKind::Plane {
-            return self.accept_plane(hello, welcome);
-        }
-        if hello.interface_kind != InterfaceKind::ContactPoint as u32 {
+        let (kind, what) = match self.cfg.track.model {
+            TrackModelKind::Beam => (
+                InterfaceKind::ContactPoint,
+                "the beam track needs the contact point",
+            ),
+            TrackModelKind::Plane => (
+                InterfaceKind::Axle,
+                "the plane track needs the axle: the deformable wheel lives in the track process",
+            ),
+        };
+        if hello.interface_kind != kind as u32 {
             return Err(refuse(
                 &mut welcome,
                 format!(
-                    "interface kind {} (the beam track needs {} = contact point)",
-                    hello.interface_kind,
-                    InterfaceKind::ContactPoint as u32
+                    "interface kind {} ({what}, kind {})",
+                    hello.interface_kind, kind as u32
                 ),
             )
             .into());
@@ -197,6 +203,9 @@ impl TrackNode {
         let n = hello.n_wheels as usize;
         if n == 0 || n > MAX_WHEELS {
             return Err(refuse(&mut welcome, format!("{n} wheels (1 ..= {MAX_WHEELS})")).into());
+        }
+        if self.cfg.track.model == TrackModelKind::Plane {
+            return self.accept_plane(hello, welcome);
         }
         let track = self
             .track
@@ -215,11 +224,7 @@ impl TrackNode {
             let cross = k / (m_rail * mw).sqrt();
             lambda_contact = lambda_contact.max((k / m_rail + cross).max(k / mw + cross));
         }
-        let lambda_vehicle = if hello.dt_limit.is_finite() && hello.dt_limit > 0.0 {
-            4.0 / (hello.dt_limit * hello.dt_limit)
-        } else {
-            0.0
-        };
+        let lambda_vehicle = vehicle_eigenvalue(hello);
         let lambda = track.max_eigenvalue_bound().max(lambda_vehicle) + lambda_contact;
         self.dt_limit = critical_step(lambda);
         self.dt = choose_step(
@@ -269,22 +274,7 @@ impl TrackNode {
             w.reason = text_field(&why);
             CouplingError::Handshake(why)
         };
-        if hello.interface_kind != InterfaceKind::Axle as u32 {
-            return Err(refuse(
-                &mut welcome,
-                format!(
-                    "interface kind {} (the plane track needs {} = axle: the deformable wheel \
-                     lives in the track process)",
-                    hello.interface_kind,
-                    InterfaceKind::Axle as u32
-                ),
-            )
-            .into());
-        }
         let n = hello.n_wheels as usize;
-        if n == 0 || n > MAX_WHEELS {
-            return Err(refuse(&mut welcome, format!("{n} wheels (1 ..= {MAX_WHEELS})")).into());
-        }
         if self.plane.is_some() {
             return Err(CouplingError::Handshake("handshake repeated".into()).into());
         }
@@ -308,11 +298,7 @@ impl TrackNode {
             &hello.static_load[..n],
             self.cfg.integration.threads,
         )?;
-        let lambda_vehicle = if hello.dt_limit.is_finite() && hello.dt_limit > 0.0 {
-            4.0 / (hello.dt_limit * hello.dt_limit)
-        } else {
-            0.0
-        };
+        let lambda_vehicle = vehicle_eigenvalue(hello);
         let lambda_track = 4.0 / (plane.stable_dt() * plane.stable_dt());
         self.dt_limit = critical_step(lambda_track.max(lambda_vehicle));
         self.dt = choose_step(
@@ -585,6 +571,16 @@ impl TrackNode {
             return p.rail_point(x).0;
         }
         self.solver.as_ref().map_or(0.0, |s| s.rail_point(x).z)
+    }
+}
+
+/// The largest eigenvalue bound 4/Δt² [1/s²] of the vehicle alone from its stable step in the
+/// handshake (0 if it has none).
+fn vehicle_eigenvalue(hello: &VehicleHello) -> f64 {
+    if hello.dt_limit.is_finite() && hello.dt_limit > 0.0 {
+        4.0 / (hello.dt_limit * hello.dt_limit)
+    } else {
+        0.0
     }
 }
 

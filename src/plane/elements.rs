@@ -17,8 +17,10 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::Arc;
 
+use super::constraint::Reduction;
 use super::mesh::PlaneMesh;
 use super::q4::{Integration, JacobianError};
+use super::track::{Part, PlaneTrack, INTEGRATION};
 use crate::integrate::wait_for;
 
 /// How one mesh DOF maps to the state vector.
@@ -180,6 +182,30 @@ impl ElementTableBuilder {
             }
         }
         Ok(())
+    }
+
+    /// Adds every element of the plane track, over its free DOFs (tied DOFs through their
+    /// weights), with the pads' stiffness-proportional damping.
+    pub fn add_plane_track(
+        &mut self,
+        track: &PlaneTrack,
+        red: &Reduction,
+    ) -> Result<(), JacobianError> {
+        self.add_mesh(
+            &track.mesh,
+            INTEGRATION,
+            |e| {
+                if track.parts[e] == Part::Pad {
+                    track.pad_beta
+                } else {
+                    0.0
+                }
+            },
+            |d| match red.free_index(d) {
+                Some(i) => DofMap::Free(i),
+                None => DofMap::Weights(red.weights(d)),
+            },
+        )
     }
 
     /// Adds every element of the undamped `mesh` of a body with rotational symmetry about

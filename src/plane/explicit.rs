@@ -16,8 +16,8 @@
 
 use std::sync::Barrier;
 
-use super::elements::{DofMap, ElementTable, ElementTableBuilder};
-use super::track::{Part, PlaneError, PlaneTrack, ReducedSystem, INTEGRATION};
+use super::elements::{ElementTable, ElementTableBuilder};
+use super::track::{PlaneError, PlaneTrack, ReducedSystem};
 
 /// The explicit solver of a plane track.
 pub struct PlaneExplicit {
@@ -65,21 +65,7 @@ impl PlaneExplicit {
         let r = &sys.reduction;
         let n = r.n_free();
         let mut builder = ElementTableBuilder::default();
-        builder.add_mesh(
-            &track.mesh,
-            INTEGRATION,
-            |e| {
-                if track.parts[e] == Part::Pad {
-                    track.pad_beta
-                } else {
-                    0.0
-                }
-            },
-            |d| match r.free_index(d) {
-                Some(i) => DofMap::Free(i),
-                None => DofMap::Weights(r.weights(d)),
-            },
-        )?;
+        builder.add_plane_track(track, r)?;
         let table = builder.finish(n);
         // Row-summed reduced mass.
         let mut mass = vec![0.0; n];

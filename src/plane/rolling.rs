@@ -38,8 +38,8 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::contact::solve_static;
-use super::elements::{DofMap, ElementTable, ElementTableBuilder, ForcePool};
-use super::track::{Part, PlaneError, PlaneTrack, INTEGRATION};
+use super::elements::{ElementTable, ElementTableBuilder, ForcePool};
+use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::{Rolling, RunConfig};
 
@@ -302,21 +302,7 @@ impl PlaneRolling {
         }
 
         let mut builder = ElementTableBuilder::default();
-        builder.add_mesh(
-            &track.mesh,
-            INTEGRATION,
-            |e| {
-                if track.parts[e] == Part::Pad {
-                    track.pad_beta
-                } else {
-                    0.0
-                }
-            },
-            |d| match red.free_index(d) {
-                Some(i) => DofMap::Free(i),
-                None => DofMap::Weights(red.weights(d)),
-            },
-        )?;
+        builder.add_plane_track(&track, red)?;
         for (w, wb) in built.iter().zip(&wheels) {
             builder.add_rotational_mesh(&w.mesh, INTEGRATION, w.centre, wb.off)?;
         }

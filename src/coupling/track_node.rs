@@ -254,13 +254,7 @@ impl TrackNode {
             BeamExplicit::new(track, self.dt, self.cfg.integration.threads, self.gravity);
         solver.set_state(&u, &v);
         self.solver = Some(solver);
-        self.n_wheels = n;
-        self.static_load = hello.static_load;
-        self.vehicle_model = field_text(&hello.model_id);
-        welcome.accepted = 1;
-        welcome.dt = self.dt;
-        welcome.n_steps = self.n_steps;
-        Ok(welcome)
+        Ok(self.accepted(hello, welcome))
     }
 
     /// The plane model's part of [`accept`](Self::accept): the axle interface, the wheels in
@@ -316,13 +310,19 @@ impl TrackNode {
             welcome.static_z[i] = -plane.static_approach(i);
         }
         self.plane = Some(plane);
-        self.n_wheels = n;
+        Ok(self.accepted(hello, welcome))
+    }
+
+    /// Takes the vehicle's wheels, loads and identity from `hello` and fills the accepting
+    /// welcome with Δt and the step count (both models, after their set-up).
+    fn accepted(&mut self, hello: &VehicleHello, mut welcome: TrackWelcome) -> TrackWelcome {
+        self.n_wheels = hello.n_wheels as usize;
         self.static_load = hello.static_load;
         self.vehicle_model = field_text(&hello.model_id);
         welcome.accepted = 1;
         welcome.dt = self.dt;
         welcome.n_steps = self.n_steps;
-        Ok(welcome)
+        welcome
     }
 
     /// The welcome that refuses `hello` for `reason`. The transport fills in its own wait

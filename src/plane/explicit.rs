@@ -75,14 +75,7 @@ impl PlaneExplicit {
         if let Some(i) = mass.iter().position(|&m| m <= 0.0) {
             return Err(PlaneError::Solve(format!("free DOF {i} has no mass")));
         }
-        let mut spring_k = vec![0.0; n];
-        let mut spring_c = vec![0.0; n];
-        for s in &track.springs {
-            for &(i, w) in r.weights(s.dof) {
-                spring_k[i] += w * w * s.stiffness;
-                spring_c[i] += w * w * s.damping;
-            }
-        }
+        let (spring_k, spring_c) = track.reduced_springs(r);
         let mut solver = Self {
             n,
             dt: 0.0,

@@ -321,14 +321,7 @@ impl PlaneRolling {
                 mass[wb.off + 2 * i + 1] = m;
             }
         }
-        let mut spring_k = vec![0.0; nt];
-        let mut spring_c = vec![0.0; nt];
-        for sp in &track.springs {
-            for &(i, w) in red.weights(sp.dof) {
-                spring_k[i] += w * w * sp.stiffness;
-                spring_c[i] += w * w * sp.damping;
-            }
-        }
+        let (spring_k, spring_c) = track.reduced_springs(red);
         let damped = (0..nt as u32)
             .filter(|&i| spring_c[i as usize] != 0.0)
             .collect();

@@ -473,6 +473,20 @@ impl PlaneTrack {
             .expect("the running surface has nodes")
     }
 
+    /// The ballast springs' stiffness and damping on the free DOFs of `red` (tied DOFs
+    /// through their weights): `(k, c)`, one value per free DOF.
+    pub fn reduced_springs(&self, red: &Reduction) -> (Vec<f64>, Vec<f64>) {
+        let mut k = vec![0.0; red.n_free()];
+        let mut c = vec![0.0; red.n_free()];
+        for sp in &self.springs {
+            for &(i, w) in red.weights(sp.dof) {
+                k[i] += w * w * sp.stiffness;
+                c[i] += w * w * sp.damping;
+            }
+        }
+        (k, c)
+    }
+
     /// The reduced operators `Tᵀ K T`, `Tᵀ M T` (lumped M), `Tᵀ C T` with C = β·K_pads plus the
     /// ballast dashpots.
     pub fn assemble(&self) -> Result<ReducedSystem, PlaneError> {

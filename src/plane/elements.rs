@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use super::constraint::Reduction;
 use super::mesh::PlaneMesh;
-use super::q4::{Integration, JacobianError};
+use super::q4::{Integration, JacobianError, Matrix8};
 use super::track::{Part, PlaneTrack, INTEGRATION};
 use crate::integrate::wait_for;
 
@@ -32,10 +32,12 @@ pub enum DofMap<'a> {
     Weights(&'a [(usize, f64)]),
 }
 
+/// An element whose eight DOFs are the (x, z) pairs at four state positions `at[a]`,
+/// `at[a] + 1`: the structured parts of the track.
 #[derive(Debug, Clone, Copy)]
-struct Simple {
+struct Paired {
     kind: u32,
-    dofs: [u32; 8],
+    at: [u32; 4],
 }
 
 #[derive(Debug, Clone)]
@@ -46,18 +48,22 @@ struct General {
 }
 
 /// An element stored as a rotated copy of a canonical one: `f = Q K₀ Qᵀ u` with Q the
-/// rotation by the element's angle (cos, sin) about the body's centre.
+/// rotation by the element's angle (cos, sin) about the body's centre; DOFs paired as in
+/// [`Paired`].
 #[derive(Debug, Clone, Copy)]
 struct Rotated {
     kind: u32,
-    dofs: [u32; 8],
+    at: [u32; 4],
     cs: [f64; 2],
 }
 
 /// A half of the elements.
 #[derive(Debug, Clone, Default)]
 struct Half {
-    simple: Vec<Simple>,
+    /// Paired elements without damping (they need no velocities).
+    undamped: Vec<Paired>,
+    /// Paired elements with stiffness-proportional damping.
+    damped: Vec<Paired>,
     general: Vec<General>,
     rotated: Vec<Rotated>,
 }
@@ -66,7 +72,10 @@ struct Half {
 #[derive(Debug, Clone)]
 pub struct ElementTable {
     n: usize,
-    kmats: Vec<[f64; 64]>,
+    /// Whether this CPU runs the AVX build of the loop (same operations, same bits).
+    avx: bool,
+    /// Element matrices by columns: `kt[8 c + a] = K[a][c]`.
+    kmats: Vec<Kmat>,
     beta: Vec<f64>,
     halves: [Half; 2],
     entries: Vec<(u32, f64)>,
@@ -75,7 +84,7 @@ pub struct ElementTable {
 
 /// An element waiting for the split into halves.
 enum Pending {
-    Simple(Simple),
+    Paired(Paired),
     General(General),
     Rotated(Rotated),
 }
@@ -84,7 +93,7 @@ enum Pending {
 #[derive(Default)]
 pub struct ElementTableBuilder {
     table: HashMap<Vec<u64>, u32>,
-    kmats: Vec<[f64; 64]>,
+    kmats: Vec<Kmat>,
     beta: Vec<f64>,
     pending: Vec<(Pending, f64)>,
     entries: Vec<(u32, f64)>,
@@ -132,13 +141,7 @@ impl ElementTableBuilder {
                 Some(&i) => i,
                 None => {
                     let m = mesh.element(e).stiffness(integration)?;
-                    let mut a = [0.0; 64];
-                    for i in 0..8 {
-                        for j in 0..8 {
-                            a[8 * i + j] = m[(i, j)];
-                        }
-                    }
-                    self.kmats.push(a);
+                    self.kmats.push(by_columns(&m));
                     self.beta.push(b);
                     let i = (self.kmats.len() - 1) as u32;
                     self.table.insert(k, i);
@@ -148,21 +151,21 @@ impl ElementTableBuilder {
             let el = &mesh.elements[e];
             let dof = |a: usize| 2 * el.nodes[a / 2] + a % 2;
             let maps: [DofMap<'a>; 8] = std::array::from_fn(|a| map(dof(a)));
-            let direct: Option<[u32; 8]> = maps
-                .iter()
-                .map(|m| match m {
-                    DofMap::Free(i) => Some(*i as u32),
-                    DofMap::Weights(_) => None,
+            // Paired when each node's (x, z) are free and adjacent in the state.
+            let paired: Option<[u32; 4]> = (0..4)
+                .map(|a| match (maps[2 * a], maps[2 * a + 1]) {
+                    (DofMap::Free(i), DofMap::Free(j)) if j == i + 1 => Some(i as u32),
+                    _ => None,
                 })
                 .collect::<Option<Vec<u32>>>()
-                .map(|v| v.try_into().expect("eight DOFs"));
+                .map(|v| v.try_into().expect("four nodes"));
             // An element gathered through tie weights costs about three plain ones, a damped
             // one one and a half.
-            match direct {
-                Some(dofs) => {
+            match paired {
+                Some(at) => {
                     let cost = if b == 0.0 { 1.0 } else { 1.5 };
                     self.pending
-                        .push((Pending::Simple(Simple { kind, dofs }), cost));
+                        .push((Pending::Paired(Paired { kind, at }), cost));
                 }
                 None => {
                     let mut ranges = [(0u32, 0u32); 8];
@@ -237,25 +240,18 @@ impl ElementTableBuilder {
                     let mut q = mesh.element(e);
                     q.nodes = canon;
                     let m = q.stiffness(integration)?;
-                    let mut a = [0.0; 64];
-                    for i in 0..8 {
-                        for j in 0..8 {
-                            a[8 * i + j] = m[(i, j)];
-                        }
-                    }
-                    self.kmats.push(a);
+                    self.kmats.push(by_columns(&m));
                     self.beta.push(0.0);
                     let i = (self.kmats.len() - 1) as u32;
                     self.table.insert(k, i);
                     i
                 }
             };
-            let dofs: [u32; 8] =
-                std::array::from_fn(|a| (offset + 2 * el.nodes[a / 2] + a % 2) as u32);
+            let at: [u32; 4] = std::array::from_fn(|a| (offset + 2 * el.nodes[a]) as u32);
             self.pending.push((
                 Pending::Rotated(Rotated {
                     kind,
-                    dofs,
+                    at,
                     cs: [c, sn],
                 }),
                 1.2,
@@ -274,13 +270,27 @@ impl ElementTableBuilder {
             let h = usize::from(acc >= 0.5 * total);
             acc += c;
             match p {
-                Pending::Simple(s) => halves[h].simple.push(s),
+                Pending::Paired(e) if self.beta[e.kind as usize] == 0.0 => {
+                    halves[h].undamped.push(e)
+                }
+                Pending::Paired(e) => halves[h].damped.push(e),
                 Pending::General(g) => halves[h].general.push(g),
                 Pending::Rotated(r) => halves[h].rotated.push(r),
             }
         }
+        // The element loop indexes without bounds checks: every index must be inside the state.
+        let inside = |at: &[u32; 4]| at.iter().all(|&i| (i as usize) + 1 < n);
+        for h in &halves {
+            assert!(
+                h.undamped.iter().chain(&h.damped).all(|e| inside(&e.at))
+                    && h.rotated.iter().all(|e| inside(&e.at))
+                    && self.entries.iter().all(|&(i, _)| (i as usize) < n),
+                "element DOF outside the state of {n} entries"
+            );
+        }
         ElementTable {
             n,
+            avx: avx_available(),
             kmats: self.kmats,
             beta: self.beta,
             halves,
@@ -320,80 +330,173 @@ impl ElementTable {
     /// # Safety
     /// `s` and `v` must point at [`n`](Self::n) values that no thread writes during the call.
     pub unsafe fn half_force(&self, h: usize, s: *const f64, v: *const f64, out: &mut [f64]) {
-        // SAFETY: the caller's promise.
-        let (s, v) = unsafe {
-            (
-                std::slice::from_raw_parts(s, self.n),
-                std::slice::from_raw_parts(v, self.n),
-            )
+        assert!(out.len() == self.n, "force buffer of {} entries", out.len());
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: AVX is present (checked at build); the caller's promise on `s`, `v`.
+            unsafe { self.half_force_avx(h, s, v, out.as_mut_ptr()) };
+            return;
+        }
+        // SAFETY: the caller's promise; `out` holds `n` entries.
+        unsafe { self.half_force_any::<false>(h, s, v, out.as_mut_ptr()) };
+    }
+
+    /// [`half_force`](Self::half_force) compiled for AVX. Floating-point operations are the
+    /// same as in the portable build (no fused multiply-add), so results are the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn half_force_avx(&self, h: usize, s: *const f64, v: *const f64, out: *mut f64) {
+        // SAFETY: as for `half_force_any`; AVX is enabled here.
+        unsafe { self.half_force_any::<true>(h, s, v, out) }
+    }
+
+    /// The element loop of half `h`; `#[inline(always)]` so that each caller compiles it with
+    /// its own target features.
+    ///
+    /// # Safety
+    /// `s`, `v` and `out` must point at [`n`](Self::n) values; no thread writes `s`, `v` or
+    /// reads or writes `out` during the call. With `AVX` the CPU must have AVX.
+    #[inline(always)]
+    unsafe fn half_force_any<const AVX: bool>(
+        &self,
+        h: usize,
+        s: *const f64,
+        v: *const f64,
+        out: *mut f64,
+    ) {
+        let apply = |kt: &Kmat, u: &[f64; 8]| -> [f64; 8] {
+            #[cfg(target_arch = "x86_64")]
+            if AVX {
+                // SAFETY: the caller's promise that AVX is present.
+                return unsafe { apply_avx(kt, u) };
+            }
+            apply(kt, u)
         };
         let half = &self.halves[h];
-        for el in &half.simple {
-            let k = &self.kmats[el.kind as usize];
-            let b = self.beta[el.kind as usize];
-            let mut ue = [0.0; 8];
-            if b == 0.0 {
-                // Undamped elements (all but the pads) need no velocities: half the loads.
-                for a in 0..8 {
-                    ue[a] = s[el.dofs[a] as usize];
-                }
-            } else {
-                for a in 0..8 {
-                    let d = el.dofs[a] as usize;
-                    ue[a] = s[d] + b * v[d];
-                }
+        // Every index below was checked against `n` in `ElementTableBuilder::finish`.
+        let ld = |p: *const f64, i: u32| unsafe { *p.add(i as usize) };
+        let add = |i: u32, f: f64| unsafe { *out.add(i as usize) += f };
+        for el in &half.undamped {
+            let kt = &self.kmats[el.kind as usize];
+            let ue: [f64; 8] = std::array::from_fn(|d| ld(s, el.at[d / 2] + (d % 2) as u32));
+            let f = apply(kt, &ue);
+            for a in 0..4 {
+                add(el.at[a], f[2 * a]);
+                add(el.at[a] + 1, f[2 * a + 1]);
             }
-            for a in 0..8 {
-                let row = &k[8 * a..8 * a + 8];
-                let mut f = 0.0;
-                for c in 0..8 {
-                    f += row[c] * ue[c];
-                }
-                out[el.dofs[a] as usize] += f;
+        }
+        for el in &half.damped {
+            let kt = &self.kmats[el.kind as usize];
+            let b = self.beta[el.kind as usize];
+            let ue: [f64; 8] = std::array::from_fn(|d| {
+                let i = el.at[d / 2] + (d % 2) as u32;
+                ld(s, i) + b * ld(v, i)
+            });
+            let f = apply(kt, &ue);
+            for a in 0..4 {
+                add(el.at[a], f[2 * a]);
+                add(el.at[a] + 1, f[2 * a + 1]);
             }
         }
         for el in &half.rotated {
-            let k = &self.kmats[el.kind as usize];
+            let kt = &self.kmats[el.kind as usize];
             let [c, sn] = el.cs;
             let mut ue = [0.0; 8];
             for a in 0..4 {
-                let (x, z) = (s[el.dofs[2 * a] as usize], s[el.dofs[2 * a + 1] as usize]);
+                let (x, z) = (ld(s, el.at[a]), ld(s, el.at[a] + 1));
                 ue[2 * a] = c * x + sn * z;
                 ue[2 * a + 1] = -sn * x + c * z;
             }
+            let f = apply(kt, &ue);
             for a in 0..4 {
-                let (r0, r1) = (&k[16 * a..16 * a + 8], &k[16 * a + 8..16 * a + 16]);
-                let (mut fx, mut fz) = (0.0, 0.0);
-                for j in 0..8 {
-                    fx += r0[j] * ue[j];
-                    fz += r1[j] * ue[j];
-                }
-                out[el.dofs[2 * a] as usize] += c * fx - sn * fz;
-                out[el.dofs[2 * a + 1] as usize] += sn * fx + c * fz;
+                let (fx, fz) = (f[2 * a], f[2 * a + 1]);
+                add(el.at[a], c * fx - sn * fz);
+                add(el.at[a] + 1, sn * fx + c * fz);
             }
         }
         for el in &half.general {
-            let k = &self.kmats[el.kind as usize];
+            let kt = &self.kmats[el.kind as usize];
             let b = self.beta[el.kind as usize];
             let mut ue = [0.0; 8];
             for a in 0..8 {
                 let (lo, hi) = el.ranges[a];
                 for &(i, w) in &self.entries[lo as usize..hi as usize] {
-                    ue[a] += w * (s[i as usize] + b * v[i as usize]);
+                    ue[a] += w * (ld(s, i) + b * ld(v, i));
                 }
             }
+            let f = apply(kt, &ue);
             for a in 0..8 {
-                let row = &k[8 * a..8 * a + 8];
-                let mut fa = 0.0;
-                for c in 0..8 {
-                    fa += row[c] * ue[c];
-                }
                 let (lo, hi) = el.ranges[a];
                 for &(i, w) in &self.entries[lo as usize..hi as usize] {
-                    out[i as usize] += w * fa;
+                    add(i, w * f[a]);
                 }
             }
         }
+    }
+}
+
+/// An 8×8 element matrix by columns (`[8 c + a] = K[a][c]`), one column per cache line.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Kmat([f64; 64]);
+
+/// `K u` from the columns of K, each `f[a]` summed over c in order (the same sums as row by
+/// row).
+#[inline(always)]
+fn apply(kt: &Kmat, u: &[f64; 8]) -> [f64; 8] {
+    let mut f = [0.0; 8];
+    for c in 0..8 {
+        let col = &kt.0[8 * c..8 * c + 8];
+        for a in 0..8 {
+            f[a] += col[a] * u[c];
+        }
+    }
+    f
+}
+
+/// [`apply`] on 256-bit vectors: per lane the same multiplications and additions in the same
+/// order (no fused multiply-add), so the same bits.
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn apply_avx(kt: &Kmat, u: &[f64; 8]) -> [f64; 8] {
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        _mm256_storeu_pd,
+    };
+    let p = kt.0.as_ptr();
+    let mut f = [0.0; 8];
+    // SAFETY: 64 values at `p`, 8 at `f`; AVX by the caller's promise.
+    unsafe {
+        let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        for (c, &uc) in u.iter().enumerate() {
+            let uc = _mm256_set1_pd(uc);
+            lo = _mm256_add_pd(lo, _mm256_mul_pd(_mm256_loadu_pd(p.add(8 * c)), uc));
+            hi = _mm256_add_pd(hi, _mm256_mul_pd(_mm256_loadu_pd(p.add(8 * c + 4)), uc));
+        }
+        _mm256_storeu_pd(f.as_mut_ptr(), lo);
+        _mm256_storeu_pd(f.as_mut_ptr().add(4), hi);
+    }
+    f
+}
+
+/// An 8×8 element matrix stored by columns.
+fn by_columns(m: &Matrix8) -> Kmat {
+    Kmat(std::array::from_fn(|i| m[(i % 8, i / 8)]))
+}
+
+/// Whether the AVX build of the element loop can run here.
+fn avx_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -405,7 +508,20 @@ struct PoolShared {
     s: AtomicPtr<f64>,
     v: AtomicPtr<f64>,
     out: AtomicPtr<f64>,
+    clear: AtomicBool,
+    /// The job of [`ForcePool::run`] for this round, if any (else the element forces).
+    job: JobSlot,
 }
+
+/// A job run on both threads: `job(0)` on the caller, `job(1)` on the worker.
+pub type Job<'a> = &'a (dyn Fn(usize) + Sync);
+
+/// Holds the job of the current round. The caller writes it before publishing `go` and
+/// clears it after `done`; the worker reads it between the two.
+struct JobSlot(std::cell::UnsafeCell<Option<Job<'static>>>);
+
+// SAFETY: accesses are ordered by the `go` / `done` handshake (see `ForcePool::run`).
+unsafe impl Sync for JobSlot {}
 
 /// A worker thread that sums the second half of an [`ElementTable`] while the caller sums
 /// the first; alive until dropped.
@@ -427,6 +543,8 @@ impl ForcePool {
             s: AtomicPtr::new(std::ptr::null_mut()),
             v: AtomicPtr::new(std::ptr::null_mut()),
             out: AtomicPtr::new(std::ptr::null_mut()),
+            clear: AtomicBool::new(true),
+            job: JobSlot(std::cell::UnsafeCell::new(None)),
         });
         let sh = Arc::clone(&shared);
         if threads < 2 {
@@ -446,6 +564,12 @@ impl ForcePool {
                     if sh.stop.load(Ordering::Acquire) {
                         return;
                     }
+                    // SAFETY: written before `go`, cleared only after `done`.
+                    if let Some(job) = unsafe { *sh.job.0.get() } {
+                        job(1);
+                        sh.done.store(step, Ordering::Release);
+                        continue;
+                    }
                     let n = sh.table.n();
                     let s = sh.s.load(Ordering::Acquire);
                     let v = sh.v.load(Ordering::Acquire);
@@ -454,7 +578,9 @@ impl ForcePool {
                     let out = unsafe {
                         std::slice::from_raw_parts_mut(sh.out.load(Ordering::Acquire), n)
                     };
-                    out.iter_mut().for_each(|o| *o = 0.0);
+                    if sh.clear.load(Ordering::Acquire) {
+                        out.fill(0.0);
+                    }
                     unsafe { sh.table.half_force(1, s, v, out) };
                     sh.done.store(step, Ordering::Release);
                 }
@@ -468,13 +594,16 @@ impl ForcePool {
     }
 
     /// `K (s + β v)`: the first half into `out0`, the second (on the worker, or here if it
-    /// could not be started) into `out1`.
-    pub fn force(&mut self, s: &[f64], v: &[f64], out0: &mut [f64], out1: &mut [f64]) {
+    /// could not be started) into `out1`; with `clear` the buffers are zeroed first, without
+    /// it the caller promises they are zero already (it consumed them).
+    pub fn force(&mut self, s: &[f64], v: &[f64], out0: &mut [f64], out1: &mut [f64], clear: bool) {
         let t = &self.shared.table;
         assert!(s.len() == t.n() && v.len() == t.n() && out0.len() == t.n() && out1.len() == t.n());
         if self.worker.is_none() {
-            out0.iter_mut().for_each(|o| *o = 0.0);
-            out1.iter_mut().for_each(|o| *o = 0.0);
+            if clear {
+                out0.fill(0.0);
+                out1.fill(0.0);
+            }
             // SAFETY: single-threaded.
             unsafe {
                 t.half_force(0, s.as_ptr(), v.as_ptr(), out0);
@@ -489,13 +618,65 @@ impl ForcePool {
             .v
             .store(v.as_ptr() as *mut f64, Ordering::Release);
         self.shared.out.store(out1.as_mut_ptr(), Ordering::Release);
+        self.shared.clear.store(clear, Ordering::Release);
         self.step += 1;
         self.shared.go.store(self.step, Ordering::Release);
-        out0.iter_mut().for_each(|o| *o = 0.0);
+        if clear {
+            out0.fill(0.0);
+        }
         // SAFETY: `s`, `v` are borrowed shared for the whole call; the worker writes only
         // `out1`, which this thread does not touch until `done`.
         unsafe { t.half_force(0, s.as_ptr(), v.as_ptr(), out0) };
         wait_for(&self.shared.done, self.step);
+    }
+}
+
+impl ForcePool {
+    /// Runs `job(0)` here and `job(1)` on the worker (both here, in that order, without one)
+    /// and returns when both are done.
+    pub fn run(&mut self, job: Job<'_>) {
+        if self.worker.is_none() {
+            job(0);
+            job(1);
+            return;
+        }
+        // SAFETY: the worker reads the slot only between `go` and `done` of this round, and
+        // the job outlives the round: it is cleared below before `job`'s borrow ends.
+        unsafe {
+            *self.shared.job.0.get() = Some(std::mem::transmute::<Job<'_>, Job<'static>>(job));
+        }
+        self.step += 1;
+        self.shared.go.store(self.step, Ordering::Release);
+        job(0);
+        wait_for(&self.shared.done, self.step);
+        // SAFETY: the worker is done with this round.
+        unsafe { *self.shared.job.0.get() = None };
+    }
+}
+
+/// A raw pointer to a buffer that the two threads of a [`Job`] write in disjoint ranges.
+#[derive(Clone, Copy)]
+pub struct SplitPtr(*mut f64);
+
+// SAFETY: the jobs that share it touch disjoint ranges (each `range` call's promise).
+unsafe impl Send for SplitPtr {}
+unsafe impl Sync for SplitPtr {}
+
+impl SplitPtr {
+    /// The pointer of `buf`.
+    pub fn new(buf: &mut [f64]) -> Self {
+        Self(buf.as_mut_ptr())
+    }
+
+    /// Entries `lo..hi`.
+    ///
+    /// # Safety
+    /// The buffer must hold at least `hi` entries and outlive the slice, and no other live
+    /// slice may overlap `lo..hi`.
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn range(&self, lo: usize, hi: usize) -> &mut [f64] {
+        // SAFETY: the caller's promise.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(lo), hi - lo) }
     }
 }
 

@@ -38,7 +38,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::contact::solve_static;
-use super::elements::{ElementTable, ElementTableBuilder, ForcePool};
+use super::elements::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::{Rolling, RunConfig};
@@ -142,6 +142,8 @@ struct Wheel {
     d: Vec<f64>,
     vd: Vec<f64>,
     mass: Vec<f64>,
+    /// Δt / mass per node (0 on the axle ring).
+    dt_mass: Vec<f64>,
     free: Vec<u32>,
     ring: Vec<u32>,
     tread: Vec<u32>,
@@ -172,9 +174,18 @@ pub struct PlaneRolling {
     f0: Vec<f64>,
     f1: Vec<f64>,
     mass: Vec<f64>,
+    /// Δt / mass per state entry (0 where the mass is 0).
+    dt_mass: Vec<f64>,
     spring_k: Vec<f64>,
     spring_c: Vec<f64>,
     damped: Vec<u32>,
+    /// Track DOFs with a ballast spring or dashpot, ascending.
+    sprung: Vec<u32>,
+    /// Whether `f0`, `f1` are all zero (the last `advance` consumed them).
+    forces_clear: bool,
+    /// Track DOFs `0..predict_split` are predicted on the calling thread, the rest and the
+    /// wheels on the worker.
+    predict_split: usize,
     surface: Vec<Surface>,
     surface_h: f64,
     wheels: Vec<Wheel>,
@@ -190,6 +201,90 @@ pub struct PlaneRolling {
     energy: Energy,
     step: u64,
     error: Option<String>,
+}
+
+/// The wheels of a [`PlaneRolling`] for the one thread of a predictor job that updates them.
+#[derive(Clone, Copy)]
+struct WheelsPtr(*mut Wheel, usize);
+
+// SAFETY: only one thread of a job touches the wheels (see `PlaneRolling::advance`).
+unsafe impl Send for WheelsPtr {}
+unsafe impl Sync for WheelsPtr {}
+
+impl WheelsPtr {
+    /// # Safety
+    /// The wheels must be alive and touched by no other thread.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn get(&self) -> &mut [Wheel] {
+        // SAFETY: the caller's promise.
+        unsafe { std::slice::from_raw_parts_mut(self.0, self.1) }
+    }
+}
+
+/// The track predictor over one range of DOFs: `(s, v, f0, f1)` and `(Δt/m, ballast k,
+/// ballast c)` of the range, and the range's ballast DOFs (ascending, range-local). The runs
+/// between ballast DOFs vectorise; the forces are consumed (zeroed).
+fn predict_track(
+    (s, v, f0, f1): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+    (dm, kb, cb): (&[f64], &[f64], &[f64]),
+    sprung: impl Iterator<Item = usize>,
+    dt: f64,
+) {
+    let n = s.len();
+    let mut lo = 0;
+    for j in sprung.chain([n]) {
+        predict(
+            &mut s[lo..j],
+            &mut v[lo..j],
+            &mut f0[lo..j],
+            &mut f1[lo..j],
+            &dm[lo..j],
+            dt,
+        );
+        if j < n {
+            let f = f0[j] + f1[j] + kb[j] * s[j] + cb[j] * v[j];
+            f0[j] = 0.0;
+            f1[j] = 0.0;
+            let vn = v[j] - f * dm[j];
+            v[j] = vn;
+            s[j] += dt * vn;
+        }
+        lo = j + 1;
+    }
+}
+
+/// The predictor of one wheel's free nodes, in the inertial frame; `f0`, `f1` start at the
+/// wheel's first state entry and are consumed (zeroed).
+fn predict_wheel(w: &mut Wheel, f0: &mut [f64], f1: &mut [f64], dt: f64) {
+    let (c, sn) = (w.theta.cos(), w.theta.sin());
+    for &f in &w.free {
+        let i = f as usize;
+        let k = 2 * i;
+        let fi = rot(c, sn, [f0[k] + f1[k], f0[k + 1] + f1[k + 1]]);
+        f0[k..k + 2].fill(0.0);
+        f1[k..k + 2].fill(0.0);
+        let dm = w.dt_mass[i];
+        w.vd[k] -= dm * fi[0];
+        w.vd[k + 1] -= dm * fi[1];
+        w.d[k] += dt * w.vd[k];
+        w.d[k + 1] += dt * w.vd[k + 1];
+    }
+}
+
+/// `v ← v − (Δt/m) f`, `s ← s + Δt v` over a run of track DOFs without ballast springs, with
+/// `f = f0 + f1` consumed (zeroed); slices of one length, so that it vectorises.
+#[inline]
+fn predict(s: &mut [f64], v: &mut [f64], f0: &mut [f64], f1: &mut [f64], dm: &[f64], dt: f64) {
+    let n = s.len();
+    let (v, f0, f1, dm) = (&mut v[..n], &mut f0[..n], &mut f1[..n], &dm[..n]);
+    for i in 0..n {
+        let f = f0[i] + f1[i];
+        f0[i] = 0.0;
+        f1[i] = 0.0;
+        let vn = v[i] - f * dm[i];
+        v[i] = vn;
+        s[i] += dt * vn;
+    }
 }
 
 #[inline]
@@ -282,6 +377,7 @@ impl PlaneRolling {
                 mass: (0..nn)
                     .map(|i| if is_ring[i] { 0.0 } else { masses[i] })
                     .collect(),
+                dt_mass: vec![0.0; nn],
                 free: (0..nn as u32).filter(|&i| !is_ring[i as usize]).collect(),
                 ring: w.axle_ring.iter().map(|&r| r as u32).collect(),
                 tread: w.tread.iter().map(|&t| t as u32).collect(),
@@ -325,6 +421,9 @@ impl PlaneRolling {
         let damped = (0..nt as u32)
             .filter(|&i| spring_c[i as usize] != 0.0)
             .collect();
+        let sprung = (0..nt as u32)
+            .filter(|&i| spring_k[i as usize] != 0.0 || spring_c[i as usize] != 0.0)
+            .collect();
         let surface = track
             .running_surface
             .iter()
@@ -352,10 +451,18 @@ impl PlaneRolling {
             v: vec![0.0; n],
             f0: vec![0.0; n],
             f1: vec![0.0; n],
+            dt_mass: vec![0.0; n],
             mass,
             spring_k,
             spring_c,
             damped,
+            sprung,
+            forces_clear: false,
+            // A wheel node costs about three track DOFs.
+            predict_split: {
+                let free: usize = wheels.iter().map(|w| w.free.len()).sum();
+                ((nt + 3 * free) / 2).min(nt)
+            },
             surface,
             surface_h: h,
             wheels,
@@ -422,6 +529,15 @@ impl PlaneRolling {
     /// Sets the time step [s] (at most the stable limit).
     pub fn set_dt(&mut self, dt: f64) {
         self.dt = dt;
+        let over = |m: f64| if m > 0.0 { dt / m } else { 0.0 };
+        for (q, &m) in self.dt_mass.iter_mut().zip(&self.mass) {
+            *q = over(m);
+        }
+        for w in &mut self.wheels {
+            for (q, &m) in w.dt_mass.iter_mut().zip(&w.mass) {
+                *q = over(m);
+            }
+        }
     }
 
     /// Starts every wheel rolling rigidly at `speed` [m/s] along +x (no slip: ω = −V/R); the
@@ -498,8 +614,14 @@ impl PlaneRolling {
                 self.s[w.off + 2 * i + 1] = q[1] - w.xref[i][1];
             }
         }
-        self.pool
-            .force(&self.s, &self.v, &mut self.f0, &mut self.f1);
+        self.pool.force(
+            &self.s,
+            &self.v,
+            &mut self.f0,
+            &mut self.f1,
+            !self.forces_clear,
+        );
+        self.forces_clear = false;
         // Ring reactions: the force and torque the disc exerts on each axle; their work.
         for w in &mut self.wheels {
             let (c, sn) = (w.theta.cos(), w.theta.sin());
@@ -512,6 +634,9 @@ impl PlaneRolling {
                     sn,
                     [self.f0[k] + self.f1[k], self.f0[k + 1] + self.f1[k + 1]],
                 );
+                // Consumed: the next `forces` finds the buffers clear.
+                self.f0[k..k + 2].fill(0.0);
+                self.f1[k..k + 2].fill(0.0);
                 let lever = rot(c, sn, w.xref[i]);
                 fx -= fi[0];
                 fz -= fi[1];
@@ -563,44 +688,65 @@ impl PlaneRolling {
     /// [`forces`]: Self::forces
     pub fn advance(&mut self) {
         let dt = self.dt;
-        // Track predictor.
-        for i in 0..self.nt {
-            let f = self.f0[i]
-                + self.f1[i]
-                + self.spring_k[i] * self.s[i]
-                + self.spring_c[i] * self.v[i];
-            let vn = self.v[i] - dt * f / self.mass[i];
-            self.v[i] = vn;
-            self.s[i] += dt * vn;
-        }
+        // Track and wheel predictors on both threads: the caller takes track DOFs 0..mid,
+        // the worker mid..nt and the wheels. Each DOF's update stands alone: the same bits
+        // with one thread or two. The forces are consumed (zeroed) on the way.
+        let (nt, n, mid) = (self.nt, self.n, self.predict_split);
+        let (s, v) = (SplitPtr::new(&mut self.s), SplitPtr::new(&mut self.v));
+        let (f0, f1) = (SplitPtr::new(&mut self.f0), SplitPtr::new(&mut self.f1));
+        let wheels = WheelsPtr(self.wheels.as_mut_ptr(), self.wheels.len());
+        let (dm, kb, cb, sprung) = (
+            &self.dt_mass[..nt],
+            &self.spring_k[..nt],
+            &self.spring_c[..nt],
+            &self.sprung[..],
+        );
+        let job = move |t: usize| {
+            let (lo, hi) = if t == 0 { (0, mid) } else { (mid, nt) };
+            // SAFETY: the two calls take the disjoint ranges 0..mid and mid..nt (and only
+            // `t == 1` the wheels' nt..n) of buffers of n entries that `self` keeps alive
+            // and nothing else touches during `run`.
+            let (s, v, f0t, f1t) = unsafe {
+                (
+                    s.range(lo, hi),
+                    v.range(lo, hi),
+                    f0.range(lo, hi),
+                    f1.range(lo, hi),
+                )
+            };
+            let (a, b) = (
+                sprung.partition_point(|&j| (j as usize) < lo),
+                sprung.partition_point(|&j| (j as usize) < hi),
+            );
+            predict_track(
+                (s, v, f0t, f1t),
+                (&dm[lo..hi], &kb[lo..hi], &cb[lo..hi]),
+                sprung[a..b].iter().map(|&j| j as usize - lo),
+                dt,
+            );
+            if t == 1 {
+                // SAFETY: as above; only this call touches the wheels.
+                let (wheels, f0, f1) = unsafe { (wheels.get(), f0.range(nt, n), f1.range(nt, n)) };
+                for w in wheels {
+                    predict_wheel(w, &mut f0[w.off - nt..], &mut f1[w.off - nt..], dt);
+                }
+            }
+        };
+        self.pool.run(&job);
         // Dashpots: power c·v_{n−½}·v_{n+½} is approximated by c·v_{n+½}² (one step late).
         for &i in &self.damped {
             let i = i as usize;
             self.energy.dashpots += dt * self.spring_c[i] * self.v[i] * self.v[i];
-        }
-        // Wheel predictor.
-        for w in &mut self.wheels {
-            let (c, sn) = (w.theta.cos(), w.theta.sin());
-            for &f in &w.free {
-                let i = f as usize;
-                let k = w.off + 2 * i;
-                let fi = rot(
-                    c,
-                    sn,
-                    [self.f0[k] + self.f1[k], self.f0[k + 1] + self.f1[k + 1]],
-                );
-                let dm = dt / w.mass[i];
-                w.vd[2 * i] -= dm * fi[0];
-                w.vd[2 * i + 1] -= dm * fi[1];
-                w.d[2 * i] += dt * w.vd[2 * i];
-                w.d[2 * i + 1] += dt * w.vd[2 * i + 1];
-            }
         }
         for k in 0..self.wheels.len() {
             if let Err(e) = self.contact(k) {
                 self.error.get_or_insert(e);
             }
         }
+        // Every force entry was consumed: the track's, the free wheel nodes' here, the axle
+        // rings' in `forces`.
+        self.forces_clear = true;
+        debug_assert!(self.f0.iter().chain(&self.f1).all(|&f| f == 0.0));
         // Free rolling: the axle turns under the disc's torque.
         if self.rolling == Rolling::Free {
             for w in &mut self.wheels {

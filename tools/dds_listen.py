@@ -17,6 +17,7 @@ Usage: dds_listen.py --namespace /railvib --domain 0 [--run-dir DIR] [--timeout 
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -61,6 +62,9 @@ class ContactState(IdlStruct, typename="railvib_msgs::msg::dds_::ContactState_")
     rail_z: float64
     wheel_z: float64
     in_contact: bool
+    tangential_force: float64
+    contact_length: float64
+    peak_pressure: float64
 
 
 @dataclass
@@ -95,6 +99,13 @@ class RunStatus(IdlStruct, typename="railvib_msgs::msg::dds_::RunStatus_"):
     real_time_factor: float64
     progress: float64
     state: uint8
+
+
+def same(a, b):
+    """Equal values, NaN equal to NaN (the beam track's contact geometry fields are NaN)."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
 
 
 def main():
@@ -163,8 +174,9 @@ def main():
                 failures.append(f"contact step {s.step} received over DDS but not in the MCAP log")
                 continue
             compared["contact"] += 1
-            for f in ("position", "contact_force", "penetration", "rail_z", "wheel_z", "in_contact"):
-                if getattr(s, f) != getattr(m, f):
+            for f in ("position", "contact_force", "penetration", "rail_z", "wheel_z", "in_contact",
+                      "tangential_force", "contact_length", "peak_pressure"):
+                if not same(getattr(s, f), getattr(m, f)):
                     failures.append(f"contact step {s.step} {f}: DDS {getattr(s, f)!r} MCAP {getattr(m, f)!r}")
             if (s.stamp.sec, s.stamp.nanosec) != (m.stamp.sec, m.stamp.nanosec):
                 failures.append(f"contact step {s.step}: stamp differs")

@@ -12,7 +12,9 @@ uint32 wheel_id
 float64 position
 # Normal contact force [N], compression positive.
 float64 contact_force
-# Hertz compression [m]: rail_z minus wheel_z, positive in contact (force = C_H * penetration^1.5).
+# Penetration [m]. Beam track: the Hertz compression rail_z minus wheel_z, positive in contact
+# (force = C_H * penetration^1.5). Plane track: the largest penetration a tread node keeps
+# after the kinematic contact correction (>= 0, below 1e-11).
 float64 penetration
 # Rail displacement under the wheel [m], positive up.
 float64 rail_z
@@ -20,3 +22,12 @@ float64 rail_z
 float64 wheel_z
 # True when the contact force is positive.
 bool in_contact
+# Tangential (longitudinal) contact force [N]: the force the wheel exerts on the rail along +x
+# (increasing track position). Plane track only; NaN on the beam track (vertical point contact).
+float64 tangential_force
+# Contact length [m]: first to last loaded tread node plus one node spacing, 0 out of contact.
+# Plane track only; NaN on the beam track (point Hertz spring, no contact geometry).
+float64 contact_length
+# Peak contact pressure [Pa]: largest nodal normal force over (node spacing x contact
+# thickness), 0 out of contact. Plane track only; NaN on the beam track.
+float64 peak_pressure

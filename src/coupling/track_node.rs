@@ -510,6 +510,37 @@ impl TrackNode {
         }
     }
 
+    /// Contact length of wheel `i` at the last step [m]: on the plane track the span from the
+    /// first to the last loaded tread node plus one tread node spacing (0 out of contact).
+    /// NaN on the beam track, whose point Hertz spring (F = C_H δ^{3/2}) has no contact
+    /// geometry.
+    pub fn contact_length(&self, i: usize) -> f64 {
+        self.plane
+            .as_ref()
+            .map_or(f64::NAN, |p| p.contact_state(i).length)
+    }
+
+    /// Peak contact pressure of wheel `i` at the last step [Pa]: on the plane track the
+    /// largest nodal pressure, nodal normal force / (tread node spacing × contact thickness)
+    /// (0 out of contact). NaN on the beam track (point Hertz spring, no contact geometry).
+    pub fn peak_pressure(&self, i: usize) -> f64 {
+        self.plane
+            .as_ref()
+            .map_or(f64::NAN, |p| p.contact_state(i).peak_pressure)
+    }
+
+    /// Tangential contact force of wheel `i` at the last step [N]: the force the wheel
+    /// exerts on the rail along +x (the direction of increasing track position), the sum of
+    /// the nodal friction forces of the plane track, i.e. minus
+    /// [`ContactState::tangential`](crate::plane::rolling::ContactState::tangential) (which
+    /// is the force on the wheel). NaN on the beam track, whose contact is frictionless and
+    /// vertical only.
+    pub fn tangential_force(&self, i: usize) -> f64 {
+        self.plane
+            .as_ref()
+            .map_or(f64::NAN, |p| -p.contact_state(i).tangential)
+    }
+
     /// Size figures of the track model (after the handshake).
     pub fn figures(&self) -> TrackFigures {
         if let Some(p) = &self.plane {

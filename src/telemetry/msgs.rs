@@ -109,7 +109,9 @@ pub struct ContactState {
     pub position: f64,
     /// Normal contact force [N], compression positive.
     pub contact_force: f64,
-    /// Hertz compression rail_z − wheel_z [m], positive in contact.
+    /// Penetration [m]: the Hertz compression rail_z − wheel_z on the beam track (positive in
+    /// contact), the largest nodal penetration left by the contact correction on the plane
+    /// track (≥ 0).
     pub penetration: f64,
     /// Rail displacement under the wheel [m].
     pub rail_z: f64,
@@ -117,6 +119,13 @@ pub struct ContactState {
     pub wheel_z: f64,
     /// True when the contact force is positive.
     pub in_contact: bool,
+    /// Tangential contact force [N]: the force of the wheel on the rail along +x. Plane track
+    /// only, NaN on the beam track.
+    pub tangential_force: f64,
+    /// Contact length [m] (0 out of contact). Plane track only, NaN on the beam track.
+    pub contact_length: f64,
+    /// Peak contact pressure [Pa] (0 out of contact). Plane track only, NaN on the beam track.
+    pub peak_pressure: f64,
 }
 
 impl ros2_client::Message for ContactState {}
@@ -259,16 +268,23 @@ mod tests {
             rail_z: 8.0,
             wheel_z: 9.0,
             in_contact: true,
+            tangential_force: 10.0,
+            contact_length: 11.0,
+            peak_pressure: 12.0,
         };
         let mut b = Vec::new();
         encode_cdr(&m, &mut b).unwrap();
-        // header 4 + Time 8 + u64 8 + u32 4 + pad 4 + 5 f64 40 + bool 1
-        assert_eq!(b.len(), 4 + 8 + 8 + 4 + 4 + 40 + 1);
+        // header 4 + Time 8 + u64 8 + u32 4 + pad 4 + 5 f64 40 + bool 1 + pad 7 + 3 f64 24
+        // (CDR aligns each f64 to 8 bytes of the body, which starts after the header).
+        assert_eq!(b.len(), 4 + 8 + 8 + 4 + 4 + 40 + 1 + 7 + 24);
         assert_eq!(&b[..4], &[0, 1, 0, 0]);
         assert_eq!(&b[4..8], &1i32.to_le_bytes());
         assert_eq!(&b[12..20], &3u64.to_le_bytes());
         assert_eq!(&b[28..36], &5.0f64.to_le_bytes());
         assert_eq!(b[68], 1);
+        assert_eq!(&b[76..84], &10.0f64.to_le_bytes());
+        assert_eq!(&b[84..92], &11.0f64.to_le_bytes());
+        assert_eq!(&b[92..100], &12.0f64.to_le_bytes());
     }
 
     #[test]

@@ -53,6 +53,9 @@ impl TrackSampler {
                     rail_z: f.z_rail[i],
                     wheel_z: ws.z[i],
                     in_contact: f.in_contact[i] != 0,
+                    tangential_force: track.tangential_force(i),
+                    contact_length: track.contact_length(i),
+                    peak_pressure: track.peak_pressure(i),
                 }));
             }
         }

@@ -88,24 +88,51 @@ pub(crate) fn record_track(
                 z_rail: f.z_rail[i],
                 a_rail: track.rail_acceleration(i),
                 in_contact: f.in_contact[i] as u8,
+                contact_length: track.contact_length(i),
+                peak_pressure: track.peak_pressure(i),
+                tangential_force: track.tangential_force(i),
             },
         );
     }
 }
 
-/// One recorder per wheel of the handshake.
+/// One recorder per wheel of the handshake (keeping the contact geometry on the plane
+/// track).
 pub(crate) fn track_recorders(cfg: &RunConfig, track: &TrackNode) -> Vec<Recorder> {
     (0..track.n_wheels())
         .map(|_| {
-            Recorder::new(
+            let r = Recorder::new(
                 track.n_steps(),
                 track.dt(),
                 cfg.output.timeseries_rate,
                 cfg.analysis_window(),
-            )
+            );
+            if track.plane().is_some() {
+                r.with_contact_geometry()
+            } else {
+                r
+            }
         })
         .collect()
 }
+
+/// Per-wheel columns of `timeseries.csv` on every track.
+const TIMESERIES_COLUMNS: [&str; 6] = [
+    "wheel_x [m]",
+    "contact_force [N]",
+    "wheel_z [m]",
+    "rail_z [m]",
+    "rail_acceleration [m/s^2]",
+    "in_contact [-]",
+];
+
+/// Per-wheel columns of `timeseries.csv` on a track with contact geometry (the plane track),
+/// appended for every wheel after all wheels' [`TIMESERIES_COLUMNS`].
+const CONTACT_GEOMETRY_COLUMNS: [&str; 3] = [
+    "contact_length [m]",
+    "peak_pressure [Pa]",
+    "tangential_force [N]",
+];
 
 /// `<label>_<stem>` or just `<stem>` for an unlabelled (single) wheel.
 fn column(label: &str, stem: &str) -> String {
@@ -322,18 +349,21 @@ impl Simulated {
     pub fn write(&self, folder: &RunFolder) -> Result<(), OutputError> {
         let n = self.recorders.len();
         let labels: Vec<String> = (0..n).map(|i| wheel_label(i, n)).collect();
+        // The plane track appends its contact geometry, per wheel, after every wheel's common
+        // columns (so those keep their positions); beam runs keep exactly their columns.
+        let geometry = self.recorders.iter().any(|r| r.contact_geometry);
         folder.write_with("timeseries.csv", |w| {
             write!(w, "time [s]")?;
             for l in &labels {
-                for stem in [
-                    "wheel_x [m]",
-                    "contact_force [N]",
-                    "wheel_z [m]",
-                    "rail_z [m]",
-                    "rail_acceleration [m/s^2]",
-                    "in_contact [-]",
-                ] {
+                for stem in TIMESERIES_COLUMNS {
                     write!(w, ",{}", column(l, stem))?;
+                }
+            }
+            if geometry {
+                for l in &labels {
+                    for stem in CONTACT_GEOMETRY_COLUMNS {
+                        write!(w, ",{}", column(l, stem))?;
+                    }
                 }
             }
             writeln!(w)?;
@@ -347,6 +377,16 @@ impl Simulated {
                         ",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
                         r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.in_contact
                     )?;
+                }
+                if geometry {
+                    for rec in &self.recorders {
+                        let r = &rec.rows[k];
+                        write!(
+                            w,
+                            ",{:.9e},{:.9e},{:.9e}",
+                            r.contact_length, r.peak_pressure, r.tangential_force
+                        )?;
+                    }
                 }
                 writeln!(w)?;
             }

@@ -8,7 +8,9 @@ ros2msg schemas stored in the file, so nothing of railvib's own code is used), t
   * stamps and log times (simulation time, whole nanoseconds of step * time_step);
   * ContactState values against timeseries.csv, VehicleState against vehicle.csv (same step,
     to the 10 significant digits of the CSV), RailProfile under the wheel against the contact's
-    rail_z, the last RunStatus state.
+    rail_z, the last RunStatus state. The contact geometry (tangential_force, contact_length,
+    peak_pressure) is compared with the plane track's timeseries.csv columns when they are
+    there (NaN equals NaN); without them (beam track) the message must carry NaN.
 Prints a JSON report on stdout; exits 1 with the failures on stderr.
 
 Usage: check_mcap.py RUN_DIR [--expect-state complete|interrupted]
@@ -18,6 +20,7 @@ import argparse
 import bisect
 import csv
 import json
+import math
 import sys
 import tomllib
 from pathlib import Path
@@ -36,6 +39,8 @@ def check(cond, what):
 
 
 def rel_close(a, b, rtol=1e-9):
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
     return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
 
 
@@ -134,6 +139,18 @@ def main():
     wcols = [[col(ts_header, l, stem) for stem in
               ["wheel_x [m]", "contact_force [N]", "wheel_z [m]", "rail_z [m]", "in_contact [-]"]]
              for l in labels]
+    # The contact geometry: columns of the plane track only (the beam's point contact has none).
+    plane = cfg["track"]["model"] == "plane"
+    geometry_fields = [("tangential_force", "tangential_force [N]"),
+                       ("contact_length", "contact_length [m]"),
+                       ("peak_pressure", "peak_pressure [Pa]")]
+    geometry_names = [[f"{l}_{stem}" if l else stem for _, stem in geometry_fields] for l in labels]
+    has_geometry = all(n in ts_header for names in geometry_names for n in names)
+    check(has_geometry == plane,
+          f"timeseries.csv {'lacks' if plane else 'has'} the contact geometry columns "
+          f"of a {cfg['track']['model']} track")
+    gcols = [[ts_header.index(n) for n in names] for names in geometry_names] if has_geometry else None
+    geometry_checked = 0
     matched = 0
     worst = 0.0
     for m in decoded.get(f"{ns}/contact", []):
@@ -152,8 +169,26 @@ def main():
                 failures.append(f"contact step {m.step} {what}: mcap {a!r} csv {b!r}")
             worst = max(worst, abs(a - b) / max(abs(a), abs(b), 1e-300))
         check(bool(m.in_contact) == (r[cc] != 0), f"contact step {m.step}: in_contact differs")
-        check(abs(m.penetration - (m.rail_z - m.wheel_z)) <= 1e-15 * max(1.0, abs(m.rail_z)),
-              f"contact step {m.step}: penetration != rail_z - wheel_z")
+        if plane:
+            # The largest nodal penetration left by the kinematic contact (stated bound 1e-11 m).
+            check(0.0 <= m.penetration <= 1e-11,
+                  f"contact step {m.step}: plane penetration {m.penetration!r} outside [0, 1e-11] m")
+        else:
+            check(abs(m.penetration - (m.rail_z - m.wheel_z)) <= 1e-15 * max(1.0, abs(m.rail_z)),
+                  f"contact step {m.step}: penetration != rail_z - wheel_z")
+        if gcols is not None:
+            for (field, _), c in zip(geometry_fields, gcols[m.wheel_id]):
+                a, b = getattr(m, field), r[c]
+                if not rel_close(a, b):
+                    failures.append(f"contact step {m.step} {field}: mcap {a!r} csv {b!r}")
+                elif not math.isnan(a):
+                    worst = max(worst, abs(a - b) / max(abs(a), abs(b), 1e-300))
+            geometry_checked += 1
+        else:
+            for field, _ in geometry_fields:
+                check(math.isnan(getattr(m, field)),
+                      f"contact step {m.step} {field}: {getattr(m, field)!r}, expected NaN on a "
+                      f"track without contact geometry")
     check(matched >= counts.get(f"{ns}/contact", 0) // 2 and matched > 0,
           f"only {matched} contact messages fall on timeseries.csv rows")
 
@@ -255,6 +290,7 @@ def main():
         "schemas": schemas,
         "compression": compressions,
         "contact_rows_matched": matched,
+        "contact_geometry_rows_checked": geometry_checked,
         "vehicle_rows_matched": vmatched,
         "rail_profiles_checked": rail_checked,
         "rail_view_scenes_checked": view_checked,

@@ -19,6 +19,12 @@ pub struct TimeRow {
     pub a_rail: f64,
     /// 1 in contact, 0 if contact is lost.
     pub in_contact: u8,
+    /// Contact length [m] (plane track; NaN on the beam track, which has a point contact).
+    pub contact_length: f64,
+    /// Peak contact pressure [Pa] (plane track; NaN on the beam track).
+    pub peak_pressure: f64,
+    /// Tangential contact force on the rail along +x [N] (plane track; NaN on the beam track).
+    pub tangential_force: f64,
 }
 
 /// Decimated vehicle signals (same sampling as [`Recorder::rows`]): the time and a fixed set
@@ -122,6 +128,14 @@ pub struct Recorder {
     pub lost_contact_steps: u64,
     /// First and last wheel position inside the window [m].
     pub window_x: (f64, f64),
+    /// Whether the track models the contact geometry (the plane track): then the window
+    /// keeps the contact length and peak pressure too.
+    pub contact_geometry: bool,
+    /// Contact length at every step of the window [m] (empty without contact geometry).
+    pub window_contact_length: Vec<f64>,
+    /// Peak contact pressure at every step of the window [Pa] (empty without contact
+    /// geometry).
+    pub window_peak_pressure: Vec<f64>,
 }
 
 impl Recorder {
@@ -140,7 +154,20 @@ impl Recorder {
             window_rail_acc: Vec::with_capacity(n_win),
             lost_contact_steps: 0,
             window_x: (f64::NAN, f64::NAN),
+            contact_geometry: false,
+            window_contact_length: Vec::new(),
+            window_peak_pressure: Vec::new(),
         }
+    }
+
+    /// The same recorder keeping the contact length and peak pressure of every step of the
+    /// window as well (for a track that models the contact geometry); reserves their buffers.
+    pub fn with_contact_geometry(mut self) -> Self {
+        let n_win = self.window_force.capacity();
+        self.contact_geometry = true;
+        self.window_contact_length = Vec::with_capacity(n_win);
+        self.window_peak_pressure = Vec::with_capacity(n_win);
+        self
     }
 
     /// Records step `n`.
@@ -157,6 +184,10 @@ impl Recorder {
             self.window_force.push(row.force);
             self.window_wheel_z.push(row.z_wheel);
             self.window_rail_acc.push(row.a_rail);
+            if self.contact_geometry {
+                self.window_contact_length.push(row.contact_length);
+                self.window_peak_pressure.push(row.peak_pressure);
+            }
             if row.in_contact == 0 {
                 self.lost_contact_steps += 1;
             }

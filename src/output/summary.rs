@@ -82,6 +82,17 @@ pub struct ContactForceSummary {
     pub lost_contact_steps: u64,
 }
 
+/// Contact-geometry figures of one wheel over the analysis window (tracks that model the
+/// contact geometry, i.e. the plane track). Steps without contact count with length and
+/// pressure 0, as the contact-force statistics count them with force 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactPatchSummary {
+    /// Contact length statistics [m] (the mean is the window's mean contact length).
+    pub contact_length: SignalStats,
+    /// Peak contact pressure statistics [Pa] (the max is the window's largest pressure).
+    pub peak_pressure: SignalStats,
+}
+
 /// Figures of one wheel.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WheelSummary {
@@ -97,6 +108,10 @@ pub struct WheelSummary {
     pub wheel_displacement: SignalStats,
     /// Rail acceleration at the contact point over the window [m/s²].
     pub rail_acceleration: SignalStats,
+    /// Contact length and peak pressure over the window; absent on the beam track, whose
+    /// point contact has no geometry.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_patch: Option<ContactPatchSummary>,
 }
 
 /// Numbers of the run itself.
@@ -224,5 +239,9 @@ pub fn wheel_summary(
         },
         wheel_displacement: SignalStats::of(&rec.window_wheel_z),
         rail_acceleration: SignalStats::of(&rec.window_rail_acc),
+        contact_patch: rec.contact_geometry.then(|| ContactPatchSummary {
+            contact_length: SignalStats::of(&rec.window_contact_length),
+            peak_pressure: SignalStats::of(&rec.window_peak_pressure),
+        }),
     }
 }

@@ -87,7 +87,7 @@ pub(crate) fn record_track(
                 z_wheel: ws.z[i],
                 z_rail: f.z_rail[i],
                 a_rail: track.rail_acceleration(i),
-                in_contact: f.in_contact[i] as u8,
+                in_contact: u8::from(track.in_contact(i, f)),
                 contact_length: track.contact_length(i),
                 peak_pressure: track.peak_pressure(i),
                 tangential_force: track.tangential_force(i),

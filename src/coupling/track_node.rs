@@ -510,6 +510,17 @@ impl TrackNode {
         }
     }
 
+    /// Whether wheel `i` was in contact at the last step, by the same state as
+    /// [`contact_force`](Self::contact_force): the interface flag on the beam track; on the
+    /// plane track whether a tread node carried a contact force in the last advance (the
+    /// interface flag is set before that advance's contact solve, so it is the step before's).
+    pub fn in_contact(&self, i: usize, f: &InterfaceForce) -> bool {
+        match &self.plane {
+            Some(p) => p.contact_state(i).nodes > 0,
+            None => f.in_contact[i] != 0,
+        }
+    }
+
     /// Contact length of wheel `i` at the last step [m]: on the plane track the span from the
     /// first to the last loaded tread node plus one tread node spacing (0 out of contact).
     /// NaN on the beam track, whose point Hertz spring (F = C_H δ^{3/2}) has no contact

@@ -52,7 +52,7 @@ impl TrackSampler {
                     penetration: track.penetration(i, ws, f),
                     rail_z: f.z_rail[i],
                     wheel_z: ws.z[i],
-                    in_contact: f.in_contact[i] != 0,
+                    in_contact: track.in_contact(i, f),
                     tangential_force: track.tangential_force(i),
                     contact_length: track.contact_length(i),
                     peak_pressure: track.peak_pressure(i),

@@ -1,28 +1,35 @@
 #!/usr/bin/env bash
-# Wall time of the plane rolling model on the study mesh (launch_configs/plane_single_21.toml):
-# runs its first T seconds of simulated time (default 0.003 s, ~21 000 steps; the speed profile
-# kept at 0.3 m/s so that the wheel stays near its start) N times (default 1) through
-# `railvib run` (two processes, default settings) and extrapolates to the full 0.3 s case.
-# Prints CSV: element updates per second and the projected wall time of the full case.
-# Usage: tools/bench_plane_rolling.sh [N] [T]
+# Wall time of the plane rolling model on the study case (launch_configs/plane_single_21.toml,
+# its own mesh and speed profile, two processes, default settings): starts `railvib run`,
+# interrupts it with SIGINT after S seconds of wall time (default 240; the run folder is
+# finalised and marked incomplete), and extrapolates the stepping rate to the full 0.3 s case.
+# Repeats N times (default 1). Telemetry stays on as in the launch config; ROS 2 is off
+# (--no-ros), so no DDS participant is started.
+# Prints CSV: steps done, elements, stepping wall time, element updates per second, projected
+# wall time of the full case (set-up plus all steps).
+# Usage: tools/bench_plane_rolling.sh [N] [S]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-1}
-t=${2:-0.003}
+secs=${2:-240}
 cargo build --release --quiet
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-echo "run,steps,elements,wall_s,element_updates_per_s,full_case_projected_min"
+echo "run,steps,steps_planned,elements,setup_s,stepping_s,ms_per_step,element_updates_per_s,full_case_projected_min"
 for i in $(seq 1 "$n"); do
-  ./target/release/railvib run launch_configs/plane_single_21.toml --quiet --out "$out/r$i" \
-    --set "motion.end_time=$t" --set "motion.ramp_time=$(python3 -c "print($t*0.95)")" \
-    --set motion.speed=0.3 --set output.plots=false
+  ./target/release/railvib run launch_configs/plane_single_21.toml --quiet --no-ros \
+    --out "$out/r$i" --set output.plots=false &
+  pid=$!
+  sleep "$secs"
+  kill -INT "$pid" 2>/dev/null || true
+  wait "$pid" || true
   python3 - "$out/r$i/summary.json" "$i" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 per_step = s["wall_time"] / s["steps"]
 el = s["track"]["elements"]
-full = 0.3 / s["time_step"] * per_step / 60
-print(f"{sys.argv[2]},{s['steps']},{el},{s['wall_time']:.2f},{el / per_step:.4e},{full:.1f}")
+full = (s["setup_time"] + s["steps_planned"] * per_step) / 60
+print(f"{sys.argv[2]},{s['steps']},{s['steps_planned']},{el},{s['setup_time']:.1f},"
+      f"{s['wall_time']:.1f},{per_step * 1e3:.3f},{el / per_step:.4e},{full:.1f}")
 PY
 done

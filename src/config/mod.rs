@@ -106,7 +106,9 @@ pub struct CouplingConfig {
     pub wait: WaitStrategy,
     /// Spin budget of the hybrid strategy before sleeping [s], 0 ≤ spin_time ≤ 0.1 (default
     /// 2e-4; a step of the default case takes about 1e-5 s, so a running peer never lets the
-    /// other side fall asleep).
+    /// other side fall asleep). Adaptive: a side whose waits outlast the budget (the peer's
+    /// step is longer, e.g. the plane track's ~1.4 ms) halves it after each such wait, so it
+    /// stops taking a core the peer needs, and gets it back when an answer comes in time.
     pub spin_time: f64,
     /// A peer that sends nothing for this long ends the run with a timeout error [s],
     /// 0.1 ≤ peer_timeout ≤ 3600 (default 10). A peer that dies is noticed within 0.2 s

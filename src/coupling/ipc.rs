@@ -132,6 +132,9 @@ struct Link {
     peer_pid: u32,
     wait: WaitStrategy,
     spin: Duration,
+    /// The hybrid strategy's current spin budget: `spin` while the peer answers within it,
+    /// halved after each wait that outlasted it.
+    spin_now: std::cell::Cell<Duration>,
     peer_timeout: Duration,
     connect_timeout: Duration,
     /// Notify the peer after each send (false when it busy-polls).
@@ -228,6 +231,7 @@ impl Link {
             peer_pid: 0,
             wait: opts.wait,
             spin: opts.spin,
+            spin_now: std::cell::Cell::new(opts.spin),
             peer_timeout: opts.peer_timeout,
             connect_timeout: opts.connect_timeout,
             notify_peer: true,
@@ -397,11 +401,17 @@ impl Link {
         let start = Instant::now();
         let mut next_check = start + CHECK_INTERVAL;
         let mut spins: u32 = 0;
+        let mut slept = false;
         loop {
             if let Some(s) = sub
                 .receive()
                 .map_err(|e| terr(format!("receive {waiting_for}: {e:?}")))?
             {
+                // Adaptive hybrid spin: a peer whose answers come while spinning keeps the
+                // full budget; one that always outlasts it (a long step on the other side)
+                // halves it each time, so this side stops taking a core the peer needs.
+                let now = self.spin_now.get();
+                self.spin_now.set(if slept { now / 2 } else { self.spin });
                 return Ok(Got::Msg(*s));
             }
             if let Some(c) = self.poll_control()? {
@@ -412,9 +422,12 @@ impl Link {
                 WaitStrategy::Busy => false,
                 WaitStrategy::Event => true,
                 // Reading the clock costs ~20 ns: only every 16th spin.
-                WaitStrategy::Hybrid => spins.is_multiple_of(16) && start.elapsed() >= self.spin,
+                WaitStrategy::Hybrid => {
+                    spins.is_multiple_of(16) && start.elapsed() >= self.spin_now.get()
+                }
             };
             if sleep {
+                slept = true;
                 let now = Instant::now();
                 let slice = next_check
                     .saturating_duration_since(now)

@@ -33,7 +33,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Static wheel load of the smoke cases [N].
 const LOAD: f64 = 1.0e5;
@@ -75,21 +74,25 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// Runs the launch config `name` into a fresh folder tagged `tag` (no ROS 2, no plots).
+fn run_smoke(name: &str, tag: &str) -> PathBuf {
+    let dir = common::temp_dir(tag);
+    let cfg = config(name);
+    let args = [
+        cfg.to_str().unwrap(),
+        "--no-ros",
+        "--set",
+        "output.plots=false",
+        "--set",
+        PEER_TIMEOUT,
+    ];
+    common::run_ok(&args, &dir);
+    dir
+}
+
 /// Runs tools/check_mcap.py on a complete run folder; its JSON report.
 fn check_mcap(dir: &Path) -> serde_json::Value {
-    let o = Command::new(common::python())
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_mcap.py"))
-        .arg(dir)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "check_mcap.py failed on {}:\n{}\n{}",
-        dir.display(),
-        String::from_utf8_lossy(&o.stderr),
-        String::from_utf8_lossy(&o.stdout)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
+    common::python_check("check_mcap.py", dir, &[])
 }
 
 /// min / mean / max of `x`.
@@ -216,19 +219,7 @@ fn check_patch_summary(s: &serde_json::Value, wheel: usize, rows_max_pressure: f
 
 #[test]
 fn the_plane_smoke_case_writes_contact_length_peak_pressure_and_tangential_force() {
-    let dir = common::temp_dir("contact-plane");
-    let cfg = config("plane_smoke_single.toml");
-    common::run_ok(
-        &[
-            cfg.to_str().unwrap(),
-            "--no-ros",
-            "--set",
-            "output.plots=false",
-            "--set",
-            PEER_TIMEOUT,
-        ],
-        &dir,
-    );
+    let dir = run_smoke("plane_smoke_single.toml", "contact-plane");
     let (header, rows) = read_csv(&dir.join("timeseries.csv"));
     // The beam's columns first, in their order, then the plane track's three.
     assert_eq!(
@@ -356,19 +347,7 @@ fn an_accelerating_free_wheel_pushes_the_rail_forward_with_the_friction_its_spin
 
 #[test]
 fn the_plane_bogie_smoke_case_has_the_columns_of_both_wheels() {
-    let dir = common::temp_dir("contact-bogie");
-    let cfg = config("plane_smoke_bogie.toml");
-    common::run_ok(
-        &[
-            cfg.to_str().unwrap(),
-            "--no-ros",
-            "--set",
-            "output.plots=false",
-            "--set",
-            PEER_TIMEOUT,
-        ],
-        &dir,
-    );
+    let dir = run_smoke("plane_smoke_bogie.toml", "contact-bogie");
     let (header, rows) = read_csv(&dir.join("timeseries.csv"));
     let mut expect = vec!["time [s]".to_string()];
     for l in ["front", "back"] {

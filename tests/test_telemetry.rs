@@ -78,20 +78,7 @@ fn json(p: &Path) -> serde_json::Value {
 
 /// Runs tools/check_mcap.py on a run folder; returns its report.
 fn check_mcap(dir: &Path, state: &str) -> serde_json::Value {
-    let o = Command::new(python())
-        .arg(tool("check_mcap.py"))
-        .arg(dir)
-        .args(["--expect-state", state])
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "check_mcap.py failed on {}:\n{}\n{}",
-        dir.display(),
-        String::from_utf8_lossy(&o.stderr),
-        String::from_utf8_lossy(&o.stdout)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
+    common::python_check("check_mcap.py", dir, &["--expect-state", state])
 }
 
 /// Steps n < steps with n % every == 0, for a rate at step dt.

@@ -80,20 +80,32 @@ pub fn python() -> std::path::PathBuf {
     }))
 }
 
-/// Reads a `.vtu` with the independent reader tools/check_vtu.py; its JSON report.
-pub fn check_vtu(path: &std::path::Path) -> serde_json::Value {
+/// Runs the independent reader `tools/<script>` on `path` (with `args` after it) in the test
+/// venv; fails with its output unless it succeeds; its JSON report.
+pub fn python_check(script: &str, path: &std::path::Path, args: &[&str]) -> serde_json::Value {
     let out = std::process::Command::new(python())
-        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/check_vtu.py"))
+        .arg(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tools")
+                .join(script),
+        )
         .arg(path)
+        .args(args)
         .output()
         .unwrap();
     assert!(
         out.status.success(),
-        "check_vtu.py {}: {}",
+        "{script} failed on {}:\n{}\n{}",
         path.display(),
-        String::from_utf8_lossy(&out.stderr)
+        String::from_utf8_lossy(&out.stderr),
+        String::from_utf8_lossy(&out.stdout)
     );
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Reads a `.vtu` with the independent reader tools/check_vtu.py; its JSON report.
+pub fn check_vtu(path: &std::path::Path) -> serde_json::Value {
+    python_check("check_vtu.py", path, &[])
 }
 
 /// Whether the file starts with the PNG signature.

@@ -393,20 +393,8 @@ fn the_plane_bogie_smoke_case_has_the_columns_of_both_wheels() {
 #[test]
 fn a_beam_run_keeps_its_columns_and_publishes_nan_geometry() {
     let dir = common::temp_dir("contact-beam");
-    common::run_ok(
-        &[
-            "--no-ros",
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.end_time=0.01",
-            "--set",
-            "output.plots=false",
-            "--set",
-            PEER_TIMEOUT,
-        ],
-        &dir,
-    );
+    let args = [common::SHORT, &["--no-ros", "--set", PEER_TIMEOUT]].concat();
+    common::run_ok(&args, &dir);
     let (header, rows) = read_csv(&dir.join("timeseries.csv"));
     assert_eq!(
         header,

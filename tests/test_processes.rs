@@ -15,15 +15,7 @@ use railvib::coupling::ipc::{IpcOptions, IpcVehicle};
 use railvib::coupling::messages::{field_text, PROTOCOL_VERSION};
 use railvib::coupling::VehicleNode;
 
-/// A short case: 0.01 s at 21 m/s on the default mesh (13 158 steps).
-const SHORT: &[&str] = &[
-    "--set",
-    "motion.profile=\"constant\"",
-    "--set",
-    "motion.end_time=0.01",
-    "--set",
-    "output.plots=false",
-];
+use common::SHORT;
 
 use common::LONG;
 

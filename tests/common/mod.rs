@@ -57,6 +57,16 @@ pub fn run_ok(args: &[&str], out: &std::path::Path) -> std::process::Output {
     o
 }
 
+/// A short case: 0.01 s at 21 m/s on the default mesh (13 158 steps).
+pub const SHORT: &[&str] = &[
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.end_time=0.01",
+    "--set",
+    "output.plots=false",
+];
+
 /// A long case for the fault and interruption tests: 1 m/s for 5 s (about 6.6 million steps);
 /// it never ends on its own within a test.
 pub const LONG: &[&str] = &[

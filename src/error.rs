@@ -223,4 +223,12 @@ pub enum OutputError {
         /// Serialiser message.
         message: String,
     },
+    /// An input file (e.g. a run folder's file for `railvib compare`) is missing or malformed.
+    #[error("cannot read `{path}`: {message}")]
+    Read {
+        /// Path of the file.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
 }

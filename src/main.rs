@@ -207,6 +207,27 @@ enum Command {
         #[command(flatten)]
         case: CaseArgs,
     },
+    /// Compare run folders side by side (e.g. the beam and the plane run of one study case):
+    /// writes `comparison.md` (also printed), `comparison.json`, and the contact force, its
+    /// spectrum and the wheel displacement of every run on common plots.
+    Compare {
+        /// Run folders, two or more (e.g. runs/beam_single_21-… runs/plane_single_21-…).
+        #[arg(required = true, num_args = 2..)]
+        runs: Vec<PathBuf>,
+        /// Labels for tables and legends, one per run, comma-separated (default: each run's
+        /// case name).
+        #[arg(long, value_delimiter = ',')]
+        labels: Vec<String>,
+        /// Output folder (default runs/compare-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Highest frequency of the spectrum plot [Hz], > 0.
+        #[arg(long, default_value_t = 2000.0)]
+        max_frequency: f64,
+        /// No table on stdout.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Describe an MCAP log: channels, message counts, time range, the stored config.
     Inspect {
         /// The MCAP file, e.g. runs/<run>/telemetry.mcap.
@@ -539,6 +560,55 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             Ok(0)
         }
+        Command::Compare {
+            runs,
+            labels,
+            out,
+            max_frequency,
+            quiet,
+        } => {
+            use railvib::output::compare::{write_comparison, RunData};
+            if !labels.is_empty() && labels.len() != runs.len() {
+                anyhow::bail!(
+                    "--labels has {} labels for {} runs: give one per run, comma-separated",
+                    labels.len(),
+                    runs.len()
+                );
+            }
+            if !(max_frequency.is_finite() && max_frequency > 0.0) {
+                anyhow::bail!("--max-frequency = {max_frequency}: allowed (0, ∞) Hz");
+            }
+            let mut data = Vec::with_capacity(runs.len());
+            for (i, dir) in runs.iter().enumerate() {
+                let d = RunData::read(dir, labels.get(i).map(String::as_str).unwrap_or(""))?;
+                data.push(d);
+            }
+            // Default labels: the case names, numbered where two runs share one.
+            for i in 0..data.len() {
+                if data[i].label.is_empty() {
+                    let case = data[i].summary["case"]
+                        .as_str()
+                        .unwrap_or("run")
+                        .to_string();
+                    let same = data
+                        .iter()
+                        .filter(|d| d.summary["case"].as_str() == Some(case.as_str()))
+                        .count();
+                    data[i].label = if same > 1 {
+                        format!("{case} #{}", i + 1)
+                    } else {
+                        case
+                    };
+                }
+            }
+            let dir = out.unwrap_or_else(|| railvib::run::default_dir("compare"));
+            let cmp = write_comparison(&data, &dir, max_frequency)?;
+            if !quiet {
+                print!("{}", railvib::output::compare::markdown(&cmp.runs));
+                println!("wrote {}", dir.display());
+            }
+            Ok(0)
+        }
         Command::Inspect { file } => {
             let info = railvib::telemetry::inspect::inspect(&file)
                 .with_context(|| format!("cannot inspect {}", file.display()))?;
@@ -547,11 +617,6 @@ fn real_main(cli: Cli) -> Result<i32> {
         }
         Command::Config { case } => {
             let cfg = case.load()?;
-            if cfg.track.model == railvib::config::TrackModelKind::Plane {
-                print!("{}", cfg.to_toml());
-                println!("# plane track: no time-domain stepping yet (railvib mesh / receptance / contact)");
-                return Ok(0);
-            }
             let prepared = railvib::run::Prepared::new(&cfg)?;
             print!("{}", cfg.to_toml());
             println!(
@@ -559,6 +624,14 @@ fn real_main(cli: Cli) -> Result<i32> {
                 prepared.dt(),
                 prepared.dt_limit(),
                 prepared.n_steps()
+            );
+            let f = prepared.track().figures();
+            println!(
+                "# track: {} elements, {} DOFs, {} threads, set-up {:.2} s",
+                f.elements,
+                f.dofs,
+                f.threads,
+                prepared.setup_time()
             );
             Ok(0)
         }

@@ -220,7 +220,8 @@ pub(crate) fn summarise(
                 track_node.static_load(i),
                 speed / d,
                 speed / h,
-                cfg.analysis.harmonics,
+                dt,
+                &cfg.analysis,
             )
         })
         .collect();
@@ -259,6 +260,11 @@ impl Prepared {
     /// Stable limit [s].
     pub fn dt_limit(&self) -> f64 {
         self.track.dt_limit()
+    }
+
+    /// Wall time of the set-up: model build, static solve and handshake [s].
+    pub fn setup_time(&self) -> f64 {
+        self.setup_time
     }
 
     /// Steps the run will take.
@@ -534,6 +540,11 @@ impl Simulated {
 
 /// `runs/<name>-<UTC date-time>` (with a numeric suffix if taken).
 pub fn default_run_dir(cfg: &RunConfig) -> PathBuf {
+    default_dir(&cfg.name)
+}
+
+/// `runs/<name>-<UTC date-time>` (with a numeric suffix if taken) for any `name`.
+pub fn default_dir(name: &str) -> PathBuf {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -555,7 +566,7 @@ pub fn default_run_dir(cfg: &RunConfig) -> PathBuf {
         (rem / 60) % 60,
         rem % 60
     );
-    let base = Path::new("runs").join(format!("{}-{stamp}", cfg.name));
+    let base = Path::new("runs").join(format!("{name}-{stamp}"));
     if !base.exists() {
         return base;
     }

@@ -196,3 +196,30 @@ fn the_cli_fails_cleanly_and_leaves_no_complete_run_folder() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bad_analysis_bands_are_errors_naming_field_value_and_range() {
+    for (kv, parts) in [
+        (
+            "analysis.high_pass_frequency=0.0",
+            &["analysis.high_pass_frequency", "0", "(0, 100000]"][..],
+        ),
+        (
+            "analysis.high_pass_frequency=2e5",
+            &["analysis.high_pass_frequency", "200000", "(0, 100000]"][..],
+        ),
+        (
+            "analysis.band=[-1.0, 1200.0]",
+            &["analysis.band[0]", "-1", "[0, band[1])"][..],
+        ),
+        (
+            "analysis.band=[900.0, 600.0]",
+            &["analysis.band[1]", "600", "(band[0] = 900"][..],
+        ),
+    ] {
+        let m = err(&[kv]);
+        assert_names(&m, parts);
+    }
+    let m = err(&["analysis.band=[600.0]"]);
+    assert_names(&m, &["band"]);
+}

@@ -75,11 +75,13 @@ fn a_wheel_at_rest_stays_in_its_static_equilibrium() {
 
 #[test]
 fn rolling_closes_the_energy_balance_and_keeps_the_penetration_bound() {
-    // Pads undamped (their dissipation is not metered); ballast dashpots, friction, contact
-    // and the axle's work are. The axle is driven up and down (20 µm at 700 Hz) so that the
-    // external work is of the order of the vibration energy.
-    let c = cfg(&["track.support.pad_damping=0.0"]);
+    // Every term metered: the pads' damping (the config's 48 kN s/m), ballast dashpots,
+    // friction, contact and the axle's work. The axle is driven up and down (20 µm at 700 Hz)
+    // so that the external work is of the order of the vibration energy.
+    let c = cfg(&[]);
+    assert!(c.track.support.pad_damping > 0.0);
     let (mut r, x0, z) = solver(&c, 2);
+    r.set_damping_metering(true);
     let v = 21.0;
     r.set_rolling_speed(v);
     let dt = r.dt();
@@ -108,8 +110,9 @@ fn rolling_closes_the_energy_balance_and_keeps_the_penetration_bound() {
     }
     assert!(r.take_error().is_none());
     eprintln!(
-        "energy: strain ≤ {strain_max:.4} J, external {:.4} J, dashpots {:.3e} J, friction {:.3e} J, contact {:.3e} J; balance drift {worst:.3e} J; penetration ≤ {pen:.2e} m; mean contact {:.1} N",
+        "energy: strain ≤ {strain_max:.4} J, external {:.4} J, pads {:.3e} J, dashpots {:.3e} J, friction {:.3e} J, contact {:.3e} J; balance drift {worst:.3e} J; penetration ≤ {pen:.2e} m; mean contact {:.1} N",
         last.external,
+        last.element_damping,
         last.dashpots,
         last.friction,
         last.contact,
@@ -118,6 +121,19 @@ fn rolling_closes_the_energy_balance_and_keeps_the_penetration_bound() {
     assert!(
         last.external.abs() > 0.05 * strain_max,
         "the axle must do work"
+    );
+    // The pads take a real share of the axle's work, and the balance drifts by less than 1 %
+    // of what they dissipate: their metering closes it (unmetered, the drift would be all of
+    // it).
+    assert!(
+        last.element_damping > 0.01 * last.external.abs(),
+        "pad dissipation {} J",
+        last.element_damping
+    );
+    assert!(
+        worst < 0.01 * last.element_damping,
+        "balance drift {worst} J against {} J in the pads",
+        last.element_damping
     );
     assert!(worst <= 0.01 * strain_max, "balance drift {worst} J");
     assert!(pen <= PENETRATION_BOUND, "penetration {pen} m");

@@ -559,6 +559,14 @@ pub struct AnalysisConfig {
     pub harmonics: usize,
     /// Window applied before the FFT, `"rectangular"` or `"hann"` (default `"rectangular"`).
     pub spectrum_window: SpectrumWindow,
+    /// Cut-off of the contact force's high-frequency figures in the summary [Hz], 0 < f ≤
+    /// 100 000 (default 200: above the sleeper-passing line and its first harmonics at the
+    /// study's speeds). Every spectral bin at or below it is removed, so a window shorter than
+    /// 1/f loses only its mean.
+    pub high_pass_frequency: f64,
+    /// Band searched for the contact force's largest high-frequency line [Hz], `[low, high]`
+    /// with 0 ≤ low < high (default `[600, 1200]`: the pinned-pinned region).
+    pub band: [f64; 2],
 }
 
 impl Default for AnalysisConfig {
@@ -568,6 +576,8 @@ impl Default for AnalysisConfig {
             window_end: None,
             harmonics: 3,
             spectrum_window: SpectrumWindow::Rectangular,
+            high_pass_frequency: 200.0,
+            band: [600.0, 1200.0],
         }
     }
 }

@@ -315,6 +315,25 @@ impl RunConfig {
                 "1 ..= 20",
             ));
         }
+        let fc = a.high_pass_frequency;
+        if !(fc.is_finite() && fc > 0.0 && fc <= 1.0e5) {
+            return Err(ConfigError::range(
+                "analysis.high_pass_frequency",
+                fc,
+                "(0, 100000]",
+            ));
+        }
+        let [lo, hi] = a.band;
+        if !(lo.is_finite() && lo >= 0.0) {
+            return Err(ConfigError::range("analysis.band[0]", lo, "[0, band[1])"));
+        }
+        if !(hi.is_finite() && hi > lo) {
+            return Err(ConfigError::range(
+                "analysis.band[1]",
+                hi,
+                format!("(band[0] = {lo}, ∞)"),
+            ));
+        }
 
         let rc = &self.receptance;
         non_negative("receptance.frequency_min", rc.frequency_min)?;

@@ -61,63 +61,115 @@ fn range_of(series: &[Series<'_>], pick: impl Fn(&(f64, f64)) -> f64) -> (f64, f
     (lo - pad, hi + pad)
 }
 
+/// Renders `series` into a 1200×700 PNG at `path` with the x range `x0..x1` and the y
+/// coordinate `$y` (a plain or a log range): one body for both axis kinds, whose chart types
+/// differ. Evaluates to `Result<(), OutputError>`.
+macro_rules! plot_png {
+    ($path:expr, $spec:expr, $series:expr, $x0:expr, $x1:expr, $y:expr) => {{
+        let (path, spec, series, x0, x1): (&Path, &PlotSpec<'_>, &[Series<'_>], f64, f64) =
+            ($path, $spec, $series, $x0, $x1);
+        ensure_font();
+        let err = |e: String| OutputError::Plot {
+            path: path.to_path_buf(),
+            message: e,
+        };
+        let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let root = &root;
+        let mut chart = ChartBuilder::on(root)
+            .caption(spec.title, ("sans-serif", 26))
+            .margin(20)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, $y)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(spec.x_label)
+            .y_desc(spec.y_label)
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let colors = [
+            BLUE,
+            RED,
+            GREEN,
+            MAGENTA,
+            BLACK,
+            RGBColor(230, 140, 0),
+            RGBColor(0, 160, 170),
+            RGBColor(140, 90, 40),
+        ];
+        for (i, s) in series.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            // Dense series are drawn one pixel wide: plotters' wide lines overshoot the plot
+            // area at steep, narrow peaks (plotters issue #549).
+            let width = if s.points.len() > 600 { 1 } else { 2 };
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    c.stroke_width(width),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label(s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        if series.len() > 1 || !series.first().map(|s| s.label.is_empty()).unwrap_or(true) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+        Ok::<(), OutputError>(())
+    }};
+}
+
 /// Renders `series` as lines into a 1200×700 PNG at `path`.
 pub fn line_plot(
     path: &Path,
     spec: &PlotSpec<'_>,
     series: &[Series<'_>],
 ) -> Result<(), OutputError> {
-    ensure_font();
-    let err = |e: String| OutputError::Plot {
-        path: path.to_path_buf(),
-        message: e,
-    };
-    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let (x0, x1) = range_of(series, |p| p.0);
     let (y0, y1) = range_of(series, |p| p.1);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(spec.title, ("sans-serif", 26))
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(90)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc(spec.x_label)
-        .y_desc(spec.y_label)
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .draw()
-        .map_err(|e| err(e.to_string()))?;
-    let colors = [
-        BLUE,
-        RED,
-        GREEN,
-        MAGENTA,
-        BLACK,
-        RGBColor(230, 140, 0),
-        RGBColor(0, 160, 170),
-        RGBColor(140, 90, 40),
-    ];
-    for (i, s) in series.iter().enumerate() {
-        let c = colors[i % colors.len()];
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| err(e.to_string()))?
-            .label(s.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    }
-    if series.len() > 1 || !series.first().map(|s| s.label.is_empty()).unwrap_or(true) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 16))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-    }
-    root.present().map_err(|e| err(e.to_string()))?;
-    Ok(())
+    plot_png!(path, spec, series, x0, x1, y0..y1)
+}
+
+/// Renders `series` as lines into a 1200×700 PNG at `path` with a logarithmic y axis; points
+/// with y ≤ 0 are left out (their neighbours are joined).
+pub fn line_plot_log_y(
+    path: &Path,
+    spec: &PlotSpec<'_>,
+    series: &[Series<'_>],
+) -> Result<(), OutputError> {
+    let positive: Vec<Series<'_>> = series
+        .iter()
+        .map(|s| Series {
+            label: s.label,
+            points: s.points.iter().copied().filter(|p| p.1 > 0.0).collect(),
+        })
+        .collect();
+    let (x0, x1) = range_of(&positive, |p| p.0);
+    let (lo, hi) = positive
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.1.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    let (y0, y1) = if lo.is_finite() && hi > lo {
+        (lo / 1.5, hi * 1.5)
+    } else if lo.is_finite() {
+        (lo / 10.0, lo * 10.0)
+    } else {
+        (1e-3, 1.0)
+    };
+    plot_png!(path, spec, &positive[..], x0, x1, (y0..y1).log_scale())
 }

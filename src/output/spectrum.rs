@@ -68,6 +68,19 @@ impl AmplitudeSpectrum {
             .map(|(k, &a)| (k, a))
     }
 
+    /// Largest line with `lo ≤ f ≤ hi` [Hz] (DC excluded), with its bin; `None` if the band
+    /// holds no bin.
+    pub fn peak_in_band(&self, lo: f64, hi: f64) -> Option<(usize, f64)> {
+        if self.amplitude.len() < 2 || self.df <= 0.0 {
+            return None;
+        }
+        let k0 = ((lo / self.df).ceil().max(1.0)) as usize;
+        let k1 = ((hi / self.df).floor() as usize).min(self.amplitude.len() - 1);
+        (k0..=k1)
+            .map(|k| (k, self.amplitude[k]))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     /// Largest amplitude within `±half_width` bins of frequency `f` [Hz], with its bin.
     pub fn peak_near(&self, f: f64, half_width: usize) -> Option<(usize, f64)> {
         if self.amplitude.len() < 2 || self.df <= 0.0 {
@@ -83,6 +96,43 @@ impl AmplitudeSpectrum {
             .map(|k| (k, self.amplitude[k]))
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
+}
+
+/// `x` (sampled every `dt` [s]) without its components at and below `cutoff` [Hz]: the
+/// straight line through the first and last samples is subtracted first, so that the
+/// periodic extension the FFT assumes has no jump in value, then every bin at or below the
+/// cut-off is removed and the rest transformed back. Empty for fewer than two samples.
+///
+/// What is left of the low part is the leakage of the small jump `J` the line leaves where the
+/// extension wraps (a signal that is periodic over the window gets the last step's change): at
+/// a distance d from either end it is about `J / (2π² · cutoff · d)`, so callers read the
+/// result away from the ends.
+pub fn high_pass(x: &[f64], dt: f64, cutoff: f64) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let (a, b) = (x[0], x[n - 1]);
+    let slope = (b - a) / (n - 1) as f64;
+    let mut buf: Vec<Complex<f64>> = x
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| Complex::new(v - a - slope * i as f64, 0.0))
+        .collect();
+    let mut planner = FftPlanner::new();
+    planner.plan_fft_forward(n).process(&mut buf);
+    let df = 1.0 / (n as f64 * dt);
+    // Bin k and its mirror n − k carry frequency k·df.
+    let kc = ((cutoff / df).floor() as usize).min(n / 2);
+    for k in 0..=kc {
+        buf[k] = Complex::new(0.0, 0.0);
+        if k > 0 {
+            buf[n - k] = Complex::new(0.0, 0.0);
+        }
+    }
+    planner.plan_fft_inverse(n).process(&mut buf);
+    let scale = 1.0 / n as f64;
+    buf.iter().map(|c| c.re * scale).collect()
 }
 
 #[cfg(test)]
@@ -109,5 +159,53 @@ mod tests {
         assert_eq!(s.dominant().unwrap().0, 3);
         let h = AmplitudeSpectrum::of(&x, dt, SpectrumWindow::Hann);
         assert!((h.amplitude[3] - 5.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn high_pass_keeps_only_the_components_above_the_cut_off() {
+        // A ramp, 30 Hz and 60 Hz below a 200 Hz cut-off; 860 Hz and 2 kHz above it.
+        let dt = 1e-5;
+        let tau = 2.0 * std::f64::consts::PI;
+        let hf = |t: f64| 0.65 * (tau * 860.0 * t).sin() + 0.2 * (tau * 2000.0 * t).cos();
+        let x: Vec<f64> = (0..10_000)
+            .map(|i| {
+                let t = i as f64 * dt;
+                1.0e5
+                    + 2.0e4 * t
+                    + 900.0 * (tau * 30.0 * t).sin()
+                    + 300.0 * (tau * 60.0 * t).cos()
+                    + hf(t)
+            })
+            .collect();
+        let y = high_pass(&x, dt, 200.0);
+        assert_eq!(y.len(), x.len());
+        // The ramp goes exactly. The 30 and 60 Hz lines are periodic over the window, so the
+        // endpoint line leaves a jump of their last step, J = 900·2π·30·Δt = 1.70 N, whose
+        // leakage two cut-off periods (10 ms) from the ends is about J/(2π²·200 Hz·10 ms) =
+        // 0.043 N; nearer the ends it grows as 1/d.
+        let worst = |a: usize, b: usize| {
+            (a..b)
+                .map(|i| (y[i] - hf(i as f64 * dt)).abs())
+                .fold(0.0f64, f64::max)
+        };
+        eprintln!(
+            "error: beyond 10 ms {:.3e} N, beyond 20 ms {:.3e} N, whole {:.3e} N",
+            worst(1000, 9000),
+            worst(2000, 8000),
+            worst(0, 10_000)
+        );
+        assert!(worst(1000, 9000) < 0.06, "error {} N", worst(1000, 9000));
+        assert!(worst(2000, 8000) < 0.03, "error {} N", worst(2000, 8000));
+        // The band's largest line, on the signal without the ramp (whose leakage would be
+        // 2 kN/(πk) in bin k).
+        let periodic: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v - 2.0e4 * i as f64 * dt)
+            .collect();
+        let s = AmplitudeSpectrum::of(&periodic, dt, SpectrumWindow::Rectangular);
+        let (k, a) = s.peak_in_band(600.0, 1200.0).unwrap();
+        assert!((s.frequency(k) - 860.0).abs() < 1e-9 && (a - 0.65).abs() < 1e-6);
+        assert!(s.peak_in_band(5000.0, 4000.0).is_none());
     }
 }

@@ -4,7 +4,8 @@
 use serde::Serialize;
 
 use super::recorder::Recorder;
-use super::spectrum::AmplitudeSpectrum;
+use super::spectrum::{high_pass, AmplitudeSpectrum};
+use crate::config::AnalysisConfig;
 
 /// Mean, extremes, peak-to-peak and RMS of a signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -80,6 +81,69 @@ pub struct ContactForceSummary {
     pub mesh_passing: Option<Line>,
     /// Steps of the window with lost contact.
     pub lost_contact_steps: u64,
+    /// The oscillation above `analysis.high_pass_frequency` and the largest line in
+    /// `analysis.band`.
+    pub high_frequency: HighFrequencySummary,
+}
+
+/// The contact force's high-frequency content over the window: the "local oscillation" on top
+/// of the sleeper-passing trend, and the strongest line of a band (by default the
+/// pinned-pinned region).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HighFrequencySummary {
+    /// Cut-off [Hz]: every component at or below it is removed (`analysis.high_pass_frequency`).
+    pub cutoff: f64,
+    /// Half the peak-to-peak of the high-passed force [N], over the window without two
+    /// cut-off periods at each end (where the FFT filter's edge effects sit), and at most a
+    /// quarter of the window at each end.
+    pub amplitude: f64,
+    /// Peak-to-peak of the high-passed force over the same span [N].
+    pub peak_to_peak: f64,
+    /// RMS of the high-passed force over the same span [N].
+    pub rms: f64,
+    /// The band searched for `band_peak` [Hz] (`analysis.band`).
+    pub band: [f64; 2],
+    /// Largest spectral line in the band; absent when the band holds no bin.
+    pub band_peak: Option<BandPeak>,
+}
+
+/// The largest line of a band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BandPeak {
+    /// Frequency of the bin [Hz].
+    pub frequency: f64,
+    /// Amplitude [N].
+    pub amplitude: f64,
+}
+
+impl HighFrequencySummary {
+    /// Figures of `force` sampled every `dt` [s] with its `spectrum`.
+    pub fn of(
+        force: &[f64],
+        dt: f64,
+        spectrum: &AmplitudeSpectrum,
+        analysis: &AnalysisConfig,
+    ) -> Self {
+        let cutoff = analysis.high_pass_frequency;
+        let y = high_pass(force, dt, cutoff);
+        // Two cut-off periods from each end the filter's edge leakage has decayed
+        // (see `high_pass`).
+        let edge = ((2.0 / (cutoff * dt)).ceil() as usize).min(y.len() / 4);
+        let inner = &y[edge..y.len() - edge];
+        let st = SignalStats::of(inner);
+        let [lo, hi] = analysis.band;
+        Self {
+            cutoff,
+            amplitude: 0.5 * st.peak_to_peak,
+            peak_to_peak: st.peak_to_peak,
+            rms: st.rms,
+            band: analysis.band,
+            band_peak: spectrum.peak_in_band(lo, hi).map(|(k, a)| BandPeak {
+                frequency: spectrum.frequency(k),
+                amplitude: a,
+            }),
+        }
+    }
 }
 
 /// Contact-geometry figures of one wheel over the analysis window (tracks that model the
@@ -199,8 +263,10 @@ pub fn wheel_summary(
     static_load: f64,
     sleeper_frequency: f64,
     mesh_frequency: f64,
-    harmonics: usize,
+    dt: f64,
+    analysis: &AnalysisConfig,
 ) -> WheelSummary {
+    let harmonics = analysis.harmonics;
     let stats = SignalStats::of(&rec.window_force);
     let (kd, ad) = spectrum.dominant().unwrap_or((0, 0.0));
     let lines = (1..=harmonics)
@@ -236,6 +302,7 @@ pub fn wheel_summary(
             sleeper_passing_harmonics: lines,
             mesh_passing: mesh,
             lost_contact_steps: rec.lost_contact_steps,
+            high_frequency: HighFrequencySummary::of(&rec.window_force, dt, spectrum, analysis),
         },
         wheel_displacement: SignalStats::of(&rec.window_wheel_z),
         rail_acceleration: SignalStats::of(&rec.window_rail_acc),

@@ -316,6 +316,36 @@ impl ElementTable {
         self.kmats.len()
     }
 
+    /// Power dissipated by the elements' stiffness-proportional damping at velocities `v`,
+    /// `Σₑ βₑ vₑᵀ Kₑ vₑ` [W] (single-threaded; only the damped elements are visited).
+    pub fn damping_power(&self, v: &[f64]) -> f64 {
+        assert!(v.len() == self.n, "velocity of {} entries", v.len());
+        let mut p = 0.0;
+        for half in &self.halves {
+            for el in &half.damped {
+                let kt = &self.kmats[el.kind as usize];
+                let ve: [f64; 8] = std::array::from_fn(|d| v[el.at[d / 2] as usize + d % 2]);
+                let f = apply(kt, &ve);
+                p += self.beta[el.kind as usize] * dot8(&ve, &f);
+            }
+            for el in &half.general {
+                let b = self.beta[el.kind as usize];
+                if b == 0.0 {
+                    continue;
+                }
+                let mut ve = [0.0; 8];
+                for (a, &(lo, hi)) in el.ranges.iter().enumerate() {
+                    for &(i, w) in &self.entries[lo as usize..hi as usize] {
+                        ve[a] += w * v[i as usize];
+                    }
+                }
+                let f = apply(&self.kmats[el.kind as usize], &ve);
+                p += b * dot8(&ve, &f);
+            }
+        }
+        p
+    }
+
     /// `K (s + β v)` of both halves into `out` (zeroed first; single-threaded).
     pub fn force(&self, s: &[f64], v: &[f64], out: &mut [f64]) {
         out.iter_mut().for_each(|o| *o = 0.0);
@@ -433,6 +463,10 @@ impl ElementTable {
             }
         }
     }
+}
+
+fn dot8(a: &[f64; 8], b: &[f64; 8]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// An 8×8 element matrix by columns (`[8 c + a] = K[a][c]`), one column per cache line.

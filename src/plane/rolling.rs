@@ -94,6 +94,9 @@ pub struct Energy {
     pub strain: f64,
     /// Dissipated by the ballast dashpots.
     pub dashpots: f64,
+    /// Dissipated by the elements' stiffness-proportional damping (the pads); metered only
+    /// after [`PlaneRolling::set_damping_metering`], zero otherwise.
+    pub element_damping: f64,
     /// Dissipated by friction (slip work).
     pub friction: f64,
     /// Lost in the contact's normal direction (closing gaps at impact).
@@ -105,7 +108,13 @@ pub struct Energy {
 impl Energy {
     /// kinetic + strain + dissipated − external work: constant for an exact balance.
     pub fn balance(&self) -> f64 {
-        self.kinetic + self.axles + self.strain + self.dashpots + self.friction + self.contact
+        self.kinetic
+            + self.axles
+            + self.strain
+            + self.dashpots
+            + self.element_damping
+            + self.friction
+            + self.contact
             - self.external
     }
 }
@@ -183,6 +192,8 @@ pub struct PlaneRolling {
     sprung: Vec<u32>,
     /// Whether `f0`, `f1` are all zero (the last `advance` consumed them).
     forces_clear: bool,
+    /// Meter the elements' damping power every step (an extra pass over the damped elements).
+    meter_damping: bool,
     /// Track DOFs `0..predict_split` are predicted on the calling thread, the rest and the
     /// wheels on the worker.
     predict_split: usize,
@@ -458,6 +469,7 @@ impl PlaneRolling {
             damped,
             sprung,
             forces_clear: false,
+            meter_damping: false,
             // A wheel node costs about three track DOFs.
             predict_split: {
                 let free: usize = wheels.iter().map(|w| w.free.len()).sum();
@@ -538,6 +550,14 @@ impl PlaneRolling {
                 *q = over(m);
             }
         }
+    }
+
+    /// Meters the energy the elements' stiffness-proportional damping (the pads) dissipates,
+    /// into [`Energy::element_damping`]: `Δt βₑ vᵀ Kₑ v` at v_{n+½} every step, as the ballast
+    /// dashpots are metered. Off by default: it costs a pass over the damped elements (pads)
+    /// per step, and only the energy balance needs it.
+    pub fn set_damping_metering(&mut self, on: bool) {
+        self.meter_damping = on;
     }
 
     /// Starts every wheel rolling rigidly at `speed` [m/s] along +x (no slip: ω = −V/R); the
@@ -737,6 +757,9 @@ impl PlaneRolling {
         for &i in &self.damped {
             let i = i as usize;
             self.energy.dashpots += dt * self.spring_c[i] * self.v[i] * self.v[i];
+        }
+        if self.meter_damping {
+            self.energy.element_damping += dt * self.table.damping_power(&self.v);
         }
         for k in 0..self.wheels.len() {
             if let Err(e) = self.contact(k) {

@@ -1,0 +1,185 @@
+//! `railvib compare` and the summary's high-frequency figures: the mesh-passing ripple of the
+//! beam's point contact is what the high-frequency figures of a beam run measure (a contact
+//! patch removes it), the comparison of a beam and a plane run carries each run's own figures
+//! and draws its plots, and bad input is refused with a message that names the file.
+
+mod common;
+
+use std::path::Path;
+
+use serde_json::Value;
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn compare(args: &[&str]) -> std::process::Output {
+    common::railvib()
+        .arg("compare")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The short beam case (`common::SHORT`, ROS 2 off) with `extra` arguments into `out`.
+fn short_beam(out: &Path, extra: &[&str]) {
+    let mut args = vec!["--no-ros"];
+    args.extend_from_slice(common::SHORT);
+    args.extend_from_slice(extra);
+    common::run_ok(&args, out);
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
+}
+
+#[test]
+fn the_high_frequency_figures_of_a_beam_run_are_its_mesh_passing_ripple() {
+    let dir = common::temp_dir("compare-ripple");
+    let point = dir.join("point");
+    let patch = dir.join("patch");
+    short_beam(&point, &[]);
+    short_beam(&patch, &["--set", "contact.patch_length=8.75e-3"]);
+    let hf = |d: &Path| {
+        let s = summary(d);
+        let cf = s["wheels"][0]["contact_force"].clone();
+        (
+            cf["high_frequency"].clone(),
+            f(&cf["mesh_passing"]["amplitude"]),
+        )
+    };
+    let (hp, mesh_p) = hf(&point);
+    let (hq, mesh_q) = hf(&patch);
+    eprintln!(
+        "point contact: mesh line {mesh_p:.1} N, HF rms {:.1} N, amplitude {:.1} N; patch: mesh line {mesh_q:.1} N, HF rms {:.1} N, amplitude {:.1} N",
+        f(&hp["rms"]),
+        f(&hp["amplitude"]),
+        f(&hq["rms"]),
+        f(&hq["amplitude"])
+    );
+    assert_eq!(f(&hp["cutoff"]), 200.0);
+    // The mesh-passing line (V/h = 4.8 kHz) lies above the cut-off: the high-passed force holds
+    // at least its RMS, A/√2 (up to the ends trimmed off the window).
+    assert!(mesh_p > 100.0, "mesh-passing line {mesh_p} N");
+    assert!(f(&hp["rms"]) >= 0.9 * mesh_p / 2f64.sqrt());
+    assert!(f(&hp["amplitude"]) >= 0.9 * mesh_p);
+    // A two-element patch makes the nodal loads smooth in the wheel position: the ripple
+    // falls by an order of magnitude, and the high-frequency power it takes away is the
+    // ripple's: its line, A²/2, plus its harmonics (2V/h, …), which add a little more.
+    assert!(mesh_q < 0.1 * mesh_p);
+    let removed = f(&hp["rms"]).powi(2) - f(&hq["rms"]).powi(2);
+    let line = 0.5 * (mesh_p * mesh_p - mesh_q * mesh_q);
+    eprintln!("HF power removed by the patch {removed:.0} N², mesh line {line:.0} N²");
+    assert!(
+        (1.0..1.3).contains(&(removed / line)),
+        "removed HF power {removed} N² against the mesh line's {line} N²"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn compare_puts_a_beam_and_a_plane_run_side_by_side() {
+    let dir = common::temp_dir("compare-models");
+    let beam = dir.join("beam");
+    let plane = dir.join("plane");
+    short_beam(&beam, &[]);
+    let smoke = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/launch_configs/plane_smoke_single.toml"
+    );
+    common::run_ok(
+        &[
+            smoke,
+            "--no-ros",
+            "--set",
+            "output.plots=false",
+            "--set",
+            "coupling.peer_timeout=60",
+        ],
+        &plane,
+    );
+    let out = dir.join("cmp");
+    let o = compare(&[
+        beam.to_str().unwrap(),
+        plane.to_str().unwrap(),
+        "--labels",
+        "beam,plane",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "compare failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let table = String::from_utf8_lossy(&o.stdout);
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    assert!(table.contains(&md), "stdout holds the table");
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| beam") || l.starts_with("| plane"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{md}");
+    assert!(rows[0].contains("| beam | beam |") && rows[1].contains("| plane | plane |"));
+    let cmp: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
+            .unwrap();
+    for (i, (d, model)) in [(&beam, "beam"), (&plane, "plane")].into_iter().enumerate() {
+        let r = &cmp["runs"][i];
+        let s = summary(d);
+        let (w, cf) = (&r["wheels"][0], &s["wheels"][0]["contact_force"]);
+        assert_eq!(r["track_model"], model);
+        assert_eq!(r["case"], s["case"]);
+        assert_eq!(r["status"], "complete");
+        assert_eq!(w["force_mean"], cf["mean"]);
+        assert_eq!(w["force_peak_to_peak"], cf["peak_to_peak"]);
+        assert_eq!(
+            w["high_frequency_amplitude"],
+            cf["high_frequency"]["amplitude"]
+        );
+        assert_eq!(
+            w["band_peak"][0],
+            cf["high_frequency"]["band_peak"]["frequency"]
+        );
+        assert_eq!(
+            w["wheel_z_peak_to_peak"],
+            s["wheels"][0]["wheel_displacement"]["peak_to_peak"]
+        );
+        // Both carry the 100 kN wheel load.
+        assert!(
+            (f(&w["force_mean"]) - 1.0e5).abs() < 0.02e5,
+            "{model}: {}",
+            w["force_mean"]
+        );
+    }
+    for png in [
+        "contact_force.png",
+        "contact_force_spectrum.png",
+        "wheel_displacement.png",
+    ] {
+        assert!(common::is_png(&out.join(png)), "{png}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn compare_refuses_what_is_not_a_run_folder_naming_the_file() {
+    let dir = common::temp_dir("compare-bad");
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let e = empty.to_str().unwrap();
+    let o = compare(&[e, e, "--out", dir.join("cmp").to_str().unwrap()]);
+    assert!(!o.status.success());
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        msg.contains("summary.json") && msg.contains("run folder"),
+        "{msg}"
+    );
+    let o = compare(&[e, e, "--labels", "a,b,c"]);
+    assert!(!o.status.success());
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(msg.contains("--labels has 3 labels for 2 runs"), "{msg}");
+    let o = compare(&[e]);
+    assert!(!o.status.success(), "one run is not a comparison");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

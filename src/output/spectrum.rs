@@ -181,21 +181,21 @@ mod tests {
         assert_eq!(y.len(), x.len());
         // The ramp goes exactly. The 30 and 60 Hz lines are periodic over the window, so the
         // endpoint line leaves a jump of their last step, J = 900·2π·30·Δt = 1.70 N, whose
-        // leakage two cut-off periods (10 ms) from the ends is about J/(2π²·200 Hz·10 ms) =
-        // 0.043 N; nearer the ends it grows as 1/d.
+        // leakage one cut-off period (5 ms) from the ends is about J/(2π²·200 Hz·5 ms) =
+        // 0.086 N, and half that at 10 ms: it falls as 1/d.
         let worst = |a: usize, b: usize| {
             (a..b)
                 .map(|i| (y[i] - hf(i as f64 * dt)).abs())
                 .fold(0.0f64, f64::max)
         };
         eprintln!(
-            "error: beyond 10 ms {:.3e} N, beyond 20 ms {:.3e} N, whole {:.3e} N",
+            "error: beyond 5 ms {:.3e} N, beyond 10 ms {:.3e} N, whole {:.3e} N",
+            worst(500, 9500),
             worst(1000, 9000),
-            worst(2000, 8000),
             worst(0, 10_000)
         );
+        assert!(worst(500, 9500) < 0.12, "error {} N", worst(500, 9500));
         assert!(worst(1000, 9000) < 0.06, "error {} N", worst(1000, 9000));
-        assert!(worst(2000, 8000) < 0.03, "error {} N", worst(2000, 8000));
         // The band's largest line, on the signal without the ramp (whose leakage would be
         // 2 kN/(πk) in bin k).
         let periodic: Vec<f64> = x

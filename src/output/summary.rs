@@ -93,8 +93,8 @@ pub struct ContactForceSummary {
 pub struct HighFrequencySummary {
     /// Cut-off [Hz]: every component at or below it is removed (`analysis.high_pass_frequency`).
     pub cutoff: f64,
-    /// Half the peak-to-peak of the high-passed force [N], over the window without two
-    /// cut-off periods at each end (where the FFT filter's edge effects sit), and at most a
+    /// Half the peak-to-peak of the high-passed force [N], over the window without one
+    /// cut-off period at each end (where the FFT filter's edge effects sit), and at most a
     /// quarter of the window at each end.
     pub amplitude: f64,
     /// Peak-to-peak of the high-passed force over the same span [N].
@@ -126,9 +126,9 @@ impl HighFrequencySummary {
     ) -> Self {
         let cutoff = analysis.high_pass_frequency;
         let y = high_pass(force, dt, cutoff);
-        // Two cut-off periods from each end the filter's edge leakage has decayed
-        // (see `high_pass`).
-        let edge = ((2.0 / (cutoff * dt)).ceil() as usize).min(y.len() / 4);
+        // One cut-off period from each end the filter's edge leakage is down to J/20 of the
+        // jump J the endpoint line leaves (see `high_pass`).
+        let edge = ((1.0 / (cutoff * dt)).ceil() as usize).min(y.len() / 4);
         let inner = &y[edge..y.len() - edge];
         let st = SignalStats::of(inner);
         let [lo, hi] = analysis.band;

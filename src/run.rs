@@ -134,8 +134,9 @@ const CONTACT_GEOMETRY_COLUMNS: [&str; 3] = [
     "tangential_force [N]",
 ];
 
-/// `<label>_<stem>` or just `<stem>` for an unlabelled (single) wheel.
-fn column(label: &str, stem: &str) -> String {
+/// `<label>_<stem>` or just `<stem>` for an unlabelled (single) wheel: the per-wheel column
+/// names of `timeseries.csv` and `spectrum.csv`.
+pub(crate) fn column(label: &str, stem: &str) -> String {
     if label.is_empty() {
         stem.to_string()
     } else {

@@ -15,6 +15,8 @@ use serde_json::Value;
 
 use super::plot::{line_plot, line_plot_log_y, PlotSpec, Series};
 use crate::error::OutputError;
+use crate::run::column as run_column;
+use crate::vehicle::wheel_label;
 
 /// One run folder, read.
 #[derive(Debug, Clone)]
@@ -174,14 +176,6 @@ fn column<'a>(
         .ok_or_else(|| bad(path, format!("no column `{name}`")))
 }
 
-fn wheel_prefix(n: usize, i: usize) -> &'static str {
-    match (n, i) {
-        (1, _) => "",
-        (_, 0) => "front_",
-        _ => "back_",
-    }
-}
-
 impl RunData {
     /// Reads the run folder `dir`, labelled `label`.
     pub fn read(dir: &Path, label: &str) -> Result<Self, OutputError> {
@@ -193,12 +187,6 @@ impl RunData {
             .map(|w| w.len())
             .filter(|&n| n > 0)
             .ok_or_else(|| bad(&sp, "no `wheels`"))?;
-        if n > 2 {
-            return Err(bad(
-                &sp,
-                format!("{n} wheels; railvib runs have one or two"),
-            ));
-        }
         let cp = dir.join("config.toml");
         let config: toml::Table = read_text(&cp)?
             .parse()
@@ -214,10 +202,10 @@ impl RunData {
         let time = column(&tp, &h, &c, "time [s]")?.to_vec();
         let mut wheels = Vec::with_capacity(n);
         for i in 0..n {
-            let p = wheel_prefix(n, i);
+            let l = wheel_label(i, n);
             wheels.push(WheelSeries {
-                force: column(&tp, &h, &c, &format!("{p}contact_force [N]"))?.to_vec(),
-                wheel_z: column(&tp, &h, &c, &format!("{p}wheel_z [m]"))?.to_vec(),
+                force: column(&tp, &h, &c, &run_column(&l, "contact_force [N]"))?.to_vec(),
+                wheel_z: column(&tp, &h, &c, &run_column(&l, "wheel_z [m]"))?.to_vec(),
             });
         }
         let fp = dir.join("spectrum.csv");
@@ -225,7 +213,7 @@ impl RunData {
         let frequency = column(&fp, &h, &c, "frequency [Hz]")?.to_vec();
         let amplitude = (0..n)
             .map(|i| {
-                let name = format!("{}contact_force_amplitude [N]", wheel_prefix(n, i));
+                let name = run_column(&wheel_label(i, n), "contact_force_amplitude [N]");
                 column(&fp, &h, &c, &name).map(|v| v.to_vec())
             })
             .collect::<Result<_, _>>()?;

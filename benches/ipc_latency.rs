@@ -25,6 +25,7 @@ fn options(run_id: &str, wait: WaitStrategy) -> IpcOptions {
         spin: Duration::from_micros(200),
         peer_timeout: Duration::from_secs(10),
         connect_timeout: Duration::from_secs(20),
+        yield_while_spinning: false,
     }
 }
 

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 
-use railvib::config::RunConfig;
+use railvib::config::{Placement, RunConfig};
 use railvib::coupling::ipc::service_name;
 
 /// How long a child may outlive its failed sibling before it is killed: it notices the lost
@@ -121,6 +121,15 @@ impl Node {
 
 /// Runs the children to their end; returns the exit status of `railvib run`.
 pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
+    // An outside vehicle is not pinned by railvib: sharing a CPU with it is not planned.
+    let mut cfg = l.cfg.clone();
+    if l.external_vehicle && cfg.coupling.placement == Placement::Auto {
+        cfg.coupling.placement = Placement::SeparateCores;
+    }
+    // A placement this machine cannot give fails here, once, before any child starts.
+    cfg.coupling
+        .core_plan(cfg.track.model == railvib::config::TrackModelKind::Plane)?;
+    let l = &Launch { cfg: &cfg, ..*l };
     if l.external_vehicle {
         eprintln!(
             "railvib: run id {}: waiting up to {} s for an external vehicle on the iceoryx2 services {}… (see msgs/PROTOCOL.md)",

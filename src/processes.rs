@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::config::RunConfig;
+use crate::config::{CorePlan, RunConfig};
 use crate::coupling::in_process::RunEnd;
 use crate::coupling::ipc::{IpcOptions, IpcTrack, IpcVehicle};
 use crate::coupling::messages::{ControlKind, WheelState};
@@ -36,6 +36,7 @@ use crate::telemetry::inspect::merge_into;
 use crate::telemetry::msgs::RunStatus;
 use crate::telemetry::sample::TrackSampler;
 use crate::telemetry::{Record, Role, Telemetry, VehicleLayout, TELEMETRY_MCAP, VEHICLE_MCAP};
+use crate::track::beam::explicit::ThreadLayout;
 
 /// Steps between checks of the interrupt flag inside the loops.
 const INTERRUPT_EVERY: u64 = 1024;
@@ -73,12 +74,20 @@ pub fn execute_track(
     announce: &dyn Fn(),
 ) -> Result<Simulated, RunError> {
     cfg.validate()?;
+    let plane = cfg.track.model == crate::config::TrackModelKind::Plane;
+    let plan = cfg.coupling.core_plan(plane)?;
     let mut node_cfg = cfg.clone();
-    node_cfg.integration.threads = cfg.coupling.resolved_track_threads(
-        cfg.integration.threads,
-        cfg.track.model == crate::config::TrackModelKind::Plane,
-    );
+    node_cfg.integration.threads =
+        cfg.coupling
+            .resolved_track_threads(cfg.integration.threads, plane, plan);
     let mut track = TrackNode::new(&node_cfg)?;
+    if let CorePlan::Shared { main, shared } = plan {
+        track.set_thread_layout(ThreadLayout {
+            main_share: Some(cfg.coupling.shared_core_main_share),
+            cpus: Some((main, shared)),
+            yield_after_range: true,
+        });
+    }
     let mut port = IpcTrack::open(opts, Arc::clone(&interrupt))?;
     announce();
     let hello = port.wait_hello()?;
@@ -154,7 +163,20 @@ pub fn execute_track(
         end,
         wall,
         setup_time,
-        transport: format!("iceoryx2 processes ({:?} wait)", cfg.coupling.wait).to_lowercase(),
+        transport: match plan {
+            CorePlan::Shared { main, shared } => format!(
+                "iceoryx2 processes ({:?} wait, shared core: track on CPUs {main}+{shared}, \
+                 vehicle on CPU {shared})",
+                cfg.coupling.wait
+            ),
+            CorePlan::Separate => {
+                format!(
+                    "iceoryx2 processes ({:?} wait, separate cores)",
+                    cfg.coupling.wait
+                )
+            }
+        }
+        .to_lowercase(),
     };
     let (spectra, mut summary) = summarise(cfg, &track, &recs, &ctx);
     summary.telemetry = report;
@@ -261,8 +283,12 @@ pub fn execute_vehicle(
     interrupt: Arc<AtomicBool>,
 ) -> Result<VehicleEnd, RunError> {
     cfg.validate()?;
+    let plane = cfg.track.model == crate::config::TrackModelKind::Plane;
+    let plan = cfg.coupling.core_plan(plane)?;
+    let mut opts = opts.clone();
+    opts.yield_while_spinning = matches!(plan, CorePlan::Shared { .. });
     let mut vehicle = VehicleNode::new(cfg);
-    let mut port = IpcVehicle::open(opts, Arc::clone(&interrupt))?;
+    let mut port = IpcVehicle::open(&opts, Arc::clone(&interrupt))?;
     let welcome = port.handshake(vehicle.hello())?;
     vehicle.start(&welcome)?;
     let n_steps = vehicle.n_steps();
@@ -287,6 +313,12 @@ pub fn execute_vehicle(
         cfg.output.timeseries_rate,
         vehicle.signal_names(),
     );
+    if let CorePlan::Shared { shared, .. } = plan {
+        // Only the stepping thread: the telemetry threads started above stay unpinned.
+        if let Err(e) = crate::coupling::placement::pin_current_thread(shared) {
+            eprintln!("railvib vehicle: cannot pin to CPU {shared} ({e}); it runs unpinned");
+        }
+    }
     let t0 = Instant::now();
     let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt, &mut tel);
     let wall = t0.elapsed().as_secs_f64();

@@ -147,6 +147,14 @@ fn other_ranges_are_checked() {
     );
     assert_names(&err(&["name=\"a b\""]), &["name"]);
     assert_names(&err(&["motion.profile=\"sinus\""]), &["sinus"]);
+    assert_names(
+        &err(&["coupling.shared_core_main_share=0.3"]),
+        &["coupling.shared_core_main_share", "0.3", "[0.5, 0.95]"],
+    );
+    assert_names(
+        &err(&["coupling.placement=\"pinned\""]),
+        &["pinned", "shared_core", "separate_cores"],
+    );
 }
 
 #[test]

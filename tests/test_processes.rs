@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 use railvib::config::WaitStrategy;
 use railvib::coupling::ipc::{IpcOptions, IpcVehicle};
 use railvib::coupling::messages::{field_text, PROTOCOL_VERSION};
+use railvib::coupling::placement::{allowed_cpus, pin_current_thread};
 use railvib::coupling::VehicleNode;
 
 use common::SHORT;
@@ -132,18 +133,75 @@ fn two_processes_give_results_bit_identical_to_one_process() {
     args.extend(["--set", "coupling.transport=\"in_process\""]);
     common::run_ok(&args, &b);
     assert_same_outputs(&a, &b);
-    let s: serde_json::Value = serde_json::from_slice(&read(a.join("summary.json"))).unwrap();
-    assert_eq!(s["transport"], "iceoryx2 processes (hybrid wait)");
+    let transport = |d: &Path| {
+        let s: serde_json::Value = serde_json::from_slice(&read(d.join("summary.json"))).unwrap();
+        s["transport"].as_str().unwrap().to_string()
+    };
+    // `auto` placement: the track's two rail threads share the second CPU with the vehicle
+    // where the run may use exactly two CPUs.
+    let auto = if allowed_cpus().len() == 2 {
+        "iceoryx2 processes (hybrid wait, shared core: track on cpus"
+    } else {
+        "iceoryx2 processes (hybrid wait, separate cores)"
+    };
+    assert!(transport(&a).starts_with(auto), "{}", transport(&a));
     assert!(!a.join("INCOMPLETE").exists());
-    // Every waiting strategy moves the same bytes.
-    for wait in ["busy", "event"] {
-        let c = dir.join(wait);
+    // Every waiting strategy and placement moves the same bytes.
+    for (tag, set) in [
+        ("busy", "coupling.wait=\"busy\""),
+        ("event", "coupling.wait=\"event\""),
+        ("separate", "coupling.placement=\"separate_cores\""),
+        ("shared", "coupling.placement=\"shared_core\""),
+    ] {
+        let c = dir.join(tag);
         let mut args = SHORT.to_vec();
-        let set = format!("coupling.wait=\"{wait}\"");
-        args.extend(["--set", &set]);
+        args.extend(["--set", set]);
         common::run_ok(&args, &c);
         assert_same_outputs(&a, &c);
     }
+    assert!(transport(&dir.join("shared")).contains("shared core"));
+    assert!(transport(&dir.join("separate")).contains("separate cores"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `railvib run ARGS…` from a thread pinned to one CPU: the run may use only that CPU.
+fn run_on_one_cpu(args: &[&str], out: &Path) -> std::process::Output {
+    let cpu = allowed_cpus()[0];
+    let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    let out = out.to_path_buf();
+    std::thread::spawn(move || {
+        pin_current_thread(cpu).unwrap();
+        common::railvib()
+            .args(["run", "--quiet", "--no-ros", "--out"])
+            .arg(&out)
+            .args(&args)
+            .output()
+            .unwrap()
+    })
+    .join()
+    .unwrap()
+}
+
+#[test]
+fn shared_core_placement_on_one_cpu_is_refused_and_auto_falls_back() {
+    let dir = common::temp_dir("placement");
+    let mut args = SHORT.to_vec();
+    args.extend(["--set", "coupling.placement=\"shared_core\""]);
+    let o = run_on_one_cpu(&args, &dir.join("shared"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("coupling.placement") && err.contains("may run on 1"),
+        "{err}"
+    );
+    let o = run_on_one_cpu(SHORT, &dir.join("auto"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_slice(&read(dir.join("auto").join("summary.json"))).unwrap();
+    assert_eq!(
+        s["transport"],
+        "iceoryx2 processes (hybrid wait, separate cores)"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -344,6 +402,7 @@ fn refused_hello(
         spin: Duration::from_micros(100),
         peer_timeout: Duration::from_secs(10),
         connect_timeout: Duration::from_secs(30),
+        yield_while_spinning: false,
     };
     let mut port = IpcVehicle::open(&opts, Arc::new(AtomicBool::new(false))).unwrap();
     let mut hello = VehicleNode::new(&cfg).hello();
@@ -464,6 +523,7 @@ fn a_vehicle_abort_reaches_the_track_with_its_reason() {
         spin: Duration::from_micros(100),
         peer_timeout: Duration::from_secs(10),
         connect_timeout: Duration::from_secs(30),
+        yield_while_spinning: false,
     };
     let mut port = IpcVehicle::open(&opts, Arc::new(AtomicBool::new(false))).unwrap();
     let mut vehicle = VehicleNode::new(&cfg);

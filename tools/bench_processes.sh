@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Two processes vs one: wall time of the default case's stepping loop (summary.json) for the
 # in-process transport (default threads and one thread) and the iceoryx2 two-process run with
-# each waiting strategy, N runs each (default 3, interleaved so that machine drift hits all
+# each waiting strategy (default placement) and with separate cores, N runs each (default 3, interleaved so that machine drift hits all
 # variants alike), then the median per variant and its ratio to the in-process default.
 # Then the transport's own per-step round trip (cargo bench --bench ipc_latency).
 # Usage: tools/bench_processes.sh [N]
@@ -18,6 +18,7 @@ variants=(
   "in_process|--set coupling.transport=\"in_process\""
   "in_process_1thread|--set coupling.transport=\"in_process\" --set integration.threads=1"
   "processes_hybrid|--set coupling.wait=\"hybrid\""
+  "processes_separate|--set coupling.placement=\"separate_cores\""
   "processes_busy|--set coupling.wait=\"busy\""
   "processes_event|--set coupling.wait=\"event\""
 )

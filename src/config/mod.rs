@@ -95,6 +95,23 @@ pub enum WaitStrategy {
     Hybrid,
 }
 
+/// Where the stepping threads of a two-process run go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Placement {
+    /// `shared_core` for the beam track with railvib's own vehicle when the run may use exactly
+    /// two CPUs, `separate_cores` otherwise.
+    Auto,
+    /// Two rail threads, each pinned to one of the first two CPUs the process may use; the
+    /// vehicle process is pinned to the second rail thread's CPU, and the two hand that CPU to
+    /// each other once per step (the rail thread yields after its range, the vehicle yields
+    /// while it waits). Both rail ranges run and the vehicle keeps no core spinning.
+    SharedCore,
+    /// No pinning: the vehicle process keeps a core of its own for its wait, the track uses
+    /// `track_threads`.
+    SeparateCores,
+}
+
 /// Track-vehicle coupling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -124,14 +141,68 @@ pub struct CouplingConfig {
     /// in-process transport uses `integration.threads`. Results are bit-identical for every
     /// thread count.
     pub track_threads: Option<usize>,
+    /// Where the stepping threads of a two-process run go: `"auto"` (default), `"shared_core"`
+    /// or `"separate_cores"` (see [`Placement`]). `railvib run --vehicle external` resolves
+    /// `"auto"` to `"separate_cores"`. Results are bit-identical for every placement.
+    pub placement: Placement,
+    /// Share of the rail nodes the track's main thread sweeps under `shared_core` placement,
+    /// 0.5 ≤ shared_core_main_share ≤ 0.95 (default 0.65): the other rail thread shares its
+    /// CPU with the vehicle, so it gets the smaller range.
+    pub shared_core_main_share: f64,
+}
+
+/// A resolved [`Placement`]: the CPUs of the stepping threads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CorePlan {
+    /// The track's main thread on `main`; the second rail thread and the vehicle on `shared`.
+    Shared {
+        /// CPU of the track's main thread.
+        main: usize,
+        /// CPU of the second rail thread and the vehicle's stepping thread.
+        shared: usize,
+    },
+    /// No pinning.
+    Separate,
 }
 
 impl CouplingConfig {
-    /// Track solver threads of a two-process run (see [`CouplingConfig::track_threads`]).
-    pub fn resolved_track_threads(&self, integration_threads: usize, plane: bool) -> usize {
+    /// The placement of a two-process run on this machine: `auto` resolved for the `plane`
+    /// or beam track, the CPUs of `shared_core`. `shared_core` needs two CPUs this process
+    /// may use; an explicit `shared_core` with fewer is an error naming the field.
+    pub fn core_plan(&self, plane: bool) -> Result<CorePlan, ConfigError> {
+        let cpus = crate::coupling::placement::allowed_cpus();
+        match self.placement {
+            Placement::SeparateCores => Ok(CorePlan::Separate),
+            Placement::Auto if plane || cpus.len() != 2 => Ok(CorePlan::Separate),
+            Placement::Auto | Placement::SharedCore => match cpus[..] {
+                [main, shared, ..] => Ok(CorePlan::Shared { main, shared }),
+                _ => Err(ConfigError::range(
+                    "coupling.placement",
+                    "\"shared_core\"",
+                    format!(
+                        "\"shared_core\" only where the process may run on two CPUs or more \
+                         (this one may run on {}); otherwise \"auto\" or \"separate_cores\"",
+                        cpus.len()
+                    ),
+                )),
+            },
+        }
+    }
+
+    /// Track solver threads of a two-process run (see [`CouplingConfig::track_threads`]):
+    /// two under a shared-core `plan`.
+    pub fn resolved_track_threads(
+        &self,
+        integration_threads: usize,
+        plane: bool,
+        plan: CorePlan,
+    ) -> usize {
         self.track_threads.unwrap_or_else(|| {
             if plane {
                 return integration_threads;
+            }
+            if let CorePlan::Shared { .. } = plan {
+                return 2;
             }
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             integration_threads.min(cores.saturating_sub(1)).max(1)
@@ -148,6 +219,8 @@ impl Default for CouplingConfig {
             peer_timeout: 10.0,
             connect_timeout: 60.0,
             track_threads: None,
+            placement: Placement::Auto,
+            shared_core_main_share: 0.65,
         }
     }
 }

@@ -281,6 +281,15 @@ impl RunConfig {
                 return Err(ConfigError::range(field, v, "[0.1, 3600] s"));
             }
         }
+        if !(c.shared_core_main_share.is_finite()
+            && (0.5..=0.95).contains(&c.shared_core_main_share))
+        {
+            return Err(ConfigError::range(
+                "coupling.shared_core_main_share",
+                c.shared_core_main_share,
+                "[0.5, 0.95]",
+            ));
+        }
         if let Some(t) = c.track_threads {
             if !(1..=64).contains(&t) {
                 return Err(ConfigError::range("coupling.track_threads", t, "1 ..= 64"));

@@ -63,6 +63,9 @@ pub struct IpcOptions {
     pub peer_timeout: Duration,
     /// Longest wait for the handshake.
     pub connect_timeout: Duration,
+    /// Spin with `sched_yield(2)` instead of a pause, so that the other thread pinned to this
+    /// CPU runs meanwhile (the vehicle under shared-core placement).
+    pub yield_while_spinning: bool,
 }
 
 impl IpcOptions {
@@ -74,6 +77,7 @@ impl IpcOptions {
             spin: Duration::from_secs_f64(c.spin_time),
             peer_timeout: Duration::from_secs_f64(c.peer_timeout),
             connect_timeout: Duration::from_secs_f64(c.connect_timeout),
+            yield_while_spinning: false,
         }
     }
 }
@@ -140,6 +144,8 @@ struct Link {
     /// Notify the peer after each send (false when it busy-polls).
     notify_peer: bool,
     interrupt: Arc<AtomicBool>,
+    /// See [`IpcOptions::yield_while_spinning`].
+    yield_while_spinning: bool,
     control_pub: Publisher<ipc::Service, Control, ()>,
     control_sub: Subscriber<ipc::Service, Control, ()>,
     listener: Listener<ipc::Service>,
@@ -236,6 +242,7 @@ impl Link {
             connect_timeout: opts.connect_timeout,
             notify_peer: true,
             interrupt,
+            yield_while_spinning: opts.yield_while_spinning,
             control_pub,
             control_sub,
             listener,
@@ -438,7 +445,11 @@ impl Link {
                     Err(e) => return Err(terr(format!("event wait: {e:?}"))),
                 }
             } else {
-                std::hint::spin_loop();
+                if self.yield_while_spinning {
+                    std::thread::yield_now();
+                } else {
+                    std::hint::spin_loop();
+                }
                 if !spins.is_multiple_of(1024) {
                     continue;
                 }

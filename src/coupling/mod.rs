@@ -11,6 +11,7 @@
 pub mod in_process;
 pub mod ipc;
 pub mod messages;
+pub mod placement;
 pub mod track_node;
 pub mod vehicle_node;
 

@@ -13,7 +13,7 @@ use crate::error::{CouplingError, RunError};
 use crate::integrate::stability::{choose_step, critical_step};
 use crate::output::summary::TrackFigures;
 use crate::plane::rolling::PlaneRolling;
-use crate::track::beam::explicit::BeamExplicit;
+use crate::track::beam::explicit::{BeamExplicit, ThreadLayout};
 use crate::track::beam::BeamTrack;
 use crate::track::SecondOrderSystem;
 
@@ -25,6 +25,8 @@ const CONTACT_LOAD_MARGIN: f64 = 4.0;
 /// Track process state.
 pub struct TrackNode {
     cfg: RunConfig,
+    /// Thread layout of the beam solver, built at the handshake.
+    layout: ThreadLayout,
     track: Option<BeamTrack>,
     solver: Option<BeamExplicit>,
     /// The plane model (built at the handshake, which fixes the wheels' start).
@@ -90,6 +92,7 @@ impl TrackNode {
         let gravity = cfg.gravity();
         Ok(Self {
             cfg: cfg.clone(),
+            layout: ThreadLayout::default(),
             track,
             solver: None,
             plane: None,
@@ -109,6 +112,12 @@ impl TrackNode {
             static_load: [0.0; MAX_WHEELS],
             vehicle_model: String::new(),
         })
+    }
+
+    /// Lays the beam solver's rail ranges out on threads and CPUs (before the handshake, which
+    /// builds the solver; the plane track ignores it).
+    pub fn set_thread_layout(&mut self, layout: ThreadLayout) {
+        self.layout = layout;
     }
 
     /// Model identity sent in the handshake.
@@ -250,8 +259,13 @@ impl TrackNode {
             let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
             welcome.static_z[i] = rail - self.hertz.penetration(hello.static_load[i]);
         }
-        let mut solver =
-            BeamExplicit::new(track, self.dt, self.cfg.integration.threads, self.gravity);
+        let mut solver = BeamExplicit::with_layout(
+            track,
+            self.dt,
+            self.cfg.integration.threads,
+            self.gravity,
+            self.layout,
+        );
         solver.set_state(&u, &v);
         self.solver = Some(solver);
         Ok(self.accepted(hello, welcome))

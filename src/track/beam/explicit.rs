@@ -191,12 +191,48 @@ pub struct BeamExplicit {
     shared: Arc<Shared>,
     workers: Vec<std::thread::JoinHandle<()>>,
     step: u64,
+    /// CPU to pin the main thread to at its first step (taken, then `None`).
+    main_cpu: Option<usize>,
+}
+
+/// Pins the calling thread to `cpu`; placement is an optimisation, so a refusal (e.g. a CPU
+/// taken away by a cgroup since the plan was made) is reported, not fatal.
+fn pin_or_warn(cpu: usize, who: &str) {
+    if let Err(e) = crate::coupling::placement::pin_current_thread(cpu) {
+        eprintln!("railvib: cannot pin the {who} thread to CPU {cpu} ({e}); it runs unpinned");
+    }
+}
+
+/// How the rail ranges are laid out on threads and CPUs (see [`BeamExplicit::with_layout`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ThreadLayout {
+    /// Share of the rail nodes in the main thread's range, in (0, 1); `None` splits evenly.
+    pub main_share: Option<f64>,
+    /// CPUs to pin the main thread (at its first step) and the worker threads (at their
+    /// start) to; `None` leaves them to the scheduler.
+    pub cpus: Option<(usize, usize)>,
+    /// Each worker yields its CPU after finishing its range, so that a process sharing that
+    /// CPU (the vehicle under shared-core placement) runs then instead of at the scheduler's
+    /// next tick.
+    pub yield_after_range: bool,
 }
 
 impl BeamExplicit {
     /// A solver at rest (zero displacement) with time step `dt` [s], `threads` ≥ 1 rail
     /// ranges, and gravity `g` [m/s²] (0 for none).
     pub fn new(track: BeamTrack, dt: f64, threads: usize, g: f64) -> Self {
+        Self::with_layout(track, dt, threads, g, ThreadLayout::default())
+    }
+
+    /// [`new`](Self::new) with the ranges laid out by `layout`. Results are bit-identical for
+    /// every layout.
+    pub fn with_layout(
+        track: BeamTrack,
+        dt: f64,
+        threads: usize,
+        g: f64,
+        layout: ThreadLayout,
+    ) -> Self {
         let n = track.n_nodes();
         let ns = track.n_sleepers();
         let mass = track.lumped_mass();
@@ -219,7 +255,16 @@ impl BeamExplicit {
             gravity: -ms * g,
         };
         let threads = threads.clamp(1, (n / 256).max(1));
-        let bounds: Vec<usize> = (0..=threads).map(|k| k * n / threads).collect();
+        let bounds: Vec<usize> = match layout.main_share {
+            Some(f) if threads > 1 => {
+                let main = ((n as f64 * f.clamp(0.0, 1.0)) as usize).clamp(1, n - (threads - 1));
+                let rest = n - main;
+                std::iter::once(0)
+                    .chain((0..threads).map(|k| main + k * rest / (threads - 1)))
+                    .collect()
+            }
+            _ => (0..=threads).map(|k| k * n / threads).collect(),
+        };
         let sleeper_nodes = track.sleeper_nodes().to_vec();
         let jobs = (0..threads)
             .map(|k| {
@@ -263,10 +308,11 @@ impl BeamExplicit {
             bounds,
             workers: Vec::new(),
             step: 0,
+            main_cpu: layout.cpus.map(|c| c.0),
             track,
         };
         s.publish_buffers();
-        s.spawn_workers();
+        s.spawn_workers(layout);
         s
     }
 
@@ -282,12 +328,15 @@ impl BeamExplicit {
         unsafe { *self.shared.buffers.get() = bf };
     }
 
-    fn spawn_workers(&mut self) {
+    fn spawn_workers(&mut self, layout: ThreadLayout) {
         for k in 1..self.bounds.len() - 1 {
             let shared = Arc::clone(&self.shared);
             let handle = std::thread::Builder::new()
                 .name(format!("railvib-rail-{k}"))
                 .spawn(move || {
+                    if let Some((_, cpu)) = layout.cpus {
+                        pin_or_warn(cpu, "rail worker");
+                    }
                     let mut step = 0u64;
                     loop {
                         step += 1;
@@ -298,6 +347,9 @@ impl BeamExplicit {
                         // SAFETY: this is thread k inside step `step`.
                         unsafe { shared.run_range(k, step) };
                         shared.done[k].store(step, Ordering::Release);
+                        if layout.yield_after_range {
+                            std::thread::yield_now();
+                        }
                     }
                 })
                 .expect("cannot spawn a rail worker thread");
@@ -429,6 +481,9 @@ impl BeamExplicit {
     /// (that does not touch this solver) before [`finish_advance`](Self::finish_advance).
     /// Loads must be added before this call.
     pub fn begin_advance(&mut self) {
+        if let Some(cpu) = self.main_cpu.take() {
+            pin_or_warn(cpu, "track main");
+        }
         let shared = &*self.shared;
         debug_assert_eq!(self.cur as u64, self.step & 1);
         shared.go.store(self.step + 1, Ordering::Release);
@@ -540,9 +595,29 @@ mod tests {
         let dt = 0.9 * 2.0 / tr.max_eigenvalue_bound().sqrt();
         let (u0, v0) = initial(n);
         let mut out = Vec::new();
-        for threads in [1, 2, 3] {
-            let mut s = BeamExplicit::new(tr.clone(), dt, threads, 9.81);
+        let cpus = crate::coupling::placement::allowed_cpus();
+        let pinned = ThreadLayout {
+            main_share: Some(0.8),
+            cpus: Some((cpus[0], *cpus.last().unwrap())),
+            yield_after_range: true,
+        };
+        let uneven = ThreadLayout {
+            main_share: Some(0.65),
+            ..ThreadLayout::default()
+        };
+        for (threads, layout) in [
+            (1, ThreadLayout::default()),
+            (2, ThreadLayout::default()),
+            (3, ThreadLayout::default()),
+            (2, pinned),
+            (3, uneven),
+        ] {
+            let mut s = BeamExplicit::with_layout(tr.clone(), dt, threads, 9.81, layout);
             assert_eq!(s.threads(), threads);
+            if let Some(f) = layout.main_share {
+                let main = s.bounds[1] as f64 / tr.n_nodes() as f64;
+                assert!((main - f).abs() < 0.01, "main range {main} for {f}");
+            }
             s.set_state(&u0, &v0);
             for k in 0..3000 {
                 s.add_vertical_load(1.0 + 1e-4 * k as f64, -5.0e4);

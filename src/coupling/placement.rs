@@ -1,0 +1,68 @@
+//! CPU placement of the stepping threads of a two-process run (`coupling.placement`).
+//!
+//! On a machine with two CPUs, separate cores leave the track one rail thread: the vehicle
+//! process needs the other core for its wait, although its own step takes a fraction of the
+//! track's. Shared-core placement pins the track's main thread to the first CPU and its second
+//! rail thread together with the vehicle to the second, and the two on that CPU hand it to each
+//! other once per step with `sched_yield(2)`: the rail thread after its range, the vehicle
+//! while it waits for the next force. A hand-over (two context switches) costs ~2 µs here, far
+//! less than the half rail it buys, so both rail ranges run and neither process burns a core
+//! waiting.
+
+use std::io;
+
+/// The CPUs this process may run on, in increasing order (empty if the kernel does not say).
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: sched_getaffinity(2) writes at most `size_of::<cpu_set_t>()` bytes into `set`,
+    // a zeroed local; CPU_ISSET only reads it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    }
+}
+
+/// Pins the calling thread to `cpu`.
+pub fn pin_current_thread(cpu: usize) -> io::Result<()> {
+    if cpu >= libc::CPU_SETSIZE as usize {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("CPU {cpu} is beyond the affinity mask"),
+        ));
+    }
+    // SAFETY: `set` is a zeroed local cpu_set_t, CPU_SET writes a bit inside it (cpu checked
+    // above), and sched_setaffinity(2) with pid 0 only reads it for the calling thread.
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pins_to_an_allowed_cpu_and_refuses_a_bad_one() {
+        let cpus = allowed_cpus();
+        assert!(!cpus.is_empty(), "the kernel reports no allowed CPU");
+        let last = *cpus.last().unwrap();
+        std::thread::spawn(move || {
+            pin_current_thread(last).unwrap();
+            assert_eq!(allowed_cpus(), vec![last]);
+        })
+        .join()
+        .unwrap();
+        assert!(pin_current_thread(libc::CPU_SETSIZE as usize).is_err());
+    }
+}

@@ -1,7 +1,9 @@
 //! Round-trip latency of one lockstep step over the iceoryx2 transport, per waiting strategy:
 //! the vehicle side (this process) sends `WheelState{n}` and waits for `InterfaceForce{n}`; the
 //! track side (a child process of this binary) answers at once. No physics: this is the pure
-//! cost the transport adds to a step.
+//! cost the transport adds to a step. `shared` pins both sides to one CPU and spins with
+//! `sched_yield` (shared-core placement): its round trip is two iceoryx2 hand-overs of that
+//! CPU.
 //!
 //! `cargo bench --bench ipc_latency [-- STEPS]` (default 200 000 steps per strategy).
 
@@ -18,20 +20,26 @@ use railvib::coupling::messages::{
 
 const PEER_ENV: &str = "RAILVIB_BENCH_TRACK";
 
-fn options(run_id: &str, wait: WaitStrategy) -> IpcOptions {
+/// Options of variant `v`; `shared` also pins the calling thread to the last allowed CPU.
+fn options(run_id: &str, v: &str) -> IpcOptions {
+    let shared = v == "shared";
+    if shared {
+        let cpu = *railvib::coupling::placement::allowed_cpus().last().unwrap();
+        railvib::coupling::placement::pin_current_thread(cpu).unwrap();
+    }
     IpcOptions {
         run_id: run_id.into(),
-        wait,
+        wait: parse_wait(v),
         spin: Duration::from_micros(200),
         peer_timeout: Duration::from_secs(10),
         connect_timeout: Duration::from_secs(20),
-        yield_while_spinning: false,
+        yield_while_spinning: shared,
     }
 }
 
 fn parse_wait(s: &str) -> WaitStrategy {
     match s {
-        "busy" => WaitStrategy::Busy,
+        "busy" | "shared" => WaitStrategy::Busy,
         "event" => WaitStrategy::Event,
         _ => WaitStrategy::Hybrid,
     }
@@ -41,10 +49,10 @@ fn parse_wait(s: &str) -> WaitStrategy {
 fn track_side(spec: &str) {
     let mut it = spec.split(':');
     let run_id = it.next().unwrap();
-    let wait = parse_wait(it.next().unwrap());
+    let variant = it.next().unwrap();
     let steps: u64 = it.next().unwrap().parse().unwrap();
     let mut port =
-        IpcTrack::open(&options(run_id, wait), Arc::new(AtomicBool::new(false))).unwrap();
+        IpcTrack::open(&options(run_id, variant), Arc::new(AtomicBool::new(false))).unwrap();
     let hello = port.wait_hello().unwrap();
     let welcome = TrackWelcome {
         protocol_version: PROTOCOL_VERSION,
@@ -92,17 +100,14 @@ fn main() {
         "{:<8} {:>10} {:>10} {:>10} {:>10} {:>12}",
         "wait", "median", "p99", "p99.9", "max", "steps/s"
     );
-    for wait in ["busy", "hybrid", "event"] {
+    for wait in ["busy", "hybrid", "event", "shared"] {
         let run_id = format!("bench-{}-{wait}", std::process::id());
         let mut child = std::process::Command::new(&exe)
             .env(PEER_ENV, format!("{run_id}:{wait}:{steps}"))
             .spawn()
             .unwrap();
-        let mut port = IpcVehicle::open(
-            &options(&run_id, parse_wait(wait)),
-            Arc::new(AtomicBool::new(false)),
-        )
-        .unwrap();
+        let mut port =
+            IpcVehicle::open(&options(&run_id, wait), Arc::new(AtomicBool::new(false))).unwrap();
         let hello = VehicleHello {
             protocol_version: PROTOCOL_VERSION,
             interface_kind: InterfaceKind::ContactPoint as u32,

@@ -633,6 +633,23 @@ fn real_main(cli: Cli) -> Result<i32> {
                 f.threads,
                 prepared.setup_time()
             );
+            if cfg.coupling.transport == railvib::config::TransportKind::Processes {
+                let plane = cfg.track.model == railvib::config::TrackModelKind::Plane;
+                let plan = cfg.coupling.core_plan(plane)?;
+                let threads =
+                    cfg.coupling
+                        .resolved_track_threads(cfg.integration.threads, plane, plan);
+                let placement = match plan {
+                    railvib::config::CorePlan::Shared { main, shared } => format!(
+                        "shared core (track on CPUs {main}+{shared}, vehicle on CPU {shared})"
+                    ),
+                    railvib::config::CorePlan::Separate => "separate cores".to_string(),
+                };
+                println!(
+                    "# two processes ({} wait): {placement}, {threads} track threads",
+                    format!("{:?}", cfg.coupling.wait).to_lowercase()
+                );
+            }
             Ok(0)
         }
     }

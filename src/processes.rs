@@ -238,8 +238,12 @@ fn track_loop(
             Err(e) => return Err(e.into()),
         };
         let f = track.contact(&ws)?;
-        port.send_force(&f)?;
-        track.advance();
+        // The rail threads start first: the vehicle needs the force only for the step after
+        // this one, so its send is off the rail's critical path.
+        track.begin_advance();
+        let sent = port.send_force(&f);
+        track.finish_advance();
+        sent?;
         if !f.finite() || !ws.finite() {
             return Err(RunError::Diverged {
                 step: n,
@@ -382,6 +386,10 @@ fn vehicle_loop(
     tel: &mut Telemetry,
 ) -> Result<RunEnd, RunError> {
     let n_steps = vehicle.n_steps();
+    let mut ws: WheelState = vehicle.wheel_state();
+    if n_steps > 0 {
+        port.send_wheel_state(&ws)?;
+    }
     for n in 0..n_steps {
         if n % INTERRUPT_EVERY == 0 && interrupt.load(Ordering::Relaxed) {
             port.stop(
@@ -391,8 +399,6 @@ fn vehicle_loop(
             );
             return Ok(RunEnd::Interrupted);
         }
-        let ws: WheelState = vehicle.wheel_state();
-        port.send_wheel_state(&ws)?;
         let f = match port.receive_force(n) {
             Ok(f) => f,
             Err(e @ CouplingError::Interrupted { .. }) => {
@@ -403,10 +409,16 @@ fn vehicle_loop(
             Err(e) => return Err(e.into()),
         };
         vehicle.advance(&f)?;
+        // The next state goes out before the bookkeeping: the track waits for it.
+        let time = ws.time;
+        if n + 1 < n_steps {
+            ws = vehicle.wheel_state();
+            port.send_wheel_state(&ws)?;
+        }
         if Telemetry::due(n, tel.every.vehicle) {
             tel.send(Record::Vehicle(vehicle.telemetry_sample()));
         }
-        rec.record(n, ws.time, |row| vehicle.signals_into(row));
+        rec.record(n, time, |row| vehicle.signals_into(row));
     }
     Ok(RunEnd::Completed)
 }

@@ -35,9 +35,15 @@ python3 - "$out" "${variants[@]}" <<'PY'
 import statistics, sys
 out, variants = sys.argv[1], [v.split("|")[0] for v in sys.argv[2:]]
 med = {v: statistics.median(float(x) for x in open(f"{out}/{v}.txt")) for v in variants}
-print(f"{'variant':<22} {'median wall [s]':>16} {'runs':>30} {'× in_process':>13}")
+runs = {v: [float(x) for x in open(f"{out}/{v}.txt")] for v in variants}
+# The host drifts between rounds: the ratio within each round, then its median, is the
+# steadier figure.
+paired = {
+    v: statistics.median(a / b for a, b in zip(runs[v], runs["in_process"])) for v in variants
+}
+print(f"{'variant':<22} {'median wall [s]':>16} {'× in_process':>13} {'median × per round':>19}  runs")
 for v in variants:
-    runs = " ".join(f"{float(x):.2f}" for x in open(f"{out}/{v}.txt"))
-    print(f"{v:<22} {med[v]:>16.2f} {runs:>30} {med[v] / med['in_process']:>13.2f}")
+    r = " ".join(f"{x:.2f}" for x in runs[v])
+    print(f"{v:<22} {med[v]:>16.2f} {med[v] / med['in_process']:>13.2f} {paired[v]:>19.2f}  {r}")
 PY
 cargo bench --quiet --bench ipc_latency -- 100000

@@ -238,8 +238,9 @@ fn track_loop(
             Err(e) => return Err(e.into()),
         };
         let f = track.contact(&ws)?;
-        // The rail threads start first: the vehicle needs the force only for the step after
-        // this one, so its send is off the rail's critical path.
+        // The beam's rail threads start first: the vehicle needs the force only for the step
+        // after this one, so its send is off the rail's critical path. The plane track steps
+        // in finish_advance, after the send, so the vehicle's step overlaps the plane's.
         track.begin_advance();
         let sent = port.send_force(&f);
         track.finish_advance();

@@ -432,21 +432,23 @@ impl TrackNode {
         self.finish_advance();
     }
 
-    /// Starts the advance to step n + 1 on the worker threads; the caller may do unrelated
-    /// work (e.g. advance the vehicle) before [`finish_advance`](Self::finish_advance).
+    /// Starts the advance to step n + 1 on the beam solver's worker threads; the caller may do
+    /// unrelated work (e.g. advance the vehicle, or send it the force) before
+    /// [`finish_advance`](Self::finish_advance). The plane track does its whole step in
+    /// `finish_advance`, so that work comes before the plane's step there too.
     #[inline]
     pub fn begin_advance(&mut self) {
         if let Some(solver) = self.solver.as_mut() {
             solver.begin_advance();
-        }
-        if let Some(plane) = self.plane.as_mut() {
-            plane.advance();
         }
     }
 
     /// Completes the advance to step n + 1.
     #[inline]
     pub fn finish_advance(&mut self) {
+        if let Some(plane) = self.plane.as_mut() {
+            plane.advance();
+        }
         if let Some(solver) = self.solver.as_mut() {
             solver.finish_advance();
             for i in 0..self.n_wheels {

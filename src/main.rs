@@ -639,14 +639,8 @@ fn real_main(cli: Cli) -> Result<i32> {
                 let threads =
                     cfg.coupling
                         .resolved_track_threads(cfg.integration.threads, plane, plan);
-                let placement = match plan {
-                    railvib::config::CorePlan::Shared { main, shared } => format!(
-                        "shared core (track on CPUs {main}+{shared}, vehicle on CPU {shared})"
-                    ),
-                    railvib::config::CorePlan::Separate => "separate cores".to_string(),
-                };
                 println!(
-                    "# two processes ({} wait): {placement}, {threads} track threads",
+                    "# two processes ({} wait): {plan}, {threads} track threads",
                     format!("{:?}", cfg.coupling.wait).to_lowercase()
                 );
             }

@@ -163,20 +163,8 @@ pub fn execute_track(
         end,
         wall,
         setup_time,
-        transport: match plan {
-            CorePlan::Shared { main, shared } => format!(
-                "iceoryx2 processes ({:?} wait, shared core: track on CPUs {main}+{shared}, \
-                 vehicle on CPU {shared})",
-                cfg.coupling.wait
-            ),
-            CorePlan::Separate => {
-                format!(
-                    "iceoryx2 processes ({:?} wait, separate cores)",
-                    cfg.coupling.wait
-                )
-            }
-        }
-        .to_lowercase(),
+        transport: format!("iceoryx2 processes ({:?} wait, {plan})", cfg.coupling.wait)
+            .to_lowercase(),
     };
     let (spectra, mut summary) = summarise(cfg, &track, &recs, &ctx);
     summary.telemetry = report;

@@ -165,6 +165,19 @@ pub enum CorePlan {
     Separate,
 }
 
+impl std::fmt::Display for CorePlan {
+    /// `shared core: track on CPUs 0+1, vehicle on CPU 1` or `separate cores`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CorePlan::Shared { main, shared } => write!(
+                f,
+                "shared core: track on CPUs {main}+{shared}, vehicle on CPU {shared}"
+            ),
+            CorePlan::Separate => f.write_str("separate cores"),
+        }
+    }
+}
+
 impl CouplingConfig {
     /// The placement of a two-process run on this machine: `auto` resolved for the `plane`
     /// or beam track, the CPUs of `shared_core`. `shared_core` needs two CPUs this process

@@ -226,12 +226,15 @@ fn track_loop(
             Err(e) => return Err(e.into()),
         };
         let f = track.contact(&ws)?;
-        // The beam's rail threads start first: the vehicle needs the force only for the step
-        // after this one, so its send is off the rail's critical path. The plane track steps
-        // in finish_advance, after the send, so the vehicle's step overlaps the plane's.
-        track.begin_advance();
-        let sent = port.send_force(&f);
-        track.finish_advance();
+        // The force goes out from the beam's last rail thread at the start of its range
+        // (under shared-core placement: on the vehicle's CPU, which reads it next), so the
+        // send is off the main thread. The plane track sends first and then steps, so the
+        // vehicle's step overlaps the plane's.
+        let mut sent = Ok(());
+        {
+            let port = &*port;
+            track.advance_with(&mut || sent = port.send_force(&f));
+        }
         sent?;
         if !f.finite() || !ws.finite() {
             return Err(RunError::Diverged {

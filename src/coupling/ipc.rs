@@ -20,7 +20,7 @@
 //! starts and when a dead peer is found.
 
 use std::fmt::Debug;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -31,6 +31,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+/// The service flavour of both sides: inter-process, with thread-safe ports, so that the track
+/// can send the interface force from its rail worker thread (shared memory layout and naming
+/// are those of `ipc::Service`; peers built on it, e.g. the Python binding, interoperate).
+type Svc = iceoryx2::service::ipc_threadsafe::Service;
 
 use super::messages::{
     Control, ControlKind, InterfaceForce, Sender, TrackWelcome, VehicleHello, WaitCode, WheelState,
@@ -115,9 +119,8 @@ fn terr(what: impl std::fmt::Display) -> CouplingError {
     CouplingError::Transport(what.to_string())
 }
 
-type PubSub<T> =
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
-type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+type PubSub<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>;
+type EventService = iceoryx2::service::port_factory::event::PortFactory<Svc>;
 
 /// A message or the peer's control message, whichever came first.
 enum Got<T> {
@@ -129,7 +132,7 @@ enum Got<T> {
 struct Link {
     run_id: String,
     iox: Config,
-    node: Node<ipc::Service>,
+    node: Node<Svc>,
     me: Sender,
     peer_name: &'static str,
     peer: Option<UniqueNodeId>,
@@ -138,7 +141,8 @@ struct Link {
     spin: Duration,
     /// The hybrid strategy's current spin budget: `spin` while the peer answers within it,
     /// halved after each wait that outlasted it.
-    spin_now: std::cell::Cell<Duration>,
+    /// (Nanoseconds; atomic so that a `&Link` may go to the thread that sends.)
+    spin_now_ns: AtomicU64,
     peer_timeout: Duration,
     connect_timeout: Duration,
     /// Notify the peer after each send (false when it busy-polls).
@@ -146,17 +150,17 @@ struct Link {
     interrupt: Arc<AtomicBool>,
     /// See [`IpcOptions::yield_while_spinning`].
     yield_while_spinning: bool,
-    control_pub: Publisher<ipc::Service, Control, ()>,
-    control_sub: Subscriber<ipc::Service, Control, ()>,
-    listener: Listener<ipc::Service>,
-    notifier: Notifier<ipc::Service>,
+    control_pub: Publisher<Svc, Control, ()>,
+    control_sub: Subscriber<Svc, Control, ()>,
+    listener: Listener<Svc>,
+    notifier: Notifier<Svc>,
     _control: PubSub<Control>,
     _inbox: EventService,
     _outbox: EventService,
 }
 
 fn open_pubsub<T: Debug + ZeroCopySend + Copy>(
-    node: &Node<ipc::Service>,
+    node: &Node<Svc>,
     name: &str,
 ) -> Result<PubSub<T>, CouplingError> {
     let sn: ServiceName = name
@@ -175,7 +179,7 @@ fn open_pubsub<T: Debug + ZeroCopySend + Copy>(
         })
 }
 
-fn open_event(node: &Node<ipc::Service>, name: &str) -> Result<EventService, CouplingError> {
+fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService, CouplingError> {
     let sn: ServiceName = name
         .try_into()
         .map_err(|e| terr(format!("invalid service name {name}: {e:?}")))?;
@@ -206,7 +210,7 @@ impl Link {
             .config(&iox)
             // The process handles SIGINT/SIGTERM itself (interrupt flag).
             .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
+            .create::<Svc>()
             .map_err(|e| terr(format!("cannot create the iceoryx2 node: {e:?}")))?;
         let control = open_pubsub::<Control>(&node, &service_name(&opts.run_id, "control"))?;
         let control_pub = control
@@ -237,7 +241,7 @@ impl Link {
             peer_pid: 0,
             wait: opts.wait,
             spin: opts.spin,
-            spin_now: std::cell::Cell::new(opts.spin),
+            spin_now_ns: AtomicU64::new(opts.spin.as_nanos() as u64),
             peer_timeout: opts.peer_timeout,
             connect_timeout: opts.connect_timeout,
             notify_peer: true,
@@ -267,8 +271,7 @@ impl Link {
         });
         self.peer = peer;
         if let Some(id) = peer {
-            if let Ok(Some(NodeState::Alive(view))) = Node::<ipc::Service>::state_of(&self.iox, id)
-            {
+            if let Ok(Some(NodeState::Alive(view))) = Node::<Svc>::state_of(&self.iox, id) {
                 if let Some(d) = view.details() {
                     self.peer_pid = d.process_id().value() as u32;
                 }
@@ -289,7 +292,7 @@ impl Link {
     #[inline]
     fn send<T: Debug + ZeroCopySend + Copy>(
         &self,
-        publisher: &Publisher<ipc::Service, T, ()>,
+        publisher: &Publisher<Svc, T, ()>,
         value: T,
         what: &str,
     ) -> Result<(), CouplingError> {
@@ -321,7 +324,7 @@ impl Link {
             if matches!(self.poll_control(), Ok(Some(_))) {
                 return;
             }
-            match Node::<ipc::Service>::state_of(&self.iox, id) {
+            match Node::<Svc>::state_of(&self.iox, id) {
                 Ok(Some(NodeState::Alive(_))) => {}
                 _ => return,
             }
@@ -365,7 +368,7 @@ impl Link {
         let Some(id) = self.peer else {
             return Ok(());
         };
-        match Node::<ipc::Service>::state_of(&self.iox, id) {
+        match Node::<Svc>::state_of(&self.iox, id) {
             Ok(Some(NodeState::Dead(view))) => {
                 let pid = view
                     .details()
@@ -395,7 +398,7 @@ impl Link {
     /// every check interval (the vehicle resends its hello there).
     fn wait_for<T, F>(
         &self,
-        sub: &Subscriber<ipc::Service, T, ()>,
+        sub: &Subscriber<Svc, T, ()>,
         waiting_for: &'static str,
         step: u64,
         timeout: Duration,
@@ -417,8 +420,13 @@ impl Link {
                 // Adaptive hybrid spin: a peer whose answers come while spinning keeps the
                 // full budget; one that always outlasts it (a long step on the other side)
                 // halves it each time, so this side stops taking a core the peer needs.
-                let now = self.spin_now.get();
-                self.spin_now.set(if slept { now / 2 } else { self.spin });
+                let now = self.spin_now_ns.load(Ordering::Relaxed);
+                let next = if slept {
+                    now / 2
+                } else {
+                    self.spin.as_nanos() as u64
+                };
+                self.spin_now_ns.store(next, Ordering::Relaxed);
                 return Ok(Got::Msg(*s));
             }
             if let Some(c) = self.poll_control()? {
@@ -430,7 +438,9 @@ impl Link {
                 WaitStrategy::Event => true,
                 // Reading the clock costs ~20 ns: only every 16th spin.
                 WaitStrategy::Hybrid => {
-                    spins.is_multiple_of(16) && start.elapsed() >= self.spin_now.get()
+                    spins.is_multiple_of(16)
+                        && start.elapsed().as_nanos() as u64
+                            >= self.spin_now_ns.load(Ordering::Relaxed)
                 }
             };
             if sleep {
@@ -569,10 +579,10 @@ impl StepServices {
 pub struct IpcTrack {
     link: Link,
     services: StepServices,
-    hello_sub: Subscriber<ipc::Service, VehicleHello, ()>,
-    welcome_pub: Publisher<ipc::Service, TrackWelcome, ()>,
-    ws_sub: Subscriber<ipc::Service, WheelState, ()>,
-    force_pub: Publisher<ipc::Service, InterfaceForce, ()>,
+    hello_sub: Subscriber<Svc, VehicleHello, ()>,
+    welcome_pub: Publisher<Svc, TrackWelcome, ()>,
+    ws_sub: Subscriber<Svc, WheelState, ()>,
+    force_pub: Publisher<Svc, InterfaceForce, ()>,
 }
 
 impl IpcTrack {
@@ -660,9 +670,10 @@ impl IpcTrack {
         }
     }
 
-    /// Sends the interface force of a step.
+    /// Sends the interface force of a step. Takes `&self`: the track may call it from another
+    /// thread (its rail worker) while the main thread steps.
     #[inline]
-    pub fn send_force(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
+    pub fn send_force(&self, f: &InterfaceForce) -> Result<(), CouplingError> {
         self.link.send(&self.force_pub, *f, "the interface force")
     }
 
@@ -696,10 +707,10 @@ impl IpcTrack {
 pub struct IpcVehicle {
     link: Link,
     services: StepServices,
-    hello_pub: Publisher<ipc::Service, VehicleHello, ()>,
-    welcome_sub: Subscriber<ipc::Service, TrackWelcome, ()>,
-    ws_pub: Publisher<ipc::Service, WheelState, ()>,
-    force_sub: Subscriber<ipc::Service, InterfaceForce, ()>,
+    hello_pub: Publisher<Svc, VehicleHello, ()>,
+    welcome_sub: Subscriber<Svc, TrackWelcome, ()>,
+    ws_pub: Publisher<Svc, WheelState, ()>,
+    force_sub: Subscriber<Svc, InterfaceForce, ()>,
 }
 
 impl IpcVehicle {

@@ -443,14 +443,33 @@ impl TrackNode {
         }
     }
 
+    /// Advances the track to step n + 1 with `job` run at the start of the step, on the beam
+    /// solver's last rail worker thread if it has workers (see
+    /// [`BeamExplicit::advance_with`]), otherwise on the calling thread before the step.
+    pub fn advance_with(&mut self, job: &mut (dyn FnMut() + Send)) {
+        match self.solver.as_mut() {
+            Some(solver) => solver.advance_with(job),
+            None => job(),
+        }
+        self.complete();
+    }
+
     /// Completes the advance to step n + 1.
     #[inline]
     pub fn finish_advance(&mut self) {
+        if let Some(solver) = self.solver.as_mut() {
+            solver.finish_advance();
+        }
+        self.complete();
+    }
+
+    /// The plane track's step, and the rail accelerations after either track's step.
+    #[inline]
+    fn complete(&mut self) {
         if let Some(plane) = self.plane.as_mut() {
             plane.advance();
         }
         if let Some(solver) = self.solver.as_mut() {
-            solver.finish_advance();
             for i in 0..self.n_wheels {
                 let vz = solver.rail_point_weighted(&self.weights[i]).vz;
                 self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;

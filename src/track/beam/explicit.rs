@@ -14,7 +14,7 @@
 //! any thread count.
 
 use std::cell::UnsafeCell;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use super::kernel::{rail_pass, RailRange, RailStep};
@@ -102,9 +102,15 @@ impl<T> std::ops::Deref for Padded<T> {
     }
 }
 
+/// A job for the last worker to run before its range (see [`BeamExplicit::advance_with`]):
+/// a thin pointer to the caller's `&mut dyn FnMut()`, null when there is none.
+type JobPtr = AtomicPtr<&'static mut (dyn FnMut() + Send)>;
+
 struct Shared {
     /// Set by the main thread to the number of the step to run.
     go: Padded<AtomicU64>,
+    /// The step's job for the last worker; written by the main thread before `go`.
+    job: JobPtr,
     stop: AtomicBool,
     /// Set by worker k to the number of the step it finished.
     done: Vec<Padded<AtomicU64>>,
@@ -290,6 +296,7 @@ impl BeamExplicit {
             vs: vec![0.0; ns],
             shared: Arc::new(Shared {
                 go: Padded(AtomicU64::new(0)),
+                job: AtomicPtr::new(std::ptr::null_mut()),
                 stop: AtomicBool::new(false),
                 done: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
                 buffers: UnsafeCell::new(Buffers {
@@ -329,6 +336,7 @@ impl BeamExplicit {
     }
 
     fn spawn_workers(&mut self, layout: ThreadLayout) {
+        let last = self.bounds.len() - 2;
         for k in 1..self.bounds.len() - 1 {
             let shared = Arc::clone(&self.shared);
             let handle = std::thread::Builder::new()
@@ -343,6 +351,15 @@ impl BeamExplicit {
                         wait_for(&shared.go, step);
                         if shared.stop.load(Ordering::Acquire) {
                             return;
+                        }
+                        if k == last {
+                            let job = shared.job.load(Ordering::Acquire);
+                            if !job.is_null() {
+                                // SAFETY: `advance_with` stored a pointer to a live
+                                // `&mut dyn FnMut` before `go` and keeps it alive (and
+                                // untouched) until this worker's `done` of this step.
+                                unsafe { (*job)() };
+                            }
                         }
                         // SAFETY: this is thread k inside step `step`.
                         unsafe { shared.run_range(k, step) };
@@ -507,6 +524,48 @@ impl BeamExplicit {
         self.step = step;
     }
 
+    /// One whole step, like [`advance`](Self::advance), with `job` run once at its start on
+    /// the last worker thread, before that thread's range (on the calling thread before its
+    /// range when there are no workers). The caller's own range overlaps the job: the track
+    /// node sends the interface force this way, so that the send costs the main thread
+    /// nothing and, under shared-core placement, happens on the CPU of the vehicle that
+    /// reads it. The loads of the step must have been added before.
+    pub fn advance_with(&mut self, job: &mut (dyn FnMut() + Send)) {
+        if self.bounds.len() == 2 {
+            job();
+            self.advance();
+            return;
+        }
+        let mut job: &mut (dyn FnMut() + Send) = job;
+        // SAFETY: only the lifetime is erased. The pointer lives in `shared.job` from here
+        // until `Finish` below has seen every worker's `done` of this step (also when the
+        // main range unwinds), and the last worker dereferences it only inside this step.
+        let ptr: *mut &'static mut (dyn FnMut() + Send) =
+            (&mut job as *mut &mut (dyn FnMut() + Send)).cast();
+        self.shared.job.store(ptr, Ordering::Release);
+        /// Waits for the workers and withdraws the job, whatever happens to the main range.
+        struct Finish<'a>(&'a mut BeamExplicit);
+        impl Drop for Finish<'_> {
+            fn drop(&mut self) {
+                let s = &mut *self.0;
+                let step = s.step + 1;
+                for k in 1..s.bounds.len() - 1 {
+                    wait_for(&s.shared.done[k], step);
+                }
+                s.shared.job.store(std::ptr::null_mut(), Ordering::Release);
+            }
+        }
+        self.begin_advance();
+        let step = self.step + 1;
+        {
+            let f = Finish(self);
+            // SAFETY: the main thread is thread 0 inside step `step`.
+            unsafe { f.0.shared.run_range(0, step) };
+        }
+        self.cur = 1 - self.cur;
+        self.step = step;
+    }
+
     /// Kinetic energy ½·v·M·v with the half-step velocities v_{n−½} [J].
     pub fn kinetic_energy(&self) -> f64 {
         let n = self.track.n_nodes();
@@ -618,15 +677,32 @@ mod tests {
                 let main = s.bounds[1] as f64 / tr.n_nodes() as f64;
                 assert!((main - f).abs() < 0.01, "main range {main} for {f}");
             }
-            s.set_state(&u0, &v0);
-            for k in 0..3000 {
-                s.add_vertical_load(1.0 + 1e-4 * k as f64, -5.0e4);
-                s.advance();
+            for with_job in [false, true] {
+                s.set_state(&u0, &v0);
+                let main_thread = std::thread::current().id();
+                let mut jobs = 0u32;
+                let mut off_main = 0u32;
+                for k in 0..3000 {
+                    s.add_vertical_load(1.0 + 1e-4 * k as f64, -5.0e4);
+                    if with_job {
+                        s.advance_with(&mut || {
+                            jobs += 1;
+                            off_main += u32::from(std::thread::current().id() != main_thread);
+                        });
+                    } else {
+                        s.advance();
+                    }
+                }
+                if with_job {
+                    // Once per step, on the last worker whenever there is one.
+                    assert_eq!(jobs, 3000);
+                    assert_eq!(off_main, if threads > 1 { 3000 } else { 0 });
+                }
+                let mut u = vec![0.0; n];
+                let mut v = vec![0.0; n];
+                s.state_into(&mut u, &mut v);
+                out.push((u, v));
             }
-            let mut u = vec![0.0; n];
-            let mut v = vec![0.0; n];
-            s.state_into(&mut u, &mut v);
-            out.push((u, v));
         }
         for k in 1..out.len() {
             assert!(out[k]

@@ -231,10 +231,8 @@ fn track_loop(
         // send is off the main thread. The plane track sends first and then steps, so the
         // vehicle's step overlaps the plane's.
         let mut sent = Ok(());
-        {
-            let port = &*port;
-            track.advance_with(&mut || sent = port.send_force(&f));
-        }
+        let sender = port.force_sender();
+        track.advance_with(&mut || sent = sender.send(&f));
         sent?;
         if !f.finite() || !ws.finite() {
             return Err(RunError::Diverged {

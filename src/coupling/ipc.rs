@@ -18,9 +18,14 @@
 //! iceoryx2 node: a dead peer (its process gone) is reported at once, a silent one after the
 //! peer timeout. Stale shared memory of crashed runs is removed by iceoryx2 when the next node
 //! starts and when a dead peer is found.
+//!
+//! The track publishes the interface force (and wakes the vehicle after it) from a second node
+//! of its process, `railvib-track-force`, whose ports are of iceoryx2's `ipc_threadsafe`
+//! flavour: same shared memory and names, but handles another thread may use. Its rail worker
+//! sends the force at the start of each step ([`IpcTrack::force_sender`]).
 
 use std::fmt::Debug;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -31,10 +36,6 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-/// The service flavour of both sides: inter-process, with thread-safe ports, so that the track
-/// can send the interface force from its rail worker thread (shared memory layout and naming
-/// are those of `ipc::Service`; peers built on it, e.g. the Python binding, interoperate).
-type Svc = iceoryx2::service::ipc_threadsafe::Service;
 
 use super::messages::{
     Control, ControlKind, InterfaceForce, Sender, TrackWelcome, VehicleHello, WaitCode, WheelState,
@@ -119,8 +120,15 @@ fn terr(what: impl std::fmt::Display) -> CouplingError {
     CouplingError::Transport(what.to_string())
 }
 
-type PubSub<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>;
-type EventService = iceoryx2::service::port_factory::event::PortFactory<Svc>;
+/// The flavour of the ports the track's rail worker uses (the interface force): inter-process
+/// with the shared-memory layout and names of `ipc::Service`, but with thread-safe port
+/// handles, so that another thread than the one that made them may use them.
+type Threadsafe = iceoryx2::service::ipc_threadsafe::Service;
+
+type PubSubOf<S, T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>;
+type PubSub<T> = PubSubOf<ipc::Service, T>;
+type EventServiceOf<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
+type EventService = EventServiceOf<ipc::Service>;
 
 /// A message or the peer's control message, whichever came first.
 enum Got<T> {
@@ -132,7 +140,7 @@ enum Got<T> {
 struct Link {
     run_id: String,
     iox: Config,
-    node: Node<Svc>,
+    node: Node<ipc::Service>,
     me: Sender,
     peer_name: &'static str,
     peer: Option<UniqueNodeId>,
@@ -141,8 +149,7 @@ struct Link {
     spin: Duration,
     /// The hybrid strategy's current spin budget: `spin` while the peer answers within it,
     /// halved after each wait that outlasted it.
-    /// (Nanoseconds; atomic so that a `&Link` may go to the thread that sends.)
-    spin_now_ns: AtomicU64,
+    spin_now: std::cell::Cell<Duration>,
     peer_timeout: Duration,
     connect_timeout: Duration,
     /// Notify the peer after each send (false when it busy-polls).
@@ -150,19 +157,19 @@ struct Link {
     interrupt: Arc<AtomicBool>,
     /// See [`IpcOptions::yield_while_spinning`].
     yield_while_spinning: bool,
-    control_pub: Publisher<Svc, Control, ()>,
-    control_sub: Subscriber<Svc, Control, ()>,
-    listener: Listener<Svc>,
-    notifier: Notifier<Svc>,
+    control_pub: Publisher<ipc::Service, Control, ()>,
+    control_sub: Subscriber<ipc::Service, Control, ()>,
+    listener: Listener<ipc::Service>,
+    notifier: Notifier<ipc::Service>,
     _control: PubSub<Control>,
     _inbox: EventService,
     _outbox: EventService,
 }
 
-fn open_pubsub<T: Debug + ZeroCopySend + Copy>(
-    node: &Node<Svc>,
+fn open_pubsub<T: Debug + ZeroCopySend + Copy, S: iceoryx2::service::Service>(
+    node: &Node<S>,
     name: &str,
-) -> Result<PubSub<T>, CouplingError> {
+) -> Result<PubSubOf<S, T>, CouplingError> {
     let sn: ServiceName = name
         .try_into()
         .map_err(|e| terr(format!("invalid service name {name}: {e:?}")))?;
@@ -179,7 +186,10 @@ fn open_pubsub<T: Debug + ZeroCopySend + Copy>(
         })
 }
 
-fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService, CouplingError> {
+fn open_event<S: iceoryx2::service::Service>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<EventServiceOf<S>, CouplingError> {
     let sn: ServiceName = name
         .try_into()
         .map_err(|e| terr(format!("invalid service name {name}: {e:?}")))?;
@@ -187,6 +197,23 @@ fn open_event(node: &Node<Svc>, name: &str) -> Result<EventService, CouplingErro
         .event()
         .open_or_create()
         .map_err(|e| terr(format!("cannot open event service {name}: {e:?}")))
+}
+
+/// An iceoryx2 node named `name` of flavour `S`.
+fn create_node<S: iceoryx2::service::Service>(
+    name: &str,
+    iox: &Config,
+) -> Result<Node<S>, CouplingError> {
+    let node_name: NodeName = name
+        .try_into()
+        .map_err(|e| terr(format!("invalid node name: {e:?}")))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(iox)
+        // The process handles SIGINT/SIGTERM itself (interrupt flag).
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<S>()
+        .map_err(|e| terr(format!("cannot create the iceoryx2 node: {e:?}")))
 }
 
 impl Link {
@@ -202,17 +229,8 @@ impl Link {
             Sender::Track => ("railvib-track", "vehicle", "to_track", "to_vehicle"),
             Sender::Vehicle => ("railvib-vehicle", "track", "to_vehicle", "to_track"),
         };
-        let node_name: NodeName = my_name
-            .try_into()
-            .map_err(|e| terr(format!("invalid node name: {e:?}")))?;
-        let node = NodeBuilder::new()
-            .name(&node_name)
-            .config(&iox)
-            // The process handles SIGINT/SIGTERM itself (interrupt flag).
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<Svc>()
-            .map_err(|e| terr(format!("cannot create the iceoryx2 node: {e:?}")))?;
-        let control = open_pubsub::<Control>(&node, &service_name(&opts.run_id, "control"))?;
+        let node = create_node::<ipc::Service>(my_name, &iox)?;
+        let control = open_pubsub::<Control, _>(&node, &service_name(&opts.run_id, "control"))?;
         let control_pub = control
             .publisher_builder()
             .create()
@@ -241,7 +259,7 @@ impl Link {
             peer_pid: 0,
             wait: opts.wait,
             spin: opts.spin,
-            spin_now_ns: AtomicU64::new(opts.spin.as_nanos() as u64),
+            spin_now: std::cell::Cell::new(opts.spin),
             peer_timeout: opts.peer_timeout,
             connect_timeout: opts.connect_timeout,
             notify_peer: true,
@@ -271,7 +289,8 @@ impl Link {
         });
         self.peer = peer;
         if let Some(id) = peer {
-            if let Ok(Some(NodeState::Alive(view))) = Node::<Svc>::state_of(&self.iox, id) {
+            if let Ok(Some(NodeState::Alive(view))) = Node::<ipc::Service>::state_of(&self.iox, id)
+            {
                 if let Some(d) = view.details() {
                     self.peer_pid = d.process_id().value() as u32;
                 }
@@ -292,7 +311,7 @@ impl Link {
     #[inline]
     fn send<T: Debug + ZeroCopySend + Copy>(
         &self,
-        publisher: &Publisher<Svc, T, ()>,
+        publisher: &Publisher<ipc::Service, T, ()>,
         value: T,
         what: &str,
     ) -> Result<(), CouplingError> {
@@ -324,7 +343,7 @@ impl Link {
             if matches!(self.poll_control(), Ok(Some(_))) {
                 return;
             }
-            match Node::<Svc>::state_of(&self.iox, id) {
+            match Node::<ipc::Service>::state_of(&self.iox, id) {
                 Ok(Some(NodeState::Alive(_))) => {}
                 _ => return,
             }
@@ -368,7 +387,7 @@ impl Link {
         let Some(id) = self.peer else {
             return Ok(());
         };
-        match Node::<Svc>::state_of(&self.iox, id) {
+        match Node::<ipc::Service>::state_of(&self.iox, id) {
             Ok(Some(NodeState::Dead(view))) => {
                 let pid = view
                     .details()
@@ -398,7 +417,7 @@ impl Link {
     /// every check interval (the vehicle resends its hello there).
     fn wait_for<T, F>(
         &self,
-        sub: &Subscriber<Svc, T, ()>,
+        sub: &Subscriber<ipc::Service, T, ()>,
         waiting_for: &'static str,
         step: u64,
         timeout: Duration,
@@ -420,13 +439,8 @@ impl Link {
                 // Adaptive hybrid spin: a peer whose answers come while spinning keeps the
                 // full budget; one that always outlasts it (a long step on the other side)
                 // halves it each time, so this side stops taking a core the peer needs.
-                let now = self.spin_now_ns.load(Ordering::Relaxed);
-                let next = if slept {
-                    now / 2
-                } else {
-                    self.spin.as_nanos() as u64
-                };
-                self.spin_now_ns.store(next, Ordering::Relaxed);
+                let now = self.spin_now.get();
+                self.spin_now.set(if slept { now / 2 } else { self.spin });
                 return Ok(Got::Msg(*s));
             }
             if let Some(c) = self.poll_control()? {
@@ -438,9 +452,7 @@ impl Link {
                 WaitStrategy::Event => true,
                 // Reading the clock costs ~20 ns: only every 16th spin.
                 WaitStrategy::Hybrid => {
-                    spins.is_multiple_of(16)
-                        && start.elapsed().as_nanos() as u64
-                            >= self.spin_now_ns.load(Ordering::Relaxed)
+                    spins.is_multiple_of(16) && start.elapsed() >= self.spin_now.get()
                 }
             };
             if sleep {
@@ -579,10 +591,64 @@ impl StepServices {
 pub struct IpcTrack {
     link: Link,
     services: StepServices,
-    hello_sub: Subscriber<Svc, VehicleHello, ()>,
-    welcome_pub: Publisher<Svc, TrackWelcome, ()>,
-    ws_sub: Subscriber<Svc, WheelState, ()>,
-    force_pub: Publisher<Svc, InterfaceForce, ()>,
+    hello_sub: Subscriber<ipc::Service, VehicleHello, ()>,
+    welcome_pub: Publisher<ipc::Service, TrackWelcome, ()>,
+    ws_sub: Subscriber<ipc::Service, WheelState, ()>,
+    force: ForcePorts,
+}
+
+/// The track's interface-force publisher and a notifier of the vehicle's wake-up event, on a
+/// node of their own with thread-safe handles: [`IpcTrack::force_sender`] lends them to the
+/// rail worker that sends the force. (Fields drop in order: ports, services, node.)
+struct ForcePorts {
+    publisher: Publisher<Threadsafe, InterfaceForce, ()>,
+    notifier: Notifier<Threadsafe>,
+    _service: PubSubOf<Threadsafe, InterfaceForce>,
+    _event: EventServiceOf<Threadsafe>,
+    _node: Node<Threadsafe>,
+}
+
+impl ForcePorts {
+    fn open(link: &Link) -> Result<Self, CouplingError> {
+        let node = create_node::<Threadsafe>("railvib-track-force", &link.iox)?;
+        let service = open_pubsub::<InterfaceForce, Threadsafe>(
+            &node,
+            &service_name(&link.run_id, "interface_force"),
+        )?;
+        let event = open_event(&node, &service_name(&link.run_id, "to_vehicle"))?;
+        let port = |e: &dyn Debug| terr(format!("cannot create a track port: {e:?}"));
+        Ok(Self {
+            publisher: service.publisher_builder().create().map_err(|e| port(&e))?,
+            notifier: event.notifier_builder().create().map_err(|e| port(&e))?,
+            _service: service,
+            _event: event,
+            _node: node,
+        })
+    }
+}
+
+/// Sends the interface force; may be used from another thread than the one that owns the
+/// [`IpcTrack`] (see [`IpcTrack::force_sender`]).
+pub struct ForceSender<'a> {
+    publisher: &'a Publisher<Threadsafe, InterfaceForce, ()>,
+    notifier: &'a Notifier<Threadsafe>,
+    notify: bool,
+}
+
+impl ForceSender<'_> {
+    /// Sends the interface force of a step and wakes the vehicle (unless it busy-polls).
+    #[inline]
+    pub fn send(&self, f: &InterfaceForce) -> Result<(), CouplingError> {
+        self.publisher
+            .send_copy(*f)
+            .map_err(|e| terr(format!("send the interface force to the vehicle: {e:?}")))?;
+        if self.notify {
+            self.notifier
+                .notify()
+                .map_err(|e| terr(format!("notify the vehicle: {e:?}")))?;
+        }
+        Ok(())
+    }
 }
 
 impl IpcTrack {
@@ -603,11 +669,7 @@ impl IpcTrack {
                 .create()
                 .map_err(|e| port(&e))?,
             ws_sub: sv.ws.subscriber_builder().create().map_err(|e| port(&e))?,
-            force_pub: sv
-                .force
-                .publisher_builder()
-                .create()
-                .map_err(|e| port(&e))?,
+            force: ForcePorts::open(&link)?,
             services: sv,
             link,
         })
@@ -670,11 +732,21 @@ impl IpcTrack {
         }
     }
 
-    /// Sends the interface force of a step. Takes `&self`: the track may call it from another
-    /// thread (its rail worker) while the main thread steps.
+    /// Sends the interface force of a step.
     #[inline]
-    pub fn send_force(&self, f: &InterfaceForce) -> Result<(), CouplingError> {
-        self.link.send(&self.force_pub, *f, "the interface force")
+    pub fn send_force(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
+        self.force_sender().send(f)
+    }
+
+    /// The interface-force sender, which another thread may use while this one waits: the
+    /// track node lends it to its rail worker for the step.
+    #[inline]
+    pub fn force_sender(&self) -> ForceSender<'_> {
+        ForceSender {
+            publisher: &self.force.publisher,
+            notifier: &self.force.notifier,
+            notify: self.link.notify_peer,
+        }
     }
 
     /// After the last step: waits for the vehicle's finish and answers it.
@@ -707,10 +779,10 @@ impl IpcTrack {
 pub struct IpcVehicle {
     link: Link,
     services: StepServices,
-    hello_pub: Publisher<Svc, VehicleHello, ()>,
-    welcome_sub: Subscriber<Svc, TrackWelcome, ()>,
-    ws_pub: Publisher<Svc, WheelState, ()>,
-    force_sub: Subscriber<Svc, InterfaceForce, ()>,
+    hello_pub: Publisher<ipc::Service, VehicleHello, ()>,
+    welcome_sub: Subscriber<ipc::Service, TrackWelcome, ()>,
+    ws_pub: Publisher<ipc::Service, WheelState, ()>,
+    force_sub: Subscriber<ipc::Service, InterfaceForce, ()>,
 }
 
 impl IpcVehicle {

@@ -7,7 +7,9 @@
 //! other once per step with `sched_yield(2)`: the rail thread after its range, the vehicle
 //! while it waits for the next force. A hand-over (two context switches) costs ~2 µs here, far
 //! less than the half rail it buys, so both rail ranges run and neither process burns a core
-//! waiting.
+//! waiting. That second rail thread also sends the interface force, before its range: the
+//! message is then written on the CPU of the vehicle that reads it, and the main thread, the
+//! busier of the two, does not pay for the send.
 
 use std::io;
 
@@ -23,6 +25,17 @@ pub fn allowed_cpus() -> Vec<usize> {
         (0..libc::CPU_SETSIZE as usize)
             .filter(|&c| libc::CPU_ISSET(c, &set))
             .collect()
+    }
+}
+
+/// Lowers the scheduling priority of the calling thread (only) to nice value `nice` (0–19;
+/// threads it starts later inherit it). Best effort: a refusal leaves the priority as it was.
+pub fn lower_current_thread_priority(nice: i32) {
+    // SAFETY: gettid(2) has no preconditions; setpriority(2) on a thread id only changes that
+    // thread's nice value (raising it needs no privilege).
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        let _ = libc::setpriority(libc::PRIO_PROCESS, tid, nice.clamp(0, 19));
     }
 }
 

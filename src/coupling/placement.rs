@@ -28,17 +28,6 @@ pub fn allowed_cpus() -> Vec<usize> {
     }
 }
 
-/// Lowers the scheduling priority of the calling thread (only) to nice value `nice` (0–19;
-/// threads it starts later inherit it). Best effort: a refusal leaves the priority as it was.
-pub fn lower_current_thread_priority(nice: i32) {
-    // SAFETY: gettid(2) has no preconditions; setpriority(2) on a thread id only changes that
-    // thread's nice value (raising it needs no privilege).
-    unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        let _ = libc::setpriority(libc::PRIO_PROCESS, tid, nice.clamp(0, 19));
-    }
-}
-
 /// Pins the calling thread to `cpu`.
 pub fn pin_current_thread(cpu: usize) -> io::Result<()> {
     if cpu >= libc::CPU_SETSIZE as usize {

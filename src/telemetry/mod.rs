@@ -38,11 +38,6 @@ pub const MAX_BODIES: usize = 16;
 /// How often the telemetry thread drains the channel.
 const POLL: std::time::Duration = std::time::Duration::from_millis(5);
 
-/// Nice value of the telemetry thread and of the DDS participant's threads: they run in the
-/// stepping threads' gaps instead of preempting them (the queue between absorbs the delay,
-/// and what overflows it is counted as dropped).
-const TELEMETRY_NICE: i32 = 10;
-
 /// Rail profile buffers in the pool (profiles in flight at once).
 const RAIL_POOL: usize = 64;
 
@@ -377,17 +372,10 @@ impl Telemetry {
             )?));
         }
         if cfg.telemetry.ros.enabled {
-            // The DDS participant's threads inherit the nice value of the thread that starts
-            // it: start it on a thread at telemetry priority, so that they yield to stepping.
-            let ros = std::thread::scope(|s| {
-                s.spawn(|| {
-                    crate::coupling::placement::lower_current_thread_priority(TELEMETRY_NICE);
-                    ros_sink::RosSink::start(&cfg.telemetry.ros, role)
-                })
-                .join()
-            })
-            .map_err(|_| TelemetryError::Thread("the ROS 2 sink's start panicked".into()))??;
-            sinks.push(Box::new(ros));
+            sinks.push(Box::new(ros_sink::RosSink::start(
+                &cfg.telemetry.ros,
+                role,
+            )?));
         }
         if sinks.is_empty() {
             return Ok(Self::off());
@@ -411,10 +399,7 @@ impl Telemetry {
         let back = pool_tx.clone();
         let thread = std::thread::Builder::new()
             .name("railvib-telemetry".into())
-            .spawn(move || {
-                crate::coupling::placement::lower_current_thread_priority(TELEMETRY_NICE);
-                drain(rx, back, sinks, layout)
-            })
+            .spawn(move || drain(rx, back, sinks, layout))
             .map_err(|e| TelemetryError::Thread(format!("cannot spawn: {e}")))?;
         Ok(Self {
             tx: Some(tx),

@@ -109,8 +109,9 @@ type JobPtr = AtomicPtr<&'static mut (dyn FnMut() + Send)>;
 struct Shared {
     /// Set by the main thread to the number of the step to run.
     go: Padded<AtomicU64>,
-    /// The step's job for the last worker; written by the main thread before `go`.
-    job: JobPtr,
+    /// The step's job for the last worker; written by the main thread before `go` and after
+    /// the step (its own line, like the flags: it changes every step).
+    job: Padded<JobPtr>,
     stop: AtomicBool,
     /// Set by worker k to the number of the step it finished.
     done: Vec<Padded<AtomicU64>>,
@@ -296,7 +297,7 @@ impl BeamExplicit {
             vs: vec![0.0; ns],
             shared: Arc::new(Shared {
                 go: Padded(AtomicU64::new(0)),
-                job: AtomicPtr::new(std::ptr::null_mut()),
+                job: Padded(AtomicPtr::new(std::ptr::null_mut())),
                 stop: AtomicBool::new(false),
                 done: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
                 buffers: UnsafeCell::new(Buffers {
@@ -517,11 +518,16 @@ impl BeamExplicit {
         );
         // SAFETY: the main thread is thread 0 inside step `step`.
         unsafe { shared.run_range(0, step) };
-        for k in 1..self.bounds.len() - 1 {
-            wait_for(&shared.done[k], step);
-        }
+        self.wait_workers(step);
         self.cur = 1 - self.cur;
         self.step = step;
+    }
+
+    /// Waits until every worker has finished step `step`.
+    fn wait_workers(&self, step: u64) {
+        for k in 1..self.bounds.len() - 1 {
+            wait_for(&self.shared.done[k], step);
+        }
     }
 
     /// One whole step, like [`advance`](Self::advance), with `job` run once at its start on
@@ -544,14 +550,11 @@ impl BeamExplicit {
             (&mut job as *mut &mut (dyn FnMut() + Send)).cast();
         self.shared.job.store(ptr, Ordering::Release);
         /// Waits for the workers and withdraws the job, whatever happens to the main range.
-        struct Finish<'a>(&'a mut BeamExplicit);
+        struct Finish<'a>(&'a BeamExplicit);
         impl Drop for Finish<'_> {
             fn drop(&mut self) {
-                let s = &mut *self.0;
-                let step = s.step + 1;
-                for k in 1..s.bounds.len() - 1 {
-                    wait_for(&s.shared.done[k], step);
-                }
+                let s = self.0;
+                s.wait_workers(s.step + 1);
                 s.shared.job.store(std::ptr::null_mut(), Ordering::Release);
             }
         }

@@ -224,6 +224,16 @@ enum Command {
         /// Highest frequency of the spectrum plot [Hz], > 0.
         #[arg(long, default_value_t = 2000.0)]
         max_frequency: f64,
+        /// Window START,END [s], 0 ≤ START < END, inside every run: every figure, plot and
+        /// spectrum is then computed from the runs' timeseries.csv over it (default: each
+        /// run's own analysis window, figures from its summary.json).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            value_name = "START,END",
+            allow_negative_numbers = true
+        )]
+        window: Option<Vec<f64>>,
         /// No table on stdout.
         #[arg(long)]
         quiet: bool,
@@ -565,9 +575,23 @@ fn real_main(cli: Cli) -> Result<i32> {
             labels,
             out,
             max_frequency,
+            window,
             quiet,
         } => {
             use railvib::output::compare::{write_comparison, RunData};
+            let window = match window.as_deref() {
+                None => None,
+                Some(&[a, b]) if a.is_finite() && b.is_finite() && 0.0 <= a && a < b => {
+                    Some([a, b])
+                }
+                Some(w) => anyhow::bail!(
+                    "--window = {}: give START,END in seconds with 0 ≤ START < END",
+                    w.iter()
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join(",")
+                ),
+            };
             if !labels.is_empty() && labels.len() != runs.len() {
                 anyhow::bail!(
                     "--labels has {} labels for {} runs: give one per run, comma-separated",
@@ -602,7 +626,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                 }
             }
             let dir = out.unwrap_or_else(|| railvib::run::default_dir("compare"));
-            let cmp = write_comparison(&data, &dir, max_frequency)?;
+            let cmp = write_comparison(&data, &dir, max_frequency, window)?;
             if !quiet {
                 print!("{}", railvib::output::compare::markdown(&cmp.runs));
                 println!("wrote {}", dir.display());

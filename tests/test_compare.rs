@@ -1,7 +1,8 @@
 //! `railvib compare` and the summary's high-frequency figures: the mesh-passing ripple of the
 //! beam's point contact is what the high-frequency figures of a beam run measure (a contact
 //! patch removes it), the comparison of a beam and a plane run carries each run's own figures
-//! and draws its plots, and bad input is refused with a message that names the file.
+//! and draws its plots, a window chosen at comparison time recomputes every figure from the
+//! runs' time series, and bad input is refused with a message that names the file.
 
 mod common;
 
@@ -181,5 +182,142 @@ fn compare_refuses_what_is_not_a_run_folder_naming_the_file() {
     assert!(msg.contains("--labels has 3 labels for 2 runs"), "{msg}");
     let o = compare(&[e]);
     assert!(!o.status.success(), "one run is not a comparison");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Rows of `timeseries.csv` in `[w0, w1)`: the mean of column `name`.
+fn column_mean(dir: &Path, name: &str, [w0, w1]: [f64; 2]) -> f64 {
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let c = header.iter().position(|h| *h == name).unwrap();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        if v[0] >= w0 && v[0] < w1 {
+            sum += v[c];
+            n += 1;
+        }
+    }
+    assert!(n > 100, "{n} samples in the window");
+    sum / n as f64
+}
+
+#[test]
+fn compare_over_a_chosen_window_recomputes_every_figure_from_the_time_series() {
+    let dir = common::temp_dir("compare-window");
+    let run = dir.join("run");
+    // 0.04 s at 21 m/s: the run's own window is 0.02–0.04 s, 400 samples at 20 kHz. The
+    // high-pass cut-off sits between the 500 and 550 Hz bins of both samplings (the 50 Hz
+    // resolution of a 20 ms window): at the default 200 Hz this short run's strong 200 Hz line
+    // falls on either side of the cut-off, as the window holds 26 316 steps or 399 samples.
+    short_beam(
+        &run,
+        &[
+            "--set",
+            "motion.end_time=0.04",
+            "--set",
+            "analysis.high_pass_frequency=525",
+        ],
+    );
+    let s = summary(&run);
+    let cf = &s["wheels"][0]["contact_force"];
+    let r = run.to_str().unwrap();
+    let out = dir.join("cmp");
+    let o = compare(&[
+        r,
+        r,
+        "--out",
+        out.to_str().unwrap(),
+        "--window",
+        "0.02,0.04",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    assert!(md.starts_with("Figures over 0.02–0.04 s, computed from each run's timeseries.csv"));
+    let cmp: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
+            .unwrap();
+    let w = &cmp["runs"][0]["wheels"][0];
+    assert_eq!(cmp["runs"][0]["source"], "timeseries.csv");
+    assert_eq!(cmp["runs"][0]["analysis_window"][1], 0.04);
+    // Over the run's own window, the 20 kHz samples give the figures of every step: the mean
+    // and σ of a signal whose fastest line (the 4.8 kHz mesh passing) is below their Nyquist
+    // frequency, and a peak-to-peak that a subset of the steps can only undershoot.
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    eprintln!(
+        "window vs summary: mean {} / {}, σ {} / {}, p-p {} / {}, HF RMS {} / {}",
+        w["force_mean"],
+        cf["mean"],
+        w["force_rms_dynamic"],
+        cf["rms_dynamic"],
+        w["force_peak_to_peak"],
+        cf["peak_to_peak"],
+        w["high_frequency_rms"],
+        cf["high_frequency"]["rms"]
+    );
+    assert!(rel(f(&w["force_mean"]), f(&cf["mean"])) < 1e-4);
+    assert!(rel(f(&w["force_rms_dynamic"]), f(&cf["rms_dynamic"])) < 0.05);
+    let (pp, pp_steps) = (f(&w["force_peak_to_peak"]), f(&cf["peak_to_peak"]));
+    assert!(pp <= pp_steps && pp > 0.8 * pp_steps, "{pp} vs {pp_steps}");
+    assert!(rel(f(&w["high_frequency_rms"]), f(&cf["high_frequency"]["rms"])) < 0.03);
+    let z = &s["wheels"][0]["wheel_displacement"];
+    assert!(rel(f(&w["wheel_z_mean"]), f(&z["mean"])) < 1e-4);
+    assert!((f(&cmp["runs"][0]["speed"]) - 21.0).abs() < 1e-6);
+    // A window of the caller's choosing is exactly the samples inside it.
+    let sub = [0.025, 0.035];
+    let o = compare(&[
+        r,
+        r,
+        "--out",
+        out.to_str().unwrap(),
+        "--window",
+        "0.025,0.035",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cmp: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
+            .unwrap();
+    let w = &cmp["runs"][1]["wheels"][0];
+    let mean = column_mean(&run, "contact_force [N]", sub);
+    assert!(
+        rel(f(&w["force_mean"]), mean) < 1e-12,
+        "{} vs {mean}",
+        w["force_mean"]
+    );
+    let zmean = column_mean(&run, "wheel_z [m]", sub);
+    assert!(rel(f(&w["wheel_z_mean"]), zmean) < 1e-12);
+    for png in [
+        "contact_force.png",
+        "contact_force_spectrum.png",
+        "wheel_displacement.png",
+    ] {
+        assert!(common::is_png(&out.join(png)), "{png}");
+    }
+    // Bad windows are refused before anything is written, naming what to change.
+    for (bad, what) in [
+        ("0.03,0.02", "--window"),
+        ("0.02", "--window"),
+        ("0.02,0.5", "timeseries.csv"),
+    ] {
+        let o = compare(&[
+            r,
+            r,
+            "--out",
+            dir.join("bad").to_str().unwrap(),
+            "--window",
+            bad,
+        ]);
+        assert!(!o.status.success(), "--window {bad} accepted");
+        let msg = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            msg.contains(what) && msg.contains("START,END"),
+            "{bad}: {msg}"
+        );
+    }
+    assert!(
+        !dir.join("bad").exists(),
+        "a refused comparison wrote its folder"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -6,6 +6,12 @@
 //! A run folder is read through its files only (`summary.json`, `config.toml`,
 //! `timeseries.csv`, `spectrum.csv`), so runs of different railvib builds, tracks (beam or
 //! plane) and vehicles compare alike. Wheels are matched by index (0 = the leading wheel).
+//!
+//! By default each run's figures are its own `summary.json`'s, over its own analysis window.
+//! With a window chosen at comparison time ([`write_comparison`]'s `window`, `railvib compare
+//! --window`), every figure, plot and spectrum is computed again from each run's
+//! `timeseries.csv` over that window, with the run's own `[analysis]` settings: the figures of
+//! all runs then come from the same span and the same sampling.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,6 +20,9 @@ use serde::Serialize;
 use serde_json::Value;
 
 use super::plot::{line_plot, line_plot_log_y, PlotSpec, Series};
+use super::spectrum::AmplitudeSpectrum;
+use super::summary::{HighFrequencySummary, SignalStats};
+use crate::config::AnalysisConfig;
 use crate::error::OutputError;
 use crate::run::column as run_column;
 use crate::vehicle::wheel_label;
@@ -29,6 +38,10 @@ pub struct RunData {
     pub summary: Value,
     /// `track.model` of the folder's `config.toml` (`"beam"` or `"plane"`).
     pub track_model: String,
+    /// `[analysis]` of the folder's `config.toml` (defaults where it is absent).
+    pub analysis: AnalysisConfig,
+    /// `track.support.sleeper_spacing` of the folder's `config.toml` [m].
+    pub sleeper_spacing: f64,
     /// `timeseries.csv`: times [s].
     pub time: Vec<f64>,
     /// Per wheel: contact force [N] and wheel z [m] at `time`.
@@ -42,6 +55,8 @@ pub struct RunData {
 /// Sampled signals of one wheel.
 #[derive(Debug, Clone, Default)]
 pub struct WheelSeries {
+    /// Wheel position along the track [m].
+    pub x: Vec<f64>,
     /// Contact force [N].
     pub force: Vec<f64>,
     /// Wheel displacement [m] (z up).
@@ -96,6 +111,12 @@ pub struct RunFiguresRow {
     pub status: String,
     /// Analysis window [s].
     pub analysis_window: [f64; 2],
+    /// Where the figures come from: `"summary.json"` (the run's own window) or
+    /// `"timeseries.csv"` (a window chosen at comparison time).
+    pub source: String,
+    /// Sample rate of the figures' signals [Hz]: every step for `summary.json`, the rows of
+    /// `timeseries.csv` otherwise (lines above half of it alias into the spectrum).
+    pub sample_rate: f64,
     /// Mean speed in the window [m/s].
     pub speed: f64,
     /// Time step [s].
@@ -197,6 +218,19 @@ impl RunData {
             .and_then(|m| m.as_str())
             .unwrap_or("beam")
             .to_string();
+        let analysis = match config.get("analysis") {
+            Some(a) => a
+                .clone()
+                .try_into::<AnalysisConfig>()
+                .map_err(|e| bad(&cp, format!("[analysis]: {e}")))?,
+            None => AnalysisConfig::default(),
+        };
+        let sleeper_spacing = config
+            .get("track")
+            .and_then(|t| t.get("support"))
+            .and_then(|t| t.get("sleeper_spacing"))
+            .and_then(|v| v.as_float())
+            .unwrap_or(crate::config::SupportConfig::default().sleeper_spacing);
         let tp = dir.join("timeseries.csv");
         let (h, c) = read_csv(&tp)?;
         let time = column(&tp, &h, &c, "time [s]")?.to_vec();
@@ -204,6 +238,7 @@ impl RunData {
         for i in 0..n {
             let l = wheel_label(i, n);
             wheels.push(WheelSeries {
+                x: column(&tp, &h, &c, &run_column(&l, "wheel_x [m]"))?.to_vec(),
                 force: column(&tp, &h, &c, &run_column(&l, "contact_force [N]"))?.to_vec(),
                 wheel_z: column(&tp, &h, &c, &run_column(&l, "wheel_z [m]"))?.to_vec(),
             });
@@ -222,6 +257,8 @@ impl RunData {
             dir: dir.to_path_buf(),
             summary,
             track_model,
+            analysis,
+            sleeper_spacing,
             time,
             wheels,
             frequency,
@@ -253,11 +290,106 @@ impl RunData {
             track_model: self.track_model.clone(),
             status: s["status"].as_str().unwrap_or("").to_string(),
             analysis_window: self.window(),
+            source: "summary.json".into(),
+            sample_rate: 1.0 / num(&s["time_step"]),
             speed: num(&s["speed_in_window"]),
             time_step: num(&s["time_step"]),
             wall_time: num(&s["wall_time"]),
             wheels,
         }
+    }
+
+    /// The samples of `timeseries.csv` in `[w0, w1)`: their index range and interval [s].
+    fn samples_in(&self, [w0, w1]: [f64; 2]) -> Result<(std::ops::Range<usize>, f64), OutputError> {
+        let path = self.dir.join("timeseries.csv");
+        let (Some(&t_first), Some(&t_last)) = (self.time.first(), self.time.last()) else {
+            return Err(bad(&path, "no samples"));
+        };
+        let i0 = self.time.partition_point(|&t| t < w0);
+        let i1 = self.time.partition_point(|&t| t < w1);
+        // The last sample stands for its interval, and the run's last step may follow it by
+        // one time step: a window may end that much after it (the run's own window does).
+        let dt_run = if self.time.len() > 1 {
+            (t_last - t_first) / (self.time.len() - 1) as f64
+        } else {
+            0.0
+        };
+        let step = num(&self.summary["time_step"]);
+        let step = if step.is_finite() { step } else { 0.0 };
+        let slack = 1e-9 * t_last.abs().max(1.0);
+        if w0 < t_first - slack || w1 > t_last + dt_run + step + slack || i1 < i0 + 16 {
+            return Err(bad(
+                &path,
+                format!(
+                    "the window {w0}–{w1} s is not inside the run's {} samples over \
+                     {t_first:.6}–{t_last:.6} s: choose --window START,END within them \
+                     (at least 16 samples)",
+                    self.time.len()
+                ),
+            ));
+        }
+        let dt = (self.time[i1 - 1] - self.time[i0]) / (i1 - i0 - 1) as f64;
+        Ok((i0..i1, dt))
+    }
+
+    /// The figures over `window` [s], computed from `timeseries.csv` with the run's
+    /// `[analysis]` settings (the high-pass cut-off, band, harmonics and spectrum window) and
+    /// the mean speed of the leading wheel in the window.
+    pub fn figures_over(&self, window: [f64; 2]) -> Result<RunFiguresRow, OutputError> {
+        let (r, dt) = self.samples_in(window)?;
+        let x = &self.wheels[0].x;
+        let speed = (x[r.end - 1] - x[r.start]) / (self.time[r.end - 1] - self.time[r.start]);
+        let n = self.wheels.len();
+        let wheels = self
+            .wheels
+            .iter()
+            .enumerate()
+            .map(|(i, w)| {
+                let force = &w.force[r.clone()];
+                let spectrum = AmplitudeSpectrum::of(force, dt, self.analysis.spectrum_window);
+                let stats = SignalStats::of(force);
+                let line = |k: Option<(usize, f64)>| {
+                    k.map(|(k, a)| [spectrum.frequency(k), a])
+                        .unwrap_or([f64::NAN; 2])
+                };
+                let hf = HighFrequencySummary::of(force, dt, &spectrum, &self.analysis);
+                let z = SignalStats::of(&w.wheel_z[r.clone()]);
+                WheelFigures {
+                    wheel: i,
+                    label: wheel_label(i, n),
+                    force_mean: stats.mean,
+                    force_peak_to_peak: stats.peak_to_peak,
+                    force_rms_dynamic: stats.rms_dynamic,
+                    dominant: line(spectrum.dominant()),
+                    sleeper_passing: line(spectrum.peak_near(speed / self.sleeper_spacing, 0)),
+                    high_pass_cutoff: hf.cutoff,
+                    high_frequency_amplitude: hf.amplitude,
+                    high_frequency_rms: hf.rms,
+                    band: hf.band,
+                    band_peak: hf
+                        .band_peak
+                        .map(|b| [b.frequency, b.amplitude])
+                        .unwrap_or([f64::NAN; 2]),
+                    wheel_z_mean: z.mean,
+                    wheel_z_peak_to_peak: z.peak_to_peak,
+                }
+            })
+            .collect();
+        let s = &self.summary;
+        Ok(RunFiguresRow {
+            label: self.label.clone(),
+            dir: self.dir.clone(),
+            case: s["case"].as_str().unwrap_or("").to_string(),
+            track_model: self.track_model.clone(),
+            status: s["status"].as_str().unwrap_or("").to_string(),
+            analysis_window: window,
+            source: "timeseries.csv".into(),
+            sample_rate: 1.0 / dt,
+            speed,
+            time_step: num(&s["time_step"]),
+            wall_time: num(&s["wall_time"]),
+            wheels,
+        })
     }
 }
 
@@ -299,6 +431,29 @@ fn wheel_figures(i: usize, w: &Value) -> WheelFigures {
 /// The comparison of runs as a Markdown table: one row per run and wheel.
 pub fn markdown(rows: &[RunFiguresRow]) -> String {
     let mut s = String::new();
+    match rows.first() {
+        Some(r) if r.source == "timeseries.csv" => {
+            let [w0, w1] = r.analysis_window;
+            let rate = rows
+                .iter()
+                .map(|r| r.sample_rate)
+                .fold(f64::INFINITY, f64::min);
+            let _ = writeln!(
+                s,
+                "Figures over {w0}–{w1} s, computed from each run's timeseries.csv (sampled at \
+                 {:.1} kHz or more: lines above {:.1} kHz, such as the plane model's mesh \
+                 passing, alias into the spectrum; output.timeseries_rate raises the rate).\n",
+                rate * 1e-3,
+                0.5 * rate * 1e-3
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "Figures over each run's own analysis window, from its summary.json.\n"
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "| run | track | wheel | status | V [m/s] | mean [kN] | p-p [kN] | σ [kN] | V/d line [Hz, N] | \
@@ -352,17 +507,26 @@ pub struct Comparison {
 
 /// Writes `comparison.md`, `comparison.json` and the overlay plots (`contact_force.png`,
 /// `contact_force_spectrum.png` on a log scale up to `max_frequency` [Hz],
-/// `wheel_displacement.png`) for `runs` into `out`; returns the table.
+/// `wheel_displacement.png`) for `runs` into `out`; returns the table. With `window` [s]
+/// every figure, plot and spectrum is computed from the runs' `timeseries.csv` over it;
+/// without, the figures are the runs' own summaries over their own analysis windows.
 pub fn write_comparison(
     runs: &[RunData],
     out: &Path,
     max_frequency: f64,
+    window: Option<[f64; 2]>,
 ) -> Result<Comparison, OutputError> {
+    let rows: Vec<RunFiguresRow> = match window {
+        Some(w) => runs
+            .iter()
+            .map(|r| r.figures_over(w))
+            .collect::<Result<_, _>>()?,
+        None => runs.iter().map(|r| r.figures()).collect(),
+    };
     std::fs::create_dir_all(out).map_err(|e| OutputError::Io {
         path: out.to_path_buf(),
         source: e,
     })?;
-    let rows: Vec<RunFiguresRow> = runs.iter().map(|r| r.figures()).collect();
     let write = |name: &str, bytes: &[u8]| {
         let p = out.join(name);
         std::fs::write(&p, bytes).map_err(|e| OutputError::Io { path: p, source: e })
@@ -388,7 +552,7 @@ pub fn write_comparison(
         .map(|r| (0..r.wheels.len()).map(|i| name(r, i)).collect())
         .collect();
     let in_window = |r: &RunData, y: &[f64], scale: f64| -> Vec<(f64, f64)> {
-        let [w0, w1] = r.window();
+        let [w0, w1] = window.unwrap_or_else(|| r.window());
         r.time
             .iter()
             .zip(y)
@@ -410,11 +574,33 @@ pub fn write_comparison(
                 points: in_window(r, &w.wheel_z, 1e3),
             });
         }
-        for (a, l) in r.amplitude.iter().zip(ls) {
+        // The run's own spectrum, or that of its samples in the chosen window.
+        let spectra: Vec<(Vec<f64>, Vec<f64>)> = match window {
+            Some(w) => {
+                let (range, dt) = r.samples_in(w)?;
+                r.wheels
+                    .iter()
+                    .map(|wh| {
+                        let s = AmplitudeSpectrum::of(
+                            &wh.force[range.clone()],
+                            dt,
+                            r.analysis.spectrum_window,
+                        );
+                        let f = (0..s.amplitude.len()).map(|k| s.frequency(k)).collect();
+                        (f, s.amplitude)
+                    })
+                    .collect()
+            }
+            None => r
+                .amplitude
+                .iter()
+                .map(|a| (r.frequency.clone(), a.clone()))
+                .collect(),
+        };
+        for ((f, a), l) in spectra.iter().zip(ls) {
             spec.push(Series {
                 label: l,
-                points: r
-                    .frequency
+                points: f
                     .iter()
                     .zip(a)
                     .skip(1)

@@ -332,7 +332,17 @@ fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
             s.run.speed_in_window,
             s.run.sleeper_passing_frequency,
         );
-        for w in &s.wheels {
+        if s.run.simulated_time <= s.run.analysis_window[0] {
+            println!(
+                "  the run stopped at {:.4} s, before the analysis window: no window figures",
+                s.run.simulated_time
+            );
+        }
+        for w in s
+            .wheels
+            .iter()
+            .filter(|_| s.run.simulated_time > s.run.analysis_window[0])
+        {
             let cf = &w.contact_force;
             let name = if w.label.is_empty() {
                 "contact force".to_string()

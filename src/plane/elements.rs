@@ -14,14 +14,14 @@
 //! step.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use super::constraint::Reduction;
 use super::mesh::PlaneMesh;
 use super::q4::{Integration, JacobianError, Matrix8};
 use super::track::{Part, PlaneTrack, INTEGRATION};
-use crate::integrate::StepSignal;
+use crate::integrate::wait_for;
 
 /// How one mesh DOF maps to the state vector.
 #[derive(Debug, Clone, Copy)]
@@ -536,8 +536,8 @@ fn avx_available() -> bool {
 
 struct PoolShared {
     table: Arc<ElementTable>,
-    go: StepSignal,
-    done: StepSignal,
+    go: AtomicU64,
+    done: AtomicU64,
     stop: AtomicBool,
     s: AtomicPtr<f64>,
     v: AtomicPtr<f64>,
@@ -571,8 +571,8 @@ impl ForcePool {
     pub fn new(table: Arc<ElementTable>, threads: usize) -> Self {
         let shared = Arc::new(PoolShared {
             table,
-            go: StepSignal::default(),
-            done: StepSignal::default(),
+            go: AtomicU64::new(0),
+            done: AtomicU64::new(0),
             stop: AtomicBool::new(false),
             s: AtomicPtr::new(std::ptr::null_mut()),
             v: AtomicPtr::new(std::ptr::null_mut()),
@@ -594,14 +594,14 @@ impl ForcePool {
                 let mut step = 0u64;
                 loop {
                     step += 1;
-                    sh.go.wait(step);
+                    wait_for(&sh.go, step);
                     if sh.stop.load(Ordering::Acquire) {
                         return;
                     }
                     // SAFETY: written before `go`, cleared only after `done`.
                     if let Some(job) = unsafe { *sh.job.0.get() } {
                         job(1);
-                        sh.done.set(step);
+                        sh.done.store(step, Ordering::Release);
                         continue;
                     }
                     let n = sh.table.n();
@@ -616,7 +616,7 @@ impl ForcePool {
                         out.fill(0.0);
                     }
                     unsafe { sh.table.half_force(1, s, v, out) };
-                    sh.done.set(step);
+                    sh.done.store(step, Ordering::Release);
                 }
             })
             .ok();
@@ -654,14 +654,14 @@ impl ForcePool {
         self.shared.out.store(out1.as_mut_ptr(), Ordering::Release);
         self.shared.clear.store(clear, Ordering::Release);
         self.step += 1;
-        self.shared.go.set(self.step);
+        self.shared.go.store(self.step, Ordering::Release);
         if clear {
             out0.fill(0.0);
         }
         // SAFETY: `s`, `v` are borrowed shared for the whole call; the worker writes only
         // `out1`, which this thread does not touch until `done`.
         unsafe { t.half_force(0, s.as_ptr(), v.as_ptr(), out0) };
-        self.shared.done.wait(self.step);
+        wait_for(&self.shared.done, self.step);
     }
 }
 
@@ -680,9 +680,9 @@ impl ForcePool {
             *self.shared.job.0.get() = Some(std::mem::transmute::<Job<'_>, Job<'static>>(job));
         }
         self.step += 1;
-        self.shared.go.set(self.step);
+        self.shared.go.store(self.step, Ordering::Release);
         job(0);
-        self.shared.done.wait(self.step);
+        wait_for(&self.shared.done, self.step);
         // SAFETY: the worker is done with this round.
         unsafe { *self.shared.job.0.get() = None };
     }
@@ -717,7 +717,7 @@ impl SplitPtr {
 impl Drop for ForcePool {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
-        self.shared.go.set(u64::MAX);
+        self.shared.go.store(u64::MAX, Ordering::Release);
         if let Some(h) = self.worker.take() {
             let _ = h.join();
         }

@@ -14,12 +14,12 @@
 //! any thread count.
 
 use std::cell::UnsafeCell;
-use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use super::kernel::{rail_pass, RailRange, RailStep};
 use super::BeamTrack;
-use crate::integrate::StepSignal;
+use crate::integrate::wait_for;
 use crate::track::{RailPoint, SecondOrderSystem};
 
 /// A zeroed `f64` buffer whose first element is 64-byte aligned (a cache line, one AVX-512
@@ -108,13 +108,13 @@ type JobPtr = AtomicPtr<&'static mut (dyn FnMut() + Send)>;
 
 struct Shared {
     /// Set by the main thread to the number of the step to run.
-    go: Padded<StepSignal>,
+    go: Padded<AtomicU64>,
     /// The step's job for the last worker; written by the main thread before `go` and after
     /// the step (its own line, like the flags: it changes every step).
     job: Padded<JobPtr>,
     stop: AtomicBool,
     /// Set by worker k to the number of the step it finished.
-    done: Vec<Padded<StepSignal>>,
+    done: Vec<Padded<AtomicU64>>,
     buffers: UnsafeCell<Buffers>,
     step: RailStep,
     support: Support,
@@ -296,12 +296,10 @@ impl BeamExplicit {
             zs: vec![0.0; ns],
             vs: vec![0.0; ns],
             shared: Arc::new(Shared {
-                go: Padded(StepSignal::default()),
+                go: Padded(AtomicU64::new(0)),
                 job: Padded(AtomicPtr::new(std::ptr::null_mut())),
                 stop: AtomicBool::new(false),
-                done: (0..threads)
-                    .map(|_| Padded(StepSignal::default()))
-                    .collect(),
+                done: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
                 buffers: UnsafeCell::new(Buffers {
                     w: [std::ptr::null_mut(); 2],
                     t: [std::ptr::null_mut(); 2],
@@ -351,7 +349,7 @@ impl BeamExplicit {
                     let mut step = 0u64;
                     loop {
                         step += 1;
-                        shared.go.wait(step);
+                        wait_for(&shared.go, step);
                         if shared.stop.load(Ordering::Acquire) {
                             return;
                         }
@@ -366,7 +364,7 @@ impl BeamExplicit {
                         }
                         // SAFETY: this is thread k inside step `step`.
                         unsafe { shared.run_range(k, step) };
-                        shared.done[k].set(step);
+                        shared.done[k].store(step, Ordering::Release);
                         if layout.yield_after_range {
                             std::thread::yield_now();
                         }
@@ -506,14 +504,18 @@ impl BeamExplicit {
         }
         let shared = &*self.shared;
         debug_assert_eq!(self.cur as u64, self.step & 1);
-        shared.go.set(self.step + 1);
+        shared.go.store(self.step + 1, Ordering::Release);
     }
 
     /// Runs the main thread's range and waits for the workers: the step is complete.
     pub fn finish_advance(&mut self) {
         let step = self.step + 1;
         let shared = &*self.shared;
-        debug_assert_eq!(shared.go.load(), step, "begin_advance first");
+        debug_assert_eq!(
+            shared.go.load(Ordering::Relaxed),
+            step,
+            "begin_advance first"
+        );
         // SAFETY: the main thread is thread 0 inside step `step`.
         unsafe { shared.run_range(0, step) };
         self.wait_workers(step);
@@ -524,7 +526,7 @@ impl BeamExplicit {
     /// Waits until every worker has finished step `step`.
     fn wait_workers(&self, step: u64) {
         for k in 1..self.bounds.len() - 1 {
-            self.shared.done[k].wait(step);
+            wait_for(&self.shared.done[k], step);
         }
     }
 
@@ -588,7 +590,7 @@ impl BeamExplicit {
 impl Drop for BeamExplicit {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
-        self.shared.go.set(u64::MAX);
+        self.shared.go.store(u64::MAX, Ordering::Release);
         for h in self.workers.drain(..) {
             let _ = h.join();
         }

@@ -332,10 +332,26 @@ impl RunData {
         Ok((i0..i1, dt))
     }
 
+    /// The contact-force spectrum of every wheel over `window` [s], from `timeseries.csv`
+    /// with the run's `analysis.spectrum_window`.
+    pub fn spectra_over(&self, window: [f64; 2]) -> Result<Vec<AmplitudeSpectrum>, OutputError> {
+        let (r, dt) = self.samples_in(window)?;
+        Ok(self
+            .wheels
+            .iter()
+            .map(|w| AmplitudeSpectrum::of(&w.force[r.clone()], dt, self.analysis.spectrum_window))
+            .collect())
+    }
+
     /// The figures over `window` [s], computed from `timeseries.csv` with the run's
     /// `[analysis]` settings (the high-pass cut-off, band, harmonics and spectrum window) and
-    /// the mean speed of the leading wheel in the window.
-    pub fn figures_over(&self, window: [f64; 2]) -> Result<RunFiguresRow, OutputError> {
+    /// the mean speed of the leading wheel in the window; `spectra` are the wheels'
+    /// [`spectra_over`](Self::spectra_over) the same window.
+    pub fn figures_over(
+        &self,
+        window: [f64; 2],
+        spectra: &[AmplitudeSpectrum],
+    ) -> Result<RunFiguresRow, OutputError> {
         let (r, dt) = self.samples_in(window)?;
         let x = &self.wheels[0].x;
         let speed = (x[r.end - 1] - x[r.start]) / (self.time[r.end - 1] - self.time[r.start]);
@@ -343,16 +359,16 @@ impl RunData {
         let wheels = self
             .wheels
             .iter()
+            .zip(spectra)
             .enumerate()
-            .map(|(i, w)| {
+            .map(|(i, (w, spectrum))| {
                 let force = &w.force[r.clone()];
-                let spectrum = AmplitudeSpectrum::of(force, dt, self.analysis.spectrum_window);
                 let stats = SignalStats::of(force);
                 let line = |k: Option<(usize, f64)>| {
                     k.map(|(k, a)| [spectrum.frequency(k), a])
                         .unwrap_or([f64::NAN; 2])
                 };
-                let hf = HighFrequencySummary::of(force, dt, &spectrum, &self.analysis);
+                let hf = HighFrequencySummary::of(force, dt, spectrum, &self.analysis);
                 let z = SignalStats::of(&w.wheel_z[r.clone()]);
                 WheelFigures {
                     wheel: i,
@@ -516,13 +532,19 @@ pub fn write_comparison(
     max_frequency: f64,
     window: Option<[f64; 2]>,
 ) -> Result<Comparison, OutputError> {
-    let rows: Vec<RunFiguresRow> = match window {
-        Some(w) => runs
-            .iter()
-            .map(|r| r.figures_over(w))
-            .collect::<Result<_, _>>()?,
-        None => runs.iter().map(|r| r.figures()).collect(),
-    };
+    // Per run: its wheels' spectra over the chosen window (None: the run's own spectra).
+    let window_spectra: Vec<Option<Vec<AmplitudeSpectrum>>> = runs
+        .iter()
+        .map(|r| window.map(|w| r.spectra_over(w)).transpose())
+        .collect::<Result<_, _>>()?;
+    let rows: Vec<RunFiguresRow> = runs
+        .iter()
+        .zip(&window_spectra)
+        .map(|(r, sp)| match (window, sp) {
+            (Some(w), Some(sp)) => r.figures_over(w, sp),
+            _ => Ok(r.figures()),
+        })
+        .collect::<Result<_, _>>()?;
     std::fs::create_dir_all(out).map_err(|e| OutputError::Io {
         path: out.to_path_buf(),
         source: e,
@@ -563,7 +585,7 @@ pub fn write_comparison(
     let mut force = Vec::new();
     let mut disp = Vec::new();
     let mut spec = Vec::new();
-    for (r, ls) in runs.iter().zip(&labels) {
+    for ((r, ls), sp) in runs.iter().zip(&labels).zip(&window_spectra) {
         for (w, l) in r.wheels.iter().zip(ls) {
             force.push(Series {
                 label: l,
@@ -575,37 +597,30 @@ pub fn write_comparison(
             });
         }
         // The run's own spectrum, or that of its samples in the chosen window.
-        let spectra: Vec<(Vec<f64>, Vec<f64>)> = match window {
-            Some(w) => {
-                let (range, dt) = r.samples_in(w)?;
-                r.wheels
-                    .iter()
-                    .map(|wh| {
-                        let s = AmplitudeSpectrum::of(
-                            &wh.force[range.clone()],
-                            dt,
-                            r.analysis.spectrum_window,
-                        );
-                        let f = (0..s.amplitude.len()).map(|k| s.frequency(k)).collect();
-                        (f, s.amplitude)
-                    })
-                    .collect()
-            }
+        let lines: Vec<Vec<(f64, f64)>> = match sp {
+            Some(sp) => sp
+                .iter()
+                .map(|s| {
+                    s.amplitude
+                        .iter()
+                        .enumerate()
+                        .map(|(k, a)| (s.frequency(k), *a))
+                        .collect()
+                })
+                .collect(),
             None => r
                 .amplitude
                 .iter()
-                .map(|a| (r.frequency.clone(), a.clone()))
+                .map(|a| r.frequency.iter().copied().zip(a.iter().copied()).collect())
                 .collect(),
         };
-        for ((f, a), l) in spectra.iter().zip(ls) {
+        for (pts, l) in lines.into_iter().zip(ls) {
             spec.push(Series {
                 label: l,
-                points: f
-                    .iter()
-                    .zip(a)
+                points: pts
+                    .into_iter()
                     .skip(1)
-                    .filter(|(f, _)| **f <= max_frequency)
-                    .map(|(f, v)| (*f, *v))
+                    .filter(|(f, _)| *f <= max_frequency)
                     .collect(),
             });
         }

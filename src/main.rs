@@ -332,17 +332,14 @@ fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
             s.run.speed_in_window,
             s.run.sleeper_passing_frequency,
         );
-        if s.run.simulated_time <= s.run.analysis_window[0] {
+        let reached_window = s.run.simulated_time > s.run.analysis_window[0];
+        if !reached_window {
             println!(
                 "  the run stopped at {:.4} s, before the analysis window: no window figures",
                 s.run.simulated_time
             );
         }
-        for w in s
-            .wheels
-            .iter()
-            .filter(|_| s.run.simulated_time > s.run.analysis_window[0])
-        {
+        for w in s.wheels.iter().filter(|_| reached_window) {
             let cf = &w.contact_force;
             let name = if w.label.is_empty() {
                 "contact force".to_string()

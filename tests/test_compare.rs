@@ -185,6 +185,14 @@ fn compare_refuses_what_is_not_a_run_folder_naming_the_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `railvib compare RUN RUN --window WINDOW` into `out`, which must succeed: its
+/// `comparison.json`.
+fn compare_over(run: &str, out: &Path, window: &str) -> Value {
+    let o = compare(&[run, run, "--out", out.to_str().unwrap(), "--window", window]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap()).unwrap()
+}
+
 /// Rows of `timeseries.csv` in `[w0, w1)`: the mean of column `name`.
 fn column_mean(dir: &Path, name: &str, [w0, w1]: [f64; 2]) -> f64 {
     let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
@@ -224,20 +232,9 @@ fn compare_over_a_chosen_window_recomputes_every_figure_from_the_time_series() {
     let cf = &s["wheels"][0]["contact_force"];
     let r = run.to_str().unwrap();
     let out = dir.join("cmp");
-    let o = compare(&[
-        r,
-        r,
-        "--out",
-        out.to_str().unwrap(),
-        "--window",
-        "0.02,0.04",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cmp = compare_over(r, &out, "0.02,0.04");
     let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
     assert!(md.starts_with("Figures over 0.02–0.04 s, computed from each run's timeseries.csv"));
-    let cmp: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
-            .unwrap();
     let w = &cmp["runs"][0]["wheels"][0];
     assert_eq!(cmp["runs"][0]["source"], "timeseries.csv");
     assert_eq!(cmp["runs"][0]["analysis_window"][1], 0.04);
@@ -266,18 +263,7 @@ fn compare_over_a_chosen_window_recomputes_every_figure_from_the_time_series() {
     assert!((f(&cmp["runs"][0]["speed"]) - 21.0).abs() < 1e-6);
     // A window of the caller's choosing is exactly the samples inside it.
     let sub = [0.025, 0.035];
-    let o = compare(&[
-        r,
-        r,
-        "--out",
-        out.to_str().unwrap(),
-        "--window",
-        "0.025,0.035",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let cmp: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
-            .unwrap();
+    let cmp = compare_over(r, &out, "0.025,0.035");
     let w = &cmp["runs"][1]["wheels"][0];
     let mean = column_mean(&run, "contact_force [N]", sub);
     assert!(

@@ -24,8 +24,8 @@ const PEER_ENV: &str = "RAILVIB_BENCH_TRACK";
 fn options(run_id: &str, v: &str) -> IpcOptions {
     let shared = v == "shared";
     if shared {
-        let cpu = *railvib::coupling::placement::allowed_cpus().last().unwrap();
-        railvib::coupling::placement::pin_current_thread(cpu).unwrap();
+        let cpu = *railvib::platform::allowed_cpus().last().unwrap();
+        railvib::platform::pin_current_thread(cpu).unwrap();
     }
     IpcOptions {
         run_id: run_id.into(),

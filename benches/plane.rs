@@ -9,9 +9,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use railvib::config::RunConfig;
 use railvib::integrate::static_solve::solve_spd;
-use railvib::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
-use railvib::plane::track::PlaneTrack;
-use railvib::plane::wheel::PlaneWheel;
+use railvib::track::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
+use railvib::track::plane::track::PlaneTrack;
+use railvib::track::plane::wheel::PlaneWheel;
 use rustfft::num_complex::Complex64 as C;
 
 fn cfg() -> RunConfig {
@@ -52,7 +52,7 @@ fn plane(c: &mut Criterion) {
         })
     });
     g.bench_function("static_contact_0p875mm_frictionless", |b| {
-        b.iter(|| railvib::plane::contact::solve(&cfg, 1.0e5, 0.0, 0.01).expect("contact"))
+        b.iter(|| railvib::track::plane::contact::solve(&cfg, 1.0e5, 0.0, 0.01).expect("contact"))
     });
     g.finish();
 }
@@ -60,7 +60,7 @@ fn plane(c: &mut Criterion) {
 /// Explicit steps of the default plane track: 45 760 element updates per step.
 fn plane_explicit(c: &mut Criterion) {
     use criterion::Throughput;
-    use railvib::plane::explicit::PlaneExplicit;
+    use railvib::track::plane::explicit::PlaneExplicit;
     let cfg = cfg();
     let track = PlaneTrack::build(&cfg).expect("track");
     let sys = track.assemble().expect("assembly");
@@ -86,8 +86,9 @@ fn plane_rolling(c: &mut Criterion) {
     g.sample_size(10);
     for threads in [1, 2] {
         let x0 = cfg.start_x();
-        let mut r = railvib::plane::rolling::PlaneRolling::new(&cfg, &[x0], &[1.0e5], threads)
-            .expect("rolling model");
+        let mut r =
+            railvib::track::plane::rolling::PlaneRolling::new(&cfg, &[x0], &[1.0e5], threads)
+                .expect("rolling model");
         let dt = 0.9 * r.stable_dt();
         r.set_dt(dt);
         r.set_rolling_speed(21.0);

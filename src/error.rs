@@ -1,158 +1,17 @@
-//! Error types, one enum per layer (configuration, model construction, running, output).
+//! The run-level error, at the top of the layers: every layer's own error converts into it.
+//!
+//! Each layer keeps its error beside its code: [`ConfigError`] in `config`,
+//! [`StaticSolveError`] in `integrate`, [`TrackError`] in `track`, [`CouplingError`] in
+//! `coupling`, [`TelemetryError`] in `telemetry`, [`OutputError`] in `output`. They are
+//! re-exported here so that a binary can name them all from one place.
 
-use std::path::PathBuf;
-
-/// A configuration value that is outside its allowed range, or a configuration that cannot be
-/// read. Every variant names what to fix.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// A field has a value outside its allowed range.
-    #[error("config field `{field}` = {value} is invalid: allowed {allowed}")]
-    OutOfRange {
-        /// Dotted path of the field, e.g. `track.support.pad_stiffness`.
-        field: String,
-        /// The offending value as written.
-        value: String,
-        /// The allowed range or set, in words.
-        allowed: String,
-    },
-    /// The configuration file could not be read.
-    #[error("cannot read config file `{path}`: {source}")]
-    Io {
-        /// Path that was tried.
-        path: PathBuf,
-        /// Underlying I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The TOML text does not parse or does not match the schema (unknown key, wrong type).
-    #[error("config `{origin}` is not valid: {message}")]
-    Parse {
-        /// Where the text came from (a path or `<embedded default>`).
-        origin: String,
-        /// Parser message, including the offending key and line where known.
-        message: String,
-    },
-    /// A `--set key=value` override is malformed or names no field.
-    #[error("override `{text}` is not valid: {message}")]
-    Override {
-        /// The override as given on the command line.
-        text: String,
-        /// What is wrong with it.
-        message: String,
-    },
-}
-
-impl ConfigError {
-    /// Shorthand for [`ConfigError::OutOfRange`].
-    pub fn range(field: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
-        ConfigError::OutOfRange {
-            field: field.to_string(),
-            value: value.to_string(),
-            allowed: allowed.into(),
-        }
-    }
-}
-
-/// Failure while assembling or solving the static equilibrium.
-#[derive(Debug, thiserror::Error)]
-pub enum StaticSolveError {
-    /// The sparse matrix could not be built.
-    #[error("cannot assemble the track stiffness matrix: {0}")]
-    Assembly(String),
-    /// Cholesky factorisation failed (the matrix is not positive definite: a support is missing
-    /// or a stiffness is zero).
-    #[error("the track stiffness matrix is not positive definite ({0}); check that every support stiffness is > 0")]
-    Factorisation(String),
-    /// The vehicle's stiffness with its wheels held is singular.
-    #[error("the vehicle's static equilibrium cannot be solved ({0}); check that every suspension stiffness and the frame's modulus are > 0")]
-    Vehicle(String),
-}
-
-/// Failure in the lockstep coupling between track and vehicle.
-#[derive(Debug, thiserror::Error)]
-pub enum CouplingError {
-    /// A message arrived for another step than expected.
-    #[error("step mismatch: expected step {expected}, peer sent step {found}")]
-    StepMismatch {
-        /// The step this side is at.
-        expected: u64,
-        /// The step in the message.
-        found: u64,
-    },
-    /// The handshake found the two sides incompatible.
-    #[error("handshake refused: {0}")]
-    Handshake(String),
-    /// The track model cannot go on.
-    #[error("the track stopped: {0}")]
-    Track(String),
-    /// The peer aborted the run.
-    #[error("the {peer} aborted the run: {reason}")]
-    PeerAborted {
-        /// "track" or "vehicle".
-        peer: &'static str,
-        /// The peer's reason.
-        reason: String,
-    },
-    /// The peer stopped because it was interrupted.
-    #[error("the {peer} was interrupted (SIGINT/SIGTERM) after {step} steps")]
-    PeerInterrupted {
-        /// "track" or "vehicle".
-        peer: &'static str,
-        /// Steps the peer completed.
-        step: u64,
-    },
-    /// The peer's process died (its iceoryx2 node is dead).
-    #[error("lost the {peer}: its process (pid {pid}) died while this side waited for {waiting_for} at step {step}; its shared memory has been cleaned up")]
-    PeerDied {
-        /// "track" or "vehicle".
-        peer: &'static str,
-        /// Process id of the dead peer.
-        pid: u32,
-        /// What this side was waiting for.
-        waiting_for: &'static str,
-        /// Step this side is at.
-        step: u64,
-    },
-    /// The peer left without saying goodbye (its node is gone: it exited, or it died and
-    /// another process already removed its resources).
-    #[error("lost the {peer}: its process (pid {pid}) ended without a finish or abort message while this side waited for {waiting_for} at step {step}")]
-    PeerGone {
-        /// "track" or "vehicle".
-        peer: &'static str,
-        /// Process id of the peer (0 if unknown).
-        pid: u32,
-        /// What this side was waiting for.
-        waiting_for: &'static str,
-        /// Step this side is at.
-        step: u64,
-    },
-    /// Nothing arrived from the peer in time.
-    #[error("timed out after {seconds} s waiting for {waiting_for} from the {peer} at step {step}{hint}")]
-    Timeout {
-        /// "track" or "vehicle".
-        peer: &'static str,
-        /// What this side was waiting for.
-        waiting_for: &'static str,
-        /// Step this side is at.
-        step: u64,
-        /// The timeout [s].
-        seconds: f64,
-        /// What to check.
-        hint: String,
-    },
-    /// This side was interrupted while waiting.
-    #[error("interrupted while waiting for {waiting_for} at step {step}")]
-    Interrupted {
-        /// What this side was waiting for.
-        waiting_for: &'static str,
-        /// Step this side is at.
-        step: u64,
-    },
-    /// The shared-memory transport failed.
-    #[error("iceoryx2 transport: {0}")]
-    Transport(String),
-}
+pub use crate::config::ConfigError;
+pub use crate::coupling::CouplingError;
+pub use crate::integrate::StaticSolveError;
+pub use crate::output::OutputError;
+pub use crate::telemetry::TelemetryError;
+pub use crate::track::plane::track::PlaneError;
+pub use crate::track::TrackError;
 
 /// Failure of a whole run.
 #[derive(Debug, thiserror::Error)]
@@ -165,7 +24,7 @@ pub enum RunError {
     Static(#[from] StaticSolveError),
     /// Coupling protocol failure.
     #[error(transparent)]
-    Coupling(#[from] CouplingError),
+    Coupling(CouplingError),
     /// The solution became non-finite (unstable step or unphysical input).
     #[error("the solution diverged at step {step} (t = {time:.6e} s): {what} is not finite; reduce integration.safety_factor or check the inputs")]
     Diverged {
@@ -184,7 +43,7 @@ pub enum RunError {
     Telemetry(#[from] crate::telemetry::TelemetryError),
     /// The plane model could not be built or solved.
     #[error(transparent)]
-    Plane(#[from] crate::plane::track::PlaneError),
+    Plane(#[from] crate::track::plane::track::PlaneError),
     /// A frequency sweep was interrupted.
     #[error("interrupted after {done} of {total} frequencies; nothing was written")]
     SweepInterrupted {
@@ -195,40 +54,28 @@ pub enum RunError {
     },
 }
 
-/// Failure while writing the run folder.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    /// File system error on a path.
-    #[error("cannot write `{path}`: {source}")]
-    Io {
-        /// Path being written.
-        path: PathBuf,
-        /// Underlying I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// Plot rendering failed.
-    #[error("cannot render plot `{path}`: {message}")]
-    Plot {
-        /// Path of the image.
-        path: PathBuf,
-        /// Renderer message.
-        message: String,
-    },
-    /// Serialisation failed.
-    #[error("cannot serialise `{path}`: {message}")]
-    Serialise {
-        /// Path of the file.
-        path: PathBuf,
-        /// Serialiser message.
-        message: String,
-    },
-    /// An input file (e.g. a run folder's file for `railvib compare`) is missing or malformed.
-    #[error("cannot read `{path}`: {message}")]
-    Read {
-        /// Path of the file.
-        path: PathBuf,
-        /// What is wrong and what to do.
-        message: String,
-    },
+impl From<TrackError> for RunError {
+    /// A track error becomes the run error of its cause, with the same message.
+    fn from(e: TrackError) -> Self {
+        match e {
+            TrackError::Config(e) => RunError::Config(e),
+            TrackError::Static(e) => RunError::Static(e),
+            TrackError::Plane(e) => RunError::Plane(e),
+            TrackError::SweepInterrupted { done, total } => {
+                RunError::SweepInterrupted { done, total }
+            }
+        }
+    }
+}
+
+impl From<CouplingError> for RunError {
+    /// A coupling error becomes the run error of its cause: a model error stays what it was,
+    /// a divergence is a [`RunError::Diverged`], the rest is [`RunError::Coupling`].
+    fn from(e: CouplingError) -> Self {
+        match e {
+            CouplingError::Model(e) => RunError::from(e),
+            CouplingError::Diverged { step, time, what } => RunError::Diverged { step, time, what },
+            e => RunError::Coupling(e),
+        }
+    }
 }

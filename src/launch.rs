@@ -184,7 +184,7 @@ pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
     }
     // A log the vehicle wrote after the track had finished (an interrupted or failed run).
     if let Ok(folder) = railvib::output::run_folder::RunFolder::open_existing(l.dir) {
-        railvib::processes::merge_vehicle_log(&folder);
+        railvib::run::processes::merge_vehicle_log(&folder);
     }
     let all_ok = nodes.iter().all(|n| n.status.is_some_and(|s| s.success()));
     if all_ok {

@@ -421,7 +421,7 @@ fn real_main(cli: Cli) -> Result<i32> {
                     );
                 }
             };
-            let sim = match railvib::processes::execute_track(
+            let sim = match railvib::run::processes::execute_track(
                 &cfg,
                 &opts,
                 &dir,
@@ -442,7 +442,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             let run_id = node.run_id(&cfg);
             let interrupt = interrupt_flag()?;
             let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
-            let end = match railvib::processes::execute_vehicle(
+            let end = match railvib::run::processes::execute_vehicle(
                 &cfg,
                 &opts,
                 out.as_deref(),
@@ -477,7 +477,7 @@ fn real_main(cli: Cli) -> Result<i32> {
             }
             let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "contact"));
-            let s = railvib::plane::contact::write_study(&cfg, friction, &dir)
+            let s = railvib::run::contact::write_study(&cfg, friction, &dir)
                 .with_context(|| format!("static contact into {}", dir.display()))?;
             if !quiet {
                 println!(
@@ -506,7 +506,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         Command::Mesh { case, out, quiet } => {
             let cfg = case.load()?;
             let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "mesh"));
-            let s = railvib::plane::export::write(&cfg, &dir)
+            let s = railvib::run::mesh::write(&cfg, &dir)
                 .with_context(|| format!("cannot write the mesh to {}", dir.display()))?;
             if !quiet {
                 println!(
@@ -547,16 +547,17 @@ fn real_main(cli: Cli) -> Result<i32> {
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
-            let sweep = match railvib::frequency::sweep_with(&cfg, &Bar(bar), &interrupt) {
+            let sweep = match railvib::run::receptance::sweep_with(&cfg, &Bar(bar), &interrupt) {
                 Err(e @ railvib::error::RunError::SweepInterrupted { .. }) => {
                     eprintln!("railvib: {e}");
                     return Ok(130);
                 }
                 r => r?,
             };
-            let summary = railvib::frequency::write(&cfg, &sweep, &dir).with_context(|| {
-                format!("cannot write the receptance outputs to {}", dir.display())
-            })?;
+            let summary =
+                railvib::run::receptance::write(&cfg, &sweep, &dir).with_context(|| {
+                    format!("cannot write the receptance outputs to {}", dir.display())
+                })?;
             if !quiet {
                 println!(
                     "railvib: receptance → {} ({} frequencies × {} cases in {:.2} s, load at x = {:.3} m)",

@@ -26,7 +26,7 @@ fn every_launch_config_validates_and_sets_up() {
             && cfg.track.model == railvib::config::TrackModelKind::Plane
         {
             // A frequency-domain case: the mesh builds and the reduced operators assemble.
-            let (track, _, s) = railvib::plane::export::build(&cfg)
+            let (track, _, s) = railvib::run::mesh::build(&cfg)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert!(s.track_free_dofs > 0 && track.mesh.elements.len() == s.track_elements);
             continue;

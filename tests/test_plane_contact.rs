@@ -3,7 +3,7 @@
 
 mod common;
 
-use railvib::plane::contact::{solve, StaticContact, CONVERGENCE_SIZES};
+use railvib::track::plane::contact::{solve, StaticContact, CONVERGENCE_SIZES};
 
 fn contact(h: f64, mu: f64) -> StaticContact {
     let cfg = common::case(&[

@@ -5,11 +5,11 @@
 mod common;
 
 use railvib::integrate::static_solve::solve_spd;
-use railvib::plane::explicit::PlaneExplicit;
-use railvib::plane::track::PlaneTrack;
+use railvib::track::plane::explicit::PlaneExplicit;
+use railvib::track::plane::track::PlaneTrack;
 
 /// A coarser plane track (1.75 mm contact zone, 20 bays) so the tests stay quick.
-fn track(damped: bool) -> (PlaneTrack, railvib::plane::track::ReducedSystem) {
+fn track(damped: bool) -> (PlaneTrack, railvib::track::plane::track::ReducedSystem) {
     let mut o = vec![
         "track.model=\"plane\"",
         "track.plane.contact_element_size=1.75e-3",
@@ -28,7 +28,11 @@ fn track(damped: bool) -> (PlaneTrack, railvib::plane::track::ReducedSystem) {
 }
 
 /// Starts from the static deflection under 100 kN at the running surface above mid-span.
-fn released(t: &PlaneTrack, s: &railvib::plane::track::ReducedSystem, ex: &mut PlaneExplicit) {
+fn released(
+    t: &PlaneTrack,
+    s: &railvib::track::plane::track::ReducedSystem,
+    ex: &mut PlaneExplicit,
+) {
     let node = t.surface_node_near(0.5 * (t.middle.0 + t.middle.1));
     let mut f = vec![0.0; s.reduction.n_full()];
     f[2 * node + 1] = -1.0e5;

@@ -6,12 +6,12 @@ mod common;
 use std::f64::consts::PI;
 
 use railvib::config::ReceptanceCase;
-use railvib::frequency::sweep;
-use railvib::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
-use railvib::plane::track::PlaneTrack;
+use railvib::run::receptance::sweep;
+use railvib::track::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
+use railvib::track::plane::track::PlaneTrack;
 use rustfft::num_complex::Complex64 as C;
 
-fn band(model: &str, lo: f64, hi: f64, step: f64) -> railvib::frequency::Sweep {
+fn band(model: &str, lo: f64, hi: f64, step: f64) -> railvib::run::receptance::Sweep {
     let cfg = common::case(&[
         &format!("track.model=\"{model}\""),
         &format!("receptance.frequency_min={lo}"),
@@ -24,7 +24,7 @@ fn band(model: &str, lo: f64, hi: f64, step: f64) -> railvib::frequency::Sweep {
 }
 
 /// Frequency of the largest |accelerance| of case 0.
-fn peak(sw: &railvib::frequency::Sweep) -> f64 {
+fn peak(sw: &railvib::run::receptance::Sweep) -> f64 {
     let acc = sw.acceleration(0, 1.0);
     let k = (0..acc.len())
         .max_by(|&a, &b| acc[a].norm().total_cmp(&acc[b].norm()))

@@ -7,10 +7,10 @@
 mod common;
 
 use railvib::config::RunConfig;
-use railvib::plane::contact::solve_static;
-use railvib::plane::rolling::{PlaneRolling, PENETRATION_BOUND};
-use railvib::plane::track::PlaneTrack;
-use railvib::plane::wheel::PlaneWheel;
+use railvib::track::plane::contact::solve_static;
+use railvib::track::plane::rolling::{PlaneRolling, PENETRATION_BOUND};
+use railvib::track::plane::track::PlaneTrack;
+use railvib::track::plane::wheel::PlaneWheel;
 
 /// A coarse rolling case: 1.75 mm contact zone, 20 bays, middle part over the path.
 fn cfg(extra: &[&str]) -> RunConfig {
@@ -48,7 +48,7 @@ fn a_wheel_at_rest_stays_in_its_static_equilibrium() {
         r.stable_dt(),
         -z
     );
-    let axle = railvib::plane::rolling::axle_body_mass(&c).unwrap();
+    let axle = railvib::track::plane::rolling::axle_body_mass(&c).unwrap();
     eprintln!("axle body {axle:.3} kg");
     // The rigid axle plus the disc's share on the axle circle; the masses add up to wheel +
     // axle.

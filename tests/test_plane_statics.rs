@@ -4,8 +4,8 @@
 
 mod common;
 
-use railvib::plane::mesh::PlaneMesh;
-use railvib::plane::q4::{Integration, Material};
+use railvib::track::plane::element::{Integration, Material};
+use railvib::track::plane::mesh::PlaneMesh;
 
 /// Exact plane-stress displacements of the end-loaded cantilever (0 ≤ x ≤ L, |z| ≤ D/2,
 /// thickness 1, shear resultant P at x = L, the root held as in the exact solution).
@@ -70,7 +70,7 @@ fn the_deformed_cantilever_is_written_as_a_vtu_that_an_xml_reader_accepts() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("cantilever.vtu");
     let mut file = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
-    railvib::plane::vtk::write_vtu(
+    railvib::output::vtk::write_vtu(
         &mesh,
         &[("displacement", &disp)],
         &[("area", &area)],
@@ -94,7 +94,7 @@ fn the_deformed_cantilever_is_written_as_a_vtu_that_an_xml_reader_accepts() {
     // A field of the wrong length is refused.
     let short = vec![[0.0; 2]; 3];
     let e =
-        railvib::plane::vtk::write_vtu(&mesh, &[("d", &short)], &[], &mut Vec::new()).unwrap_err();
+        railvib::output::vtk::write_vtu(&mesh, &[("d", &short)], &[], &mut Vec::new()).unwrap_err();
     assert!(e.to_string().contains("3 values for 189"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -201,7 +201,7 @@ fn bonded_pad_stiffness(h: f64, nx: usize, nz: usize) -> f64 {
         poisson_ratio: 0.5,
         density: 1200.0,
     };
-    railvib::plane::track::bonded_pad_stiffness(pad, 0.22, 0.15, h, nx, nz).unwrap()
+    railvib::track::plane::track::bonded_pad_stiffness(pad, 0.22, 0.15, h, nx, nz).unwrap()
 }
 
 #[test]

@@ -3,8 +3,8 @@
 mod common;
 
 use railvib::config::RunConfig;
-use railvib::plane::track::{Part, PlaneTrack};
-use railvib::plane::wheel::PlaneWheel;
+use railvib::track::plane::track::{Part, PlaneTrack};
+use railvib::track::plane::wheel::PlaneWheel;
 
 fn default_cfg() -> RunConfig {
     RunConfig::default_case(&["track.model=\"plane\"".to_string()]).unwrap()

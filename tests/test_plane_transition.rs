@@ -6,10 +6,10 @@
 //! default track and wheel built with each scheme.
 
 use railvib::config::RunConfig;
-use railvib::plane::mesh::{GradedPlan, Layer, PlaneElement, PlaneMesh, TransitionScheme};
-use railvib::plane::q4::{Integration, Material, Q4};
-use railvib::plane::track::{Part, PlaneTrack};
-use railvib::plane::wheel::PlaneWheel;
+use railvib::track::plane::element::{Integration, Material, Q4};
+use railvib::track::plane::mesh::{GradedPlan, Layer, PlaneElement, PlaneMesh, TransitionScheme};
+use railvib::track::plane::track::{Part, PlaneTrack};
+use railvib::track::plane::wheel::PlaneWheel;
 
 const M: Material = Material {
     youngs_modulus: 1500.0,
@@ -143,7 +143,7 @@ fn a_collapsed_q4_is_the_constant_strain_triangle() {
         s * 0.8 * area
     };
     // Merge the DOFs of nodes 2 and 3 (the same node once assembled).
-    let merged = |k: &railvib::plane::q4::Matrix8, r: usize, c: usize| -> f64 {
+    let merged = |k: &railvib::track::plane::element::Matrix8, r: usize, c: usize| -> f64 {
         let rows: Vec<usize> = if r < 4 { vec![r] } else { vec![r, r + 2] };
         let cols: Vec<usize> = if c < 4 { vec![c] } else { vec![c, c + 2] };
         rows.iter()

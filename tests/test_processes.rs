@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 use railvib::config::WaitStrategy;
 use railvib::coupling::ipc::{IpcOptions, IpcVehicle};
 use railvib::coupling::messages::{field_text, PROTOCOL_VERSION};
-use railvib::coupling::placement::{allowed_cpus, pin_current_thread};
 use railvib::coupling::VehicleNode;
+use railvib::platform::{allowed_cpus, pin_current_thread};
 
 use common::SHORT;
 

@@ -3,7 +3,7 @@
 //! integration, masses, and refusal of folded elements.
 
 use nalgebra::{DMatrix, DVector};
-use railvib::plane::q4::{Integration, Material, Q4};
+use railvib::track::plane::element::{Integration, Material, Q4};
 
 const STEEL: Material = Material {
     youngs_modulus: 2.1e11,

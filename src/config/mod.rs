@@ -4,6 +4,8 @@
 //! errors. [`RunConfig::validate`] checks every range once, before any stepping, and names the
 //! offending field in its error.
 
+mod error;
+pub mod motion;
 mod plane;
 mod validate;
 
@@ -11,10 +13,24 @@ pub use plane::{MiddlePlacement, PlaneConfig, PlaneWheelConfig, Rolling, Transit
 
 pub(crate) use validate::whole_divisions;
 
+/// Largest number of wheels of a run (and of a step message).
+pub const MAX_WHEELS: usize = 8;
+
+/// Label of wheel `i` of `n` in file columns and plots: `""` for a single wheel, `front` and
+/// `back` for two, `wheel<i>` otherwise.
+pub fn wheel_label(i: usize, n: usize) -> String {
+    match (n, i) {
+        (1, _) => String::new(),
+        (2, 0) => "front".into(),
+        (2, _) => "back".into(),
+        _ => format!("wheel{i}"),
+    }
+}
+
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-use crate::error::ConfigError;
+pub use error::ConfigError;
 
 /// The default case, `launch_configs/beam_single_21.toml`, embedded so that `railvib run` works
 /// from any directory.
@@ -183,7 +199,7 @@ impl CouplingConfig {
     /// or beam track, the CPUs of `shared_core`. `shared_core` needs two CPUs this process
     /// may use; an explicit `shared_core` with fewer is an error naming the field.
     pub fn core_plan(&self, plane: bool) -> Result<CorePlan, ConfigError> {
-        let cpus = crate::coupling::placement::allowed_cpus();
+        let cpus = crate::platform::allowed_cpus();
         match self.placement {
             Placement::SeparateCores => Ok(CorePlan::Separate),
             Placement::Auto if plane || cpus.len() != 2 => Ok(CorePlan::Separate),
@@ -967,8 +983,7 @@ impl RunConfig {
 
     /// Distance travelled by the wheel over the run [m].
     pub fn path_length(&self) -> f64 {
-        crate::vehicle::motion::Motion::from_config(&self.motion, 0.0)
-            .position(self.motion.end_time)
+        crate::config::motion::Motion::from_config(&self.motion, 0.0).position(self.motion.end_time)
     }
 
     /// The analysis window `[start, end]` [s] after defaults.

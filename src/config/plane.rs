@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::ConfigError;
+use crate::config::ConfigError;
 
 /// The plane continuum track: ladder rail in three tied parts, pads and sleepers as Q4
 /// blocks, ballast springs; and the deformable wheel it carries. The rail's E and ρ are

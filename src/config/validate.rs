@@ -1,7 +1,7 @@
 //! Range checks for [`RunConfig`], run once before any model is built.
 
 use super::{RunConfig, SpeedProfile, VehicleModelKind};
-use crate::error::ConfigError;
+use crate::config::ConfigError;
 
 /// Upper bound on the rail element count, to refuse configs that cannot fit in memory.
 const MAX_RAIL_ELEMENTS: usize = 20_000_000;

@@ -4,8 +4,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::messages::{InterfaceForce, WheelState};
+use super::CouplingError;
 use super::{TrackNode, VehicleNode};
-use crate::error::RunError;
 
 /// What an observer sees after each step n: both messages of the step and the two nodes after
 /// they advanced to n + 1.
@@ -30,7 +30,7 @@ pub enum RunEnd {
 }
 
 /// Handshakes the two nodes (static equilibrium, Δt), without stepping.
-pub fn connect(track: &mut TrackNode, vehicle: &mut VehicleNode) -> Result<(), RunError> {
+pub fn connect(track: &mut TrackNode, vehicle: &mut VehicleNode) -> Result<(), CouplingError> {
     let hello = vehicle.hello();
     let welcome = track.accept(&hello)?;
     vehicle.start(&welcome)?;
@@ -44,7 +44,7 @@ pub fn run_lockstep<F>(
     vehicle: &mut VehicleNode,
     interrupt: &AtomicBool,
     mut observe: F,
-) -> Result<RunEnd, RunError>
+) -> Result<RunEnd, CouplingError>
 where
     F: FnMut(&StepView<'_>),
 {
@@ -61,7 +61,7 @@ where
         track.finish_advance();
         advanced?;
         if !f.finite() || !ws.finite() {
-            return Err(RunError::Diverged {
+            return Err(CouplingError::Diverged {
                 step: n,
                 time: ws.time,
                 what: "the contact force",

@@ -41,7 +41,7 @@ use super::messages::{
     Control, ControlKind, InterfaceForce, Sender, TrackWelcome, VehicleHello, WaitCode, WheelState,
 };
 use crate::config::{CouplingConfig, WaitStrategy};
-use crate::error::CouplingError;
+use crate::coupling::CouplingError;
 
 /// Silence after which a waiting side checks its interrupt flag and the peer's liveness.
 pub const CHECK_INTERVAL: Duration = Duration::from_millis(100);

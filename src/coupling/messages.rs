@@ -9,8 +9,8 @@ use iceoryx2::prelude::ZeroCopySend;
 /// Protocol version; a peer with another version is refused at the handshake.
 pub const PROTOCOL_VERSION: u32 = 2;
 
-/// Largest number of wheels a message carries.
-pub const MAX_WHEELS: usize = 8;
+/// Largest number of wheels a message carries (the run's limit, [`crate::config::MAX_WHEELS`]).
+pub use crate::config::MAX_WHEELS;
 
 /// Length of the model-identity text fields [bytes], NUL-padded UTF-8.
 pub const TEXT_LEN: usize = 64;

@@ -8,12 +8,13 @@
 //! [`WheelState`]: messages::WheelState
 //! [`InterfaceForce`]: messages::InterfaceForce
 
+pub mod error;
 pub mod in_process;
 pub mod ipc;
 pub mod messages;
-pub mod placement;
 pub mod track_node;
 pub mod vehicle_node;
 
+pub use error::CouplingError;
 pub use track_node::TrackNode;
 pub use vehicle_node::VehicleNode;

@@ -9,13 +9,13 @@ use super::messages::{
 use crate::config::RunConfig;
 use crate::config::TrackModelKind;
 use crate::contact::Hertz;
-use crate::error::{CouplingError, RunError};
+use crate::coupling::CouplingError;
 use crate::integrate::stability::{choose_step, critical_step};
-use crate::output::summary::TrackFigures;
-use crate::plane::rolling::PlaneRolling;
+use crate::integrate::SecondOrderSystem;
 use crate::track::beam::explicit::{BeamExplicit, ThreadLayout};
 use crate::track::beam::BeamTrack;
-use crate::track::SecondOrderSystem;
+use crate::track::plane::rolling::PlaneRolling;
+use crate::track::TrackFigures;
 
 /// Factor on the static wheel load at which the contact stiffness enters the stable-step bound:
 /// the Hertz spring stiffens as F^{1/3}, so 4× the static load covers dynamic peaks with a
@@ -55,22 +55,22 @@ impl TrackNode {
     /// Refuses configurations the time-domain track cannot run: a plane model whose fine
     /// middle part does not cover the wheels' path, or with gravity (its static start has no
     /// body weights yet).
-    pub fn check_model(cfg: &RunConfig) -> Result<(), crate::error::ConfigError> {
+    pub fn check_model(cfg: &RunConfig) -> Result<(), crate::config::ConfigError> {
         if cfg.track.model == TrackModelKind::Beam {
             return Ok(());
         }
         if cfg.integration.gravity {
-            return Err(crate::error::ConfigError::range(
+            return Err(crate::config::ConfigError::range(
                 "integration.gravity",
                 "true",
                 "false with track.model = \"plane\" (the plane model's static start carries \
                  the dead loads only)",
             ));
         }
-        let ((m0, m1), _) = crate::plane::track::middle_layout(cfg);
-        let (p0, p1) = crate::plane::track::wheel_path(cfg);
+        let ((m0, m1), _) = crate::track::plane::track::middle_layout(cfg);
+        let (p0, p1) = crate::track::plane::track::wheel_path(cfg);
         if p0 - 0.05 < m0 || p1 + 0.05 > m1 {
-            return Err(crate::error::ConfigError::range(
+            return Err(crate::config::ConfigError::range(
                 "track.plane.middle_placement",
                 format!("{:?}", cfg.track.plane.middle_placement),
                 format!(
@@ -83,7 +83,7 @@ impl TrackNode {
     }
 
     /// Builds the track of a validated configuration.
-    pub fn new(cfg: &RunConfig) -> Result<Self, RunError> {
+    pub fn new(cfg: &RunConfig) -> Result<Self, CouplingError> {
         Self::check_model(cfg)?;
         let track = match cfg.track.model {
             TrackModelKind::Beam => Some(BeamTrack::from_run_config(cfg)?),
@@ -140,7 +140,7 @@ impl TrackNode {
     /// track + contact + vehicle, or the configured step checked against it), solves the static
     /// equilibrium under the vehicle's static loads, and returns the welcome. On refusal the
     /// welcome carries the reason and an error is returned as well.
-    pub fn accept(&mut self, hello: &VehicleHello) -> Result<TrackWelcome, RunError> {
+    pub fn accept(&mut self, hello: &VehicleHello) -> Result<TrackWelcome, CouplingError> {
         // Starts as a refusal without reason; filled in and accepted at the end.
         let mut welcome = self.refusal(hello, "");
         let refuse = |w: &mut TrackWelcome, why: String| {
@@ -277,7 +277,7 @@ impl TrackNode {
         &mut self,
         hello: &VehicleHello,
         mut welcome: TrackWelcome,
-    ) -> Result<TrackWelcome, RunError> {
+    ) -> Result<TrackWelcome, CouplingError> {
         let refuse = |w: &mut TrackWelcome, why: String| {
             w.reason = text_field(&why);
             CouplingError::Handshake(why)
@@ -286,7 +286,7 @@ impl TrackNode {
         if self.plane.is_some() {
             return Err(CouplingError::Handshake("handshake repeated".into()).into());
         }
-        let axle = crate::plane::rolling::axle_body_mass(&self.cfg)?;
+        let axle = crate::track::plane::rolling::axle_body_mass(&self.cfg)?;
         for i in 0..n {
             let m = hello.interface_mass[i];
             if (m - axle).abs() > 1e-9 * axle {
@@ -316,7 +316,7 @@ impl TrackNode {
         )?;
         self.n_steps = (self.cfg.motion.end_time / self.dt).round() as u64;
         plane.set_dt(self.dt);
-        let v0 = crate::vehicle::motion::Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
+        let v0 = crate::config::motion::Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
         if v0 != 0.0 {
             plane.set_rolling_speed(v0);
         }
@@ -578,7 +578,7 @@ impl TrackNode {
     /// Tangential contact force of wheel `i` at the last step [N]: the force the wheel
     /// exerts on the rail along +x (the direction of increasing track position), the sum of
     /// the nodal friction forces of the plane track, i.e. minus
-    /// [`ContactState::tangential`](crate::plane::rolling::ContactState::tangential) (which
+    /// [`ContactState::tangential`](crate::track::plane::rolling::ContactState::tangential) (which
     /// is the force on the wheel). NaN on the beam track, whose contact is frictionless and
     /// vertical only.
     pub fn tangential_force(&self, i: usize) -> f64 {

@@ -5,12 +5,12 @@ use super::messages::{
     text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WaitCode,
     WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
+use crate::config::motion::Motion;
 use crate::config::RunConfig;
-use crate::error::CouplingError;
+use crate::coupling::CouplingError;
 use crate::integrate::central_difference::{CentralDifference, ExplicitState, ExplicitWorkspace};
 use crate::integrate::stability::critical_step;
 use crate::telemetry::{VehicleLayout, VehicleSample, MAX_BODIES};
-use crate::vehicle::motion::Motion;
 use crate::vehicle::{Observed, VehicleModel};
 
 /// Vehicle process state.
@@ -245,7 +245,7 @@ impl VehicleNode {
                 .map(|s| format!("{}_force [N]", s.1)),
         );
         for i in 0..self.n_wheels {
-            let l = crate::vehicle::wheel_label(i, self.n_wheels);
+            let l = crate::config::wheel_label(i, self.n_wheels);
             h.push(if l.is_empty() {
                 "contact_force [N]".into()
             } else {

@@ -5,7 +5,7 @@
 //! explicit. Without damping the scheme conserves `½ v_{n−½}ᵀ M v_{n+½} + ½ u_nᵀ K u_n` exactly
 //! for a linear system.
 
-use crate::track::SecondOrderSystem;
+use crate::integrate::SecondOrderSystem;
 
 /// The central-difference scheme with a fixed step.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,27 +6,35 @@
 //! stable step. An implicit or modal integrator would be a sibling module here, using only
 //! [`SecondOrderSystem`].
 //!
-//! [`SecondOrderSystem`]: crate::track::SecondOrderSystem
 
 pub mod central_difference;
 pub mod stability;
 pub mod static_solve;
 
-use std::sync::atomic::{AtomicU64, Ordering};
+pub use static_solve::StaticSolveError;
 
-/// Waits until `a` reaches `target`: spins, then yields, then sleeps briefly, so that an idle
-/// worker thread does not burn a core while the main thread waits for a peer.
-#[inline]
-pub(crate) fn wait_for(a: &AtomicU64, target: u64) {
-    let mut spins = 0u32;
-    while a.load(Ordering::Acquire) < target {
-        spins = spins.saturating_add(1);
-        if spins < 20_000 {
-            std::hint::spin_loop();
-        } else if spins < 40_000 {
-            std::thread::yield_now();
-        } else {
-            std::thread::sleep(std::time::Duration::from_micros(50));
-        }
-    }
+/// A semi-discrete second-order system `M a + C v + K u = f_ext` with lumped (diagonal) `M`.
+///
+/// This is the seam for integrators: an explicit scheme needs [`lumped_mass`] and
+/// [`internal_force_into`]; an implicit or modal scheme assembles [`stiffness_triplets`] and
+/// [`damping_triplets`] once. Models never know which integrator drives them.
+///
+/// [`lumped_mass`]: SecondOrderSystem::lumped_mass
+/// [`internal_force_into`]: SecondOrderSystem::internal_force_into
+/// [`stiffness_triplets`]: SecondOrderSystem::stiffness_triplets
+/// [`damping_triplets`]: SecondOrderSystem::damping_triplets
+pub trait SecondOrderSystem {
+    /// Number of degrees of freedom.
+    fn ndofs(&self) -> usize;
+    /// Diagonal of the lumped mass matrix [kg or kg·m²], length [`ndofs`](Self::ndofs).
+    fn lumped_mass(&self) -> &[f64];
+    /// Writes `f_int = K u + C v` into `f_int` (overwriting it).
+    fn internal_force_into(&self, u: &[f64], v: &[f64], f_int: &mut [f64]);
+    /// Non-zero entries `(row, col, value)` of the stiffness matrix `K` (duplicates add up).
+    fn stiffness_triplets(&self) -> Vec<(usize, usize, f64)>;
+    /// Non-zero entries `(row, col, value)` of the damping matrix `C` (duplicates add up).
+    fn damping_triplets(&self) -> Vec<(usize, usize, f64)>;
+    /// An upper bound of the largest eigenvalue of `M⁻¹K` [1/s²]; the central-difference step
+    /// is stable for `Δt ≤ 2/√λ`.
+    fn max_eigenvalue_bound(&self) -> f64;
 }

@@ -1,6 +1,6 @@
 //! The stable step of the central-difference scheme.
 
-use crate::error::ConfigError;
+use crate::config::ConfigError;
 
 /// Critical step `2/√λ_max` [s] for the eigenvalue bound `lambda_max` [1/s²].
 pub fn critical_step(lambda_max: f64) -> f64 {

@@ -4,7 +4,20 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Side;
 
-use crate::error::StaticSolveError;
+/// Failure while assembling or solving the static equilibrium.
+#[derive(Debug, thiserror::Error)]
+pub enum StaticSolveError {
+    /// The sparse matrix could not be built.
+    #[error("cannot assemble the track stiffness matrix: {0}")]
+    Assembly(String),
+    /// Cholesky factorisation failed (the matrix is not positive definite: a support is missing
+    /// or a stiffness is zero).
+    #[error("the track stiffness matrix is not positive definite ({0}); check that every support stiffness is > 0")]
+    Factorisation(String),
+    /// The vehicle's stiffness with its wheels held is singular.
+    #[error("the vehicle's static equilibrium cannot be solved ({0}); check that every suspension stiffness and the frame's modulus are > 0")]
+    Vehicle(String),
+}
 
 /// The sparse matrix of `(row, col, value)` triplets (duplicates add up, summed here so the
 /// matrix is well defined whatever faer's policy).

@@ -22,10 +22,10 @@ use serde_json::Value;
 use super::plot::{line_plot, line_plot_log_y, PlotSpec, Series};
 use super::spectrum::AmplitudeSpectrum;
 use super::summary::{HighFrequencySummary, SignalStats};
+use crate::config::wheel_label;
 use crate::config::AnalysisConfig;
-use crate::error::OutputError;
-use crate::run::column as run_column;
-use crate::vehicle::wheel_label;
+use crate::output::column as run_column;
+use crate::output::OutputError;
 
 /// One run folder, read.
 #[derive(Debug, Clone)]

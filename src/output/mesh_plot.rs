@@ -15,10 +15,10 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::error::OutputError;
 use crate::output::plot::ensure_font;
-use crate::plane::mesh::PlaneMesh;
-use crate::plane::track::Part;
+use crate::output::OutputError;
+use crate::track::plane::mesh::PlaneMesh;
+use crate::track::plane::track::Part;
 
 /// One mesh to draw: elements coloured by part, optionally displaced.
 pub struct MeshLayer<'a> {
@@ -712,7 +712,7 @@ fn draw_legend<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plane::q4::Material;
+    use crate::track::plane::element::Material;
 
     fn steel() -> Material {
         Material {

@@ -6,7 +6,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::error::OutputError;
+use crate::output::OutputError;
 
 static FONT: Once = Once::new();
 

@@ -5,7 +5,7 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::error::OutputError;
+use crate::output::OutputError;
 
 /// Name of the marker file of an unfinished or interrupted run.
 pub const INCOMPLETE_MARKER: &str = "INCOMPLETE";

@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::recorder::Recorder;
 use super::spectrum::{high_pass, AmplitudeSpectrum};
 use crate::config::AnalysisConfig;
+pub use crate::track::TrackFigures;
 
 /// Mean, extremes, peak-to-peak and RMS of a signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -219,25 +220,6 @@ pub struct RunFigures {
     pub transport: String,
     /// The vehicle model's identity from the handshake.
     pub vehicle_model: String,
-}
-
-/// Size of the track model.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TrackFigures {
-    /// Rail nodes.
-    pub nodes: usize,
-    /// Rail elements.
-    pub elements: usize,
-    /// Sleepers.
-    pub sleepers: usize,
-    /// Degrees of freedom.
-    pub dofs: usize,
-    /// Element size [m].
-    pub element_size: f64,
-    /// Solver threads.
-    pub threads: usize,
-    /// Instruction set of the rail kernel.
-    pub kernel: String,
 }
 
 /// The whole `summary.json`.

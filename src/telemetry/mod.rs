@@ -134,7 +134,7 @@ pub struct RailSample {
     /// Spacing [m].
     pub dx: f64,
     /// Wheel positions [m] (first `n_wheels` used).
-    pub wheels: [f64; crate::coupling::messages::MAX_WHEELS],
+    pub wheels: [f64; crate::config::MAX_WHEELS],
     /// Wheels used.
     pub n_wheels: usize,
     /// Rail displacement at each sample [m].

@@ -6,7 +6,8 @@ use std::time::Instant;
 
 use super::msgs::{Clock, ContactState, RunStatus, Time};
 use super::{RailSample, Record, Telemetry};
-use crate::coupling::messages::{InterfaceForce, WheelState, MAX_WHEELS};
+use crate::config::MAX_WHEELS;
+use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::TrackNode;
 
 /// Track-side sampler of one run.

@@ -4,33 +4,38 @@
 //! plus the kinematics of the running surface and the work-consistent load scatter used by the
 //! contact.
 
-pub mod beam;
-pub mod receptance;
+pub use crate::integrate::SecondOrderSystem;
 
-/// A semi-discrete second-order system `M a + C v + K u = f_ext` with lumped (diagonal) `M`.
-///
-/// This is the seam for integrators: an explicit scheme needs [`lumped_mass`] and
-/// [`internal_force_into`]; an implicit or modal scheme assembles [`stiffness_triplets`] and
-/// [`damping_triplets`] once. Models never know which integrator drives them.
-///
-/// [`lumped_mass`]: SecondOrderSystem::lumped_mass
-/// [`internal_force_into`]: SecondOrderSystem::internal_force_into
-/// [`stiffness_triplets`]: SecondOrderSystem::stiffness_triplets
-/// [`damping_triplets`]: SecondOrderSystem::damping_triplets
-pub trait SecondOrderSystem {
-    /// Number of degrees of freedom.
-    fn ndofs(&self) -> usize;
-    /// Diagonal of the lumped mass matrix [kg or kg·m²], length [`ndofs`](Self::ndofs).
-    fn lumped_mass(&self) -> &[f64];
-    /// Writes `f_int = K u + C v` into `f_int` (overwriting it).
-    fn internal_force_into(&self, u: &[f64], v: &[f64], f_int: &mut [f64]);
-    /// Non-zero entries `(row, col, value)` of the stiffness matrix `K` (duplicates add up).
-    fn stiffness_triplets(&self) -> Vec<(usize, usize, f64)>;
-    /// Non-zero entries `(row, col, value)` of the damping matrix `C` (duplicates add up).
-    fn damping_triplets(&self) -> Vec<(usize, usize, f64)>;
-    /// An upper bound of the largest eigenvalue of `M⁻¹K` [1/s²]; the central-difference step
-    /// is stable for `Δt ≤ 2/√λ`.
-    fn max_eigenvalue_bound(&self) -> f64;
+pub mod beam;
+pub mod plane;
+
+use serde::Serialize;
+
+use crate::config::ConfigError;
+use crate::integrate::StaticSolveError;
+use plane::track::PlaneError;
+
+/// Failure of a track model: its configuration, its static solve, its mesh, or an
+/// interrupted frequency sweep.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackError {
+    /// Configuration problem found while building the model.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The static equilibrium could not be found.
+    #[error(transparent)]
+    Static(#[from] StaticSolveError),
+    /// The plane model could not be built or solved.
+    #[error(transparent)]
+    Plane(#[from] PlaneError),
+    /// A frequency sweep was interrupted.
+    #[error("interrupted after {done} of {total} frequencies; nothing was written")]
+    SweepInterrupted {
+        /// Frequencies solved.
+        done: usize,
+        /// Frequencies planned.
+        total: usize,
+    },
 }
 
 /// The running surface seen by a wheel at one point.
@@ -49,4 +54,23 @@ pub trait TrackModel: SecondOrderSystem {
     /// Adds the vertical load `load` [N] (positive up) at `x` to `f_ext`, distributed with the
     /// same shape functions as [`rail_kinematics_at`](Self::rail_kinematics_at) (work-consistent).
     fn scatter_vertical_load_into(&self, x: f64, load: f64, f_ext: &mut [f64]);
+}
+
+/// Size of the track model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrackFigures {
+    /// Rail nodes.
+    pub nodes: usize,
+    /// Rail elements.
+    pub elements: usize,
+    /// Sleepers.
+    pub sleepers: usize,
+    /// Degrees of freedom.
+    pub dofs: usize,
+    /// Element size [m].
+    pub element_size: f64,
+    /// Solver threads.
+    pub threads: usize,
+    /// Instruction set of the rail kernel.
+    pub kernel: String,
 }

@@ -20,7 +20,7 @@ use nalgebra::Matrix4;
 use super::bogie_frame::{BogieFrame, FrameData};
 use super::{gershgorin_bound, Observed, VehicleModel};
 use crate::config::VehicleConfig;
-use crate::track::SecondOrderSystem;
+use crate::integrate::SecondOrderSystem;
 
 /// DOF of the leading (front) wheel.
 pub const FRONT: usize = 0;

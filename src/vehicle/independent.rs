@@ -7,7 +7,7 @@
 use super::single_wheel::{SingleWheelVehicle, BODY, WHEEL};
 use super::{Observed, VehicleModel};
 use crate::config::VehicleConfig;
-use crate::track::SecondOrderSystem;
+use crate::integrate::SecondOrderSystem;
 
 /// Single wheels at fixed offsets, each carrying `1/n` of the sprung mass and dead force.
 #[derive(Debug, Clone, PartialEq)]
@@ -128,7 +128,10 @@ impl VehicleModel for IndependentWheels {
         self.wheels.iter().map(|w| w.static_wheel_load()).collect()
     }
 
-    fn static_state(&self, z_contact: &[f64]) -> Result<Vec<f64>, crate::error::StaticSolveError> {
+    fn static_state(
+        &self,
+        z_contact: &[f64],
+    ) -> Result<Vec<f64>, crate::integrate::StaticSolveError> {
         let n = self.n();
         let mut u = vec![0.0; 2 * n];
         for (i, w) in self.wheels.iter().enumerate() {
@@ -141,7 +144,7 @@ impl VehicleModel for IndependentWheels {
 
     fn observed(&self) -> Vec<Observed> {
         let n = self.n();
-        let label = |i: usize| super::wheel_label(i, n);
+        let label = |i: usize| crate::config::wheel_label(i, n);
         let mut o: Vec<Observed> = (0..n)
             .map(|i| Observed {
                 name: format!("{}_wheel", label(i)),
@@ -161,7 +164,7 @@ impl VehicleModel for IndependentWheels {
         let n = self.n();
         (0..n)
             .map(|i| {
-                let s = format!("{}_primary", super::wheel_label(i, n));
+                let s = format!("{}_primary", crate::config::wheel_label(i, n));
                 (s.clone(), s)
             })
             .collect()

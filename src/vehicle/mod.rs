@@ -7,7 +7,6 @@
 pub mod bogie;
 pub mod bogie_frame;
 pub mod independent;
-pub mod motion;
 pub mod single_wheel;
 
 pub use bogie::BogieVehicle;
@@ -17,8 +16,8 @@ pub use single_wheel::SingleWheelVehicle;
 use nalgebra::{DMatrix, DVector};
 
 use crate::config::{RunConfig, VehicleModelKind};
-use crate::error::StaticSolveError;
-use crate::track::SecondOrderSystem;
+use crate::integrate::SecondOrderSystem;
+use crate::integrate::StaticSolveError;
 
 /// A point of the vehicle that telemetry and `vehicle.csv` report: a weighted sum of DOFs (a
 /// body's DOF, or the frame deflection at a suspension seat).
@@ -75,15 +74,15 @@ pub trait VehicleModel: SecondOrderSystem + Send {
 /// Builds the vehicle of a validated configuration.
 ///
 /// On the plane track the wheel DOF is the axle (interface kind "axle"): its mass is
-/// [`crate::plane::rolling::axle_body_mass`] instead of `vehicle.wheel_mass`, because the
+/// [`crate::track::plane::rolling::axle_body_mass`] instead of `vehicle.wheel_mass`, because the
 /// deformable disc lives in the track process. (Should the wheel mesh not build, the track
 /// reports why at the handshake.)
 pub fn build(cfg: &RunConfig) -> Box<dyn VehicleModel> {
     let g = cfg.gravity();
     let mut v = cfg.vehicle.clone();
     if cfg.track.model == crate::config::TrackModelKind::Plane {
-        v.wheel_mass =
-            crate::plane::rolling::axle_body_mass(cfg).unwrap_or(cfg.track.plane.wheel.axle_mass);
+        v.wheel_mass = crate::track::plane::rolling::axle_body_mass(cfg)
+            .unwrap_or(cfg.track.plane.wheel.axle_mass);
     }
     match v.model {
         VehicleModelKind::SingleWheel => Box::new(SingleWheelVehicle::new(&v, g)),
@@ -91,17 +90,6 @@ pub fn build(cfg: &RunConfig) -> Box<dyn VehicleModel> {
         VehicleModelKind::TwoSingleWheels => {
             Box::new(IndependentWheels::new(&v, v.wheel_offsets(), g))
         }
-    }
-}
-
-/// Label of wheel `i` of `n` in file columns and plots: `""` for a single wheel, `front` and
-/// `back` for two, `wheel<i>` otherwise.
-pub fn wheel_label(i: usize, n: usize) -> String {
-    match (n, i) {
-        (1, _) => String::new(),
-        (2, 0) => "front".into(),
-        (2, _) => "back".into(),
-        _ => format!("wheel{i}"),
     }
 }
 

@@ -6,8 +6,8 @@
 
 use super::{Observed, VehicleModel};
 use crate::config::VehicleConfig;
-use crate::error::StaticSolveError;
-use crate::track::SecondOrderSystem;
+use crate::integrate::SecondOrderSystem;
+use crate::integrate::StaticSolveError;
 
 /// Index of the wheel DOF.
 pub const WHEEL: usize = 0;

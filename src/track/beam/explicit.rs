@@ -19,8 +19,9 @@ use std::sync::Arc;
 
 use super::kernel::{rail_pass, RailRange, RailStep};
 use super::BeamTrack;
-use crate::integrate::wait_for;
-use crate::track::{RailPoint, SecondOrderSystem};
+use crate::integrate::SecondOrderSystem;
+use crate::platform::wait_for;
+use crate::track::RailPoint;
 
 /// A zeroed `f64` buffer whose first element is 64-byte aligned (a cache line, one AVX-512
 /// vector), so the kernel's eight-node blocks never straddle cache lines.
@@ -205,7 +206,7 @@ pub struct BeamExplicit {
 /// Pins the calling thread to `cpu`; placement is an optimisation, so a refusal (e.g. a CPU
 /// taken away by a cgroup since the plan was made) is reported, not fatal.
 fn pin_or_warn(cpu: usize, who: &str) {
-    if let Err(e) = crate::coupling::placement::pin_current_thread(cpu) {
+    if let Err(e) = crate::platform::pin_current_thread(cpu) {
         eprintln!("railvib: cannot pin the {who} thread to CPU {cpu} ({e}); it runs unpinned");
     }
 }
@@ -281,9 +282,7 @@ impl BeamExplicit {
                     b,
                     s_lo: sleeper_nodes.partition_point(|&i| i < a),
                     s_hi: sleeper_nodes.partition_point(|&i| i < b),
-                    loads: UnsafeCell::new(Vec::with_capacity(
-                        64 * crate::coupling::messages::MAX_WHEELS,
-                    )),
+                    loads: UnsafeCell::new(Vec::with_capacity(64 * crate::config::MAX_WHEELS)),
                     pads: UnsafeCell::new(Vec::with_capacity(ns)),
                 }
             })
@@ -657,7 +656,7 @@ mod tests {
         let dt = 0.9 * 2.0 / tr.max_eigenvalue_bound().sqrt();
         let (u0, v0) = initial(n);
         let mut out = Vec::new();
-        let cpus = crate::coupling::placement::allowed_cpus();
+        let cpus = crate::platform::allowed_cpus();
         let pinned = ThreadLayout {
             main_share: Some(0.8),
             cpus: Some((cpus[0], *cpus.last().unwrap())),

@@ -6,9 +6,9 @@
 //! checks use, [`PlaneMesh::graded`] the blocks graded by one of three transition templates
 //! ([`TransitionScheme`]; definitions and pictures in `docs/transition_schemes.md`).
 
-use super::q4::{Integration, JacobianError, Material, Quality, Q4};
-use crate::error::StaticSolveError;
+use super::element::{Integration, JacobianError, Material, Quality, Q4};
 use crate::integrate::static_solve::solve_spd;
+use crate::integrate::StaticSolveError;
 
 /// One element: four node indices (counter-clockwise), thickness [m], material index.
 ///

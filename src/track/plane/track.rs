@@ -7,8 +7,8 @@
 //! sleepers so that their pads sit wholly under it.
 
 use super::constraint::{ConstraintError, ConstraintSet, Reduction};
+use super::element::{Integration, JacobianError, Material};
 use super::mesh::{Band, GradedPlan, Layer, MeshError, PlaneMesh, QualityReport};
-use super::q4::{Integration, JacobianError, Material};
 use crate::config::RunConfig;
 
 /// The element integration of every plane model: incompatible modes (Wilson–Taylor), which

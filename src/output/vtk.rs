@@ -6,7 +6,7 @@
 
 use std::io::Write;
 
-use super::mesh::PlaneMesh;
+use crate::track::plane::mesh::PlaneMesh;
 
 /// VTK cell type of a four-node quadrilateral.
 const VTK_QUAD: u8 = 9;

@@ -11,14 +11,11 @@
 
 pub mod constraint;
 pub mod contact;
-pub mod elements;
+pub mod element;
 pub mod explicit;
-pub mod export;
 pub mod harmonic;
+pub mod kernel;
 pub mod mesh;
-pub mod q4;
-pub mod receptance;
 pub mod rolling;
 pub mod track;
-pub mod vtk;
 pub mod wheel;

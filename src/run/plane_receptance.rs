@@ -10,14 +10,14 @@ use std::time::Instant;
 
 use rustfft::num_complex::Complex64 as C;
 
-use super::harmonic::{HarmonicSolver, PlaneHarmonic};
-use super::track::{Part, PlaneTrack};
 use crate::config::RunConfig;
 use crate::error::RunError;
-use crate::frequency::{attached, frequencies, wheel_of, CaseSweep, Sweep, SweptModel};
 use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::run_folder::RunFolder;
+use crate::run::receptance::{attached, frequencies, wheel_of, CaseSweep, Sweep, SweptModel};
 use crate::run::Progress;
+use crate::track::plane::harmonic::{HarmonicSolver, PlaneHarmonic};
+use crate::track::plane::track::{Part, PlaneTrack};
 
 /// Shapes written as VTK per case: the configured frequencies and at most this many of the
 /// largest magnitude peaks (each `.vtu` of the shape window is a few MB).
@@ -337,7 +337,7 @@ pub fn write_shapes(
                 },
             )?;
             folder.write_with(&format!("{name}.vtu"), |w| {
-                super::vtk::write_vtu(
+                crate::output::vtk::write_vtu(
                     &sub,
                     &[("displacement_re", &re), ("displacement_im", &im)],
                     &[("part", &sub_parts)],

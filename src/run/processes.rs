@@ -96,7 +96,7 @@ pub fn execute_track(
         Ok(w) => w,
         Err(e) => {
             let _ = port.refuse(track.refusal(&hello, &e.to_string()), &hello);
-            return Err(e);
+            return Err(e.into());
         }
     };
     let folder = RunFolder::create(dir)?;
@@ -309,7 +309,7 @@ pub fn execute_vehicle(
     );
     if let CorePlan::Shared { shared, .. } = plan {
         // Only the stepping thread: the telemetry threads started above stay unpinned.
-        if let Err(e) = crate::coupling::placement::pin_current_thread(shared) {
+        if let Err(e) = crate::platform::pin_current_thread(shared) {
             eprintln!("railvib vehicle: cannot pin to CPU {shared} ({e}); it runs unpinned");
         }
     }

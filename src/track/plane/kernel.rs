@@ -18,10 +18,10 @@ use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use super::constraint::Reduction;
+use super::element::{Integration, JacobianError, Matrix8};
 use super::mesh::PlaneMesh;
-use super::q4::{Integration, JacobianError, Matrix8};
 use super::track::{Part, PlaneTrack, INTEGRATION};
-use crate::integrate::wait_for;
+use crate::platform::wait_for;
 
 /// How one mesh DOF maps to the state vector.
 #[derive(Debug, Clone, Copy)]

@@ -10,8 +10,8 @@
 
 use rustfft::num_complex::Complex64 as C;
 
-use super::beam::BeamTrack;
-use super::SecondOrderSystem;
+use super::BeamTrack;
+use crate::integrate::SecondOrderSystem;
 
 /// A complex 2×2 matrix `[[a, b], [c, d]]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -12,6 +12,7 @@
 //! busier of the two, does not pay for the send.
 
 use std::io;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The CPUs this process may run on, in increasing order (empty if the kernel does not say).
 pub fn allowed_cpus() -> Vec<usize> {
@@ -47,6 +48,23 @@ pub fn pin_current_thread(cpu: usize) -> io::Result<()> {
         Ok(())
     } else {
         Err(io::Error::last_os_error())
+    }
+}
+
+/// Waits until `a` reaches `target`: spins, then yields, then sleeps briefly, so that an idle
+/// worker thread does not burn a core while the main thread waits for a peer.
+#[inline]
+pub fn wait_for(a: &AtomicU64, target: u64) {
+    let mut spins = 0u32;
+    while a.load(Ordering::Acquire) < target {
+        spins = spins.saturating_add(1);
+        if spins < 20_000 {
+            std::hint::spin_loop();
+        } else if spins < 40_000 {
+            std::thread::yield_now();
+        } else {
+            std::thread::sleep(std::time::Duration::from_micros(50));
+        }
     }
 }
 

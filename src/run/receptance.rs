@@ -14,8 +14,8 @@ use crate::contact::Hertz;
 use crate::error::{OutputError, RunError};
 use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::run_folder::RunFolder;
+use crate::track::beam::harmonic::{wheel_stiffness, HarmonicSolver};
 use crate::track::beam::BeamTrack;
-use crate::track::receptance::{wheel_stiffness, HarmonicSolver};
 
 /// The response of one case over the sweep.
 #[derive(Debug, Clone)]
@@ -49,7 +49,7 @@ pub enum SweptModel {
     /// Beam track.
     Beam(BeamTrack),
     /// Plane track, prepared for harmonic solves.
-    Plane(Box<crate::plane::harmonic::PlaneHarmonic>),
+    Plane(Box<crate::track::plane::harmonic::PlaneHarmonic>),
 }
 
 impl SweptModel {
@@ -154,7 +154,7 @@ pub fn sweep_with(
 ) -> Result<Sweep, RunError> {
     cfg.validate()?;
     if cfg.track.model == crate::config::TrackModelKind::Plane {
-        return crate::plane::receptance::sweep(cfg, progress, interrupt);
+        return crate::run::plane_receptance::sweep(cfg, progress, interrupt);
     }
     let track = BeamTrack::from_run_config(cfg)?;
     let freqs = frequencies(cfg);
@@ -383,7 +383,7 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
         match &sw.model {
             SweptModel::Beam(track) => write_shapes(cfg, track, sw, cs, &fs, &folder)?,
             SweptModel::Plane(plane) => {
-                crate::plane::receptance::write_shapes(cfg, plane, sw, cs, &fs, &folder)?
+                crate::run::plane_receptance::write_shapes(cfg, plane, sw, cs, &fs, &folder)?
             }
         }
     }

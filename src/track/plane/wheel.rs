@@ -8,8 +8,8 @@
 use std::f64::consts::PI;
 
 use super::constraint::ConstraintSet;
+use super::element::Material;
 use super::mesh::{Band, GradedPlan, PlaneMesh};
-use super::q4::Material;
 use super::track::{Part, PartReport, PlaneError};
 use crate::config::RunConfig;
 

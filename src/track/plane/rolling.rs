@@ -31,14 +31,14 @@
 //! wheels under the static axle loads), at rest or rolling rigidly at the initial speed.
 //!
 //! **Threads.** The element loop over track and wheels is one table
-//! ([`super::elements::ElementTable`]); a [`ForcePool`] worker sums the second half. Node
+//! ([`super::kernel::ElementTable`]); a [`ForcePool`] worker sums the second half. Node
 //! updates and contact run on the calling thread. Bit-identical for one or two threads.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::contact::solve_static;
-use super::elements::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
+use super::kernel::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::{Rolling, RunConfig};

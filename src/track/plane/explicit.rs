@@ -16,7 +16,7 @@
 
 use std::sync::Barrier;
 
-use super::elements::{ElementTable, ElementTableBuilder};
+use super::kernel::{ElementTable, ElementTableBuilder};
 use super::track::{PlaneError, PlaneTrack, ReducedSystem};
 
 /// The explicit solver of a plane track.

@@ -7,13 +7,14 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::mesh::PlaneMesh;
-use super::track::{Part, PartReport, PlaneTrack};
-use super::wheel::PlaneWheel;
 use crate::config::RunConfig;
-use crate::error::{OutputError, RunError};
+use crate::error::RunError;
 use crate::output::mesh_plot::{plot_mesh, MeshLayer, View};
 use crate::output::run_folder::RunFolder;
+use crate::output::OutputError;
+use crate::track::plane::mesh::PlaneMesh;
+use crate::track::plane::track::{Part, PartReport, PlaneTrack};
+use crate::track::plane::wheel::PlaneWheel;
 
 /// Counts, quality and mass of one part, as written to `mesh.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -164,7 +165,7 @@ pub fn write(cfg: &RunConfig, dir: &Path) -> Result<MeshSummary, RunError> {
     let part_field: Vec<f64> = parts.iter().map(|&p| p as u8 as f64).collect();
     let [aspect, min_angle, max_angle, jac] = quality_fields(&all);
     folder.write_with("mesh.vtu", |w| {
-        super::vtk::write_vtu(
+        crate::output::vtk::write_vtu(
             &all,
             &[],
             &[

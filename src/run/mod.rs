@@ -6,15 +6,23 @@
 //!   (errors here leave no folder)      (folder marked INCOMPLETE while stepping)
 //! ```
 
+pub mod contact;
+pub mod mesh;
+mod plane_receptance;
+pub mod processes;
+pub mod receptance;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use crate::config::wheel_label;
 use crate::config::RunConfig;
 use crate::coupling::in_process::{connect, run_lockstep, RunEnd};
 use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{OutputError, RunError};
+use crate::output::column;
 use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
@@ -23,7 +31,6 @@ use crate::output::summary::{wheel_summary, RunFigures, Summary};
 use crate::telemetry::msgs::RunStatus;
 use crate::telemetry::sample::TrackSampler;
 use crate::telemetry::{Record, Role, Telemetry, TELEMETRY_MCAP};
-use crate::vehicle::wheel_label;
 
 /// Progress reporting; `()` reports nothing.
 pub trait Progress {
@@ -133,16 +140,6 @@ const CONTACT_GEOMETRY_COLUMNS: [&str; 3] = [
     "peak_pressure [Pa]",
     "tangential_force [N]",
 ];
-
-/// `<label>_<stem>` or just `<stem>` for an unlabelled (single) wheel: the per-wheel column
-/// names of `timeseries.csv` and `spectrum.csv`.
-pub(crate) fn column(label: &str, stem: &str) -> String {
-    if label.is_empty() {
-        stem.to_string()
-    } else {
-        format!("{label}_{stem}")
-    }
-}
 
 /// What a track-side run knows about how it was run.
 pub(crate) struct RunContext {

@@ -431,7 +431,7 @@ fn the_track_node_reports_nan_geometry_on_the_beam_track() {
     ]);
     let p = railvib::run::Prepared::new(&cfg).expect("prepares");
     let t = p.track();
-    assert!(t.plane().is_none());
+    assert!(!t.has_contact_geometry());
     assert!(t.contact_length(0).is_nan());
     assert!(t.peak_pressure(0).is_nan());
     assert!(t.tangential_force(0).is_nan());

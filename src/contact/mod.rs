@@ -1,70 +1,21 @@
-//! Contact force laws. Stateless: parameters in, force out.
+//! The wheel–rail interface of both track models: where the gap is measured, which force
+//! law closes it, and the surface term that a rail or wheel irregularity adds to it.
+//!
+//! - [`gap`]: the gap functions, one per contact kind — the beam track's point or patch
+//!   contact (rail height under the wheel, as weighted by the rail's shape functions, minus the
+//!   wheel's contact point) and the plane model's node-to-segment contact (a wheel node against
+//!   the linear rail surface between two rail nodes) — and [`Surface`], the irregularity term
+//!   in both (zero today: a smooth surface);
+//! - [`hertz`]: the force laws — the Hertz point contact of the beam track, the 2D Hertz line
+//!   contact the plane model is checked against;
+//! - [`friction`]: Coulomb's law, the cap on the plane contact's tangential force.
+//!
+//! Everything here is stateless: geometry and parameters in, gap or force out. The models call
+//! it from their hot loops, so every function is `#[inline]` and allocation-free.
 
-/// Hertz point contact F = C_H·δ^{3/2} for δ > 0, zero otherwise (loss of contact).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hertz {
-    /// Hertz constant C_H [N/m^1.5].
-    pub constant: f64,
-}
+pub mod friction;
+pub mod gap;
+pub mod hertz;
 
-impl Hertz {
-    /// Contact force [N] (compressive, ≥ 0) for the penetration `delta` [m].
-    #[inline]
-    pub fn force(&self, delta: f64) -> f64 {
-        if delta > 0.0 {
-            self.constant * delta * delta.sqrt()
-        } else {
-            0.0
-        }
-    }
-
-    /// Penetration [m] that carries the force `force` [N] ≥ 0.
-    pub fn penetration(&self, force: f64) -> f64 {
-        if force > 0.0 {
-            (force / self.constant).powf(2.0 / 3.0)
-        } else {
-            0.0
-        }
-    }
-
-    /// Tangent stiffness dF/dδ = 1.5·C_H·δ^{1/2} [N/m] at the penetration `delta`.
-    pub fn stiffness(&self, delta: f64) -> f64 {
-        if delta > 0.0 {
-            1.5 * self.constant * delta.sqrt()
-        } else {
-            0.0
-        }
-    }
-
-    /// Stored energy ∫F dδ = 0.4·C_H·δ^{5/2} [J].
-    pub fn energy(&self, delta: f64) -> f64 {
-        if delta > 0.0 {
-            0.4 * self.constant * delta * delta * delta.sqrt()
-        } else {
-            0.0
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hertz_compression_of_the_study_contact_under_100_kn() {
-        let h = Hertz { constant: 9.37e10 };
-        let d = h.penetration(1.0e5);
-        // (1e5 / 9.37e10)^(2/3) = 1.044336e-4 m.
-        assert!((d - 1.044336e-4).abs() < 1e-10, "{d}");
-        assert!((h.force(d) - 1.0e5).abs() < 1e-6);
-        assert_eq!(h.force(-1e-6), 0.0);
-        assert_eq!(h.force(0.0), 0.0);
-        // Tangent stiffness against a central difference.
-        let e = 1e-10;
-        let fd = (h.force(d + e) - h.force(d - e)) / (2.0 * e);
-        assert!((fd / h.stiffness(d) - 1.0).abs() < 1e-6);
-        // Energy is the integral of the force.
-        let fd = (h.energy(d + e) - h.energy(d - e)) / (2.0 * e);
-        assert!((fd / h.force(d) - 1.0).abs() < 1e-6);
-    }
-}
+pub use gap::Surface;
+pub use hertz::{hertz_line, Hertz};

@@ -28,6 +28,15 @@ pub enum InterfaceKind {
     Axle = 2,
 }
 
+impl From<crate::track::TrackInterface> for InterfaceKind {
+    fn from(i: crate::track::TrackInterface) -> Self {
+        match i {
+            crate::track::TrackInterface::ContactPoint => InterfaceKind::ContactPoint,
+            crate::track::TrackInterface::Axle => InterfaceKind::Axle,
+        }
+    }
+}
+
 /// How a side waits for the peer's next message. Each side announces its own in the handshake;
 /// a sender wakes the peer through its event service unless the peer busy-polls.
 #[repr(u32)]

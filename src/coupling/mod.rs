@@ -12,6 +12,7 @@ pub mod error;
 pub mod in_process;
 pub mod ipc;
 pub mod messages;
+pub mod sample;
 pub mod track_node;
 pub mod vehicle_node;
 

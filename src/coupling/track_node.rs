@@ -1,50 +1,38 @@
-//! The track side of the step protocol: owns the track model, its explicit solver and the
-//! contact law, answers the handshake with the static equilibrium, and turns each
-//! [`WheelState`] into an [`InterfaceForce`].
+//! The track side of the step protocol: owns one time-stepping track (any model behind
+//! [`TimeTrack`]), answers the handshake with the static equilibrium, and turns each
+//! [`WheelState`] into an [`InterfaceForce`]. It branches on no model.
 
 use super::messages::{
     field_text, text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello,
     WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
-use crate::config::RunConfig;
-use crate::config::TrackModelKind;
-use crate::contact::Hertz;
+use crate::config::motion::Motion;
+use crate::config::{ConfigError, RunConfig};
 use crate::coupling::CouplingError;
 use crate::integrate::stability::{choose_step, critical_step};
-use crate::integrate::SecondOrderSystem;
-use crate::track::beam::explicit::{BeamExplicit, ThreadLayout};
-use crate::track::beam::BeamTrack;
-use crate::track::plane::rolling::PlaneRolling;
-use crate::track::TrackFigures;
-
-/// Factor on the static wheel load at which the contact stiffness enters the stable-step bound:
-/// the Hertz spring stiffens as F^{1/3}, so 4× the static load covers dynamic peaks with a
-/// 1.59× stiffer spring.
-const CONTACT_LOAD_MARGIN: f64 = 4.0;
+use crate::platform::ThreadLayout;
+use crate::track::{ContactSample, TimeTrack, TrackFigures, WheelContact, WheelStart};
 
 /// Track process state.
 pub struct TrackNode {
     cfg: RunConfig,
-    /// Thread layout of the beam solver, built at the handshake.
-    layout: ThreadLayout,
-    track: Option<BeamTrack>,
-    solver: Option<BeamExplicit>,
-    /// The plane model (built at the handshake, which fixes the wheels' start).
-    plane: Option<PlaneRolling>,
-    hertz: Hertz,
+    track: Box<dyn TimeTrack>,
+    /// Whether the handshake set the track up.
+    started: bool,
     n_wheels: usize,
     step: u64,
     n_steps: u64,
     dt: f64,
     dt_limit: f64,
-    gravity: f64,
+    /// The interface of each wheel at the current step.
+    contacts: [WheelContact; MAX_WHEELS],
     /// Rail velocity under each wheel at n − ½, for the rail acceleration.
     vz_before: [f64; MAX_WHEELS],
     rail_acc: [f64; MAX_WHEELS],
-    /// Contact patch length [m] (0: point contact).
-    patch: f64,
-    /// Contact weights of each wheel at the current step.
-    weights: Vec<Vec<(usize, f64)>>,
+    /// What the track reported of each wheel's contact after the last step.
+    samples: [ContactSample; MAX_WHEELS],
+    /// Wheel heights of the current step (for the samples).
+    z_wheel: [f64; MAX_WHEELS],
     /// Static wheel loads from the handshake [N].
     static_load: [f64; MAX_WHEELS],
     /// The vehicle's model identity from the handshake.
@@ -52,88 +40,54 @@ pub struct TrackNode {
 }
 
 impl TrackNode {
-    /// Refuses configurations the time-domain track cannot run: a plane model whose fine
-    /// middle part does not cover the wheels' path, or with gravity (its static start has no
-    /// body weights yet).
-    pub fn check_model(cfg: &RunConfig) -> Result<(), crate::config::ConfigError> {
-        if cfg.track.model == TrackModelKind::Beam {
-            return Ok(());
-        }
-        if cfg.integration.gravity {
-            return Err(crate::config::ConfigError::range(
-                "integration.gravity",
-                "true",
-                "false with track.model = \"plane\" (the plane model's static start carries \
-                 the dead loads only)",
-            ));
-        }
-        let ((m0, m1), _) = crate::track::plane::track::middle_layout(cfg);
-        let (p0, p1) = crate::track::plane::track::wheel_path(cfg);
-        if p0 - 0.05 < m0 || p1 + 0.05 > m1 {
-            return Err(crate::config::ConfigError::range(
-                "track.plane.middle_placement",
-                format!("{:?}", cfg.track.plane.middle_placement),
-                format!(
-                    "\"path\": the wheels travel over x ∈ [{p0:.3}, {p1:.3}] m, the fine middle \
-                     part covers only x ∈ [{m0:.3}, {m1:.3}] m"
-                ),
-            ));
-        }
-        Ok(())
+    /// Refuses configurations the time-domain track cannot run (see
+    /// [`crate::track::check_time_config`]).
+    pub fn check_model(cfg: &RunConfig) -> Result<(), ConfigError> {
+        crate::track::check_time_config(cfg)
     }
 
     /// Builds the track of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Result<Self, CouplingError> {
-        Self::check_model(cfg)?;
-        let track = match cfg.track.model {
-            TrackModelKind::Beam => Some(BeamTrack::from_run_config(cfg)?),
-            TrackModelKind::Plane => None,
+        let track = crate::track::time_track(cfg)?;
+        let nan = ContactSample {
+            length: f64::NAN,
+            peak_pressure: f64::NAN,
+            tangential_force: f64::NAN,
+            ..ContactSample::default()
         };
-        let gravity = cfg.gravity();
         Ok(Self {
             cfg: cfg.clone(),
-            layout: ThreadLayout::default(),
             track,
-            solver: None,
-            plane: None,
-            hertz: Hertz {
-                constant: cfg.contact.hertz_constant,
-            },
+            started: false,
             n_wheels: 0,
             step: 0,
             n_steps: 0,
             dt: 0.0,
             dt_limit: 0.0,
-            gravity,
+            contacts: [WheelContact::default(); MAX_WHEELS],
             vz_before: [0.0; MAX_WHEELS],
             rail_acc: [0.0; MAX_WHEELS],
-            patch: cfg.contact.patch_length,
-            weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(256)).collect(),
+            samples: [nan; MAX_WHEELS],
+            z_wheel: [0.0; MAX_WHEELS],
             static_load: [0.0; MAX_WHEELS],
             vehicle_model: String::new(),
         })
     }
 
-    /// Lays the beam solver's rail ranges out on threads and CPUs (before the handshake, which
-    /// builds the solver; the plane track ignores it).
+    /// Lays the track solver's threads out on CPUs (before the handshake, which builds the
+    /// solver; a model without worker threads ignores it).
     pub fn set_thread_layout(&mut self, layout: ThreadLayout) {
-        self.layout = layout;
+        self.track.set_thread_layout(layout);
     }
 
     /// Model identity sent in the handshake.
     pub fn model_id(&self) -> String {
-        match self.cfg.track.model {
-            TrackModelKind::Beam => format!(
-                "railvib {} beam h={:e}",
-                env!("CARGO_PKG_VERSION"),
-                self.cfg.track.mesh.element_size
-            ),
-            TrackModelKind::Plane => format!(
-                "railvib {} plane h={:e}",
-                env!("CARGO_PKG_VERSION"),
-                self.cfg.track.plane.contact_element_size
-            ),
-        }
+        self.track.model_id()
+    }
+
+    /// The interface kind the track model needs, as the protocol names it.
+    pub fn interface_kind(&self) -> InterfaceKind {
+        InterfaceKind::from(self.track.interface())
     }
 
     /// Answers the vehicle's handshake: checks compatibility, chooses Δt (the stable limit of
@@ -154,8 +108,7 @@ impl TrackNode {
                     "protocol version {} (track speaks {PROTOCOL_VERSION})",
                     hello.protocol_version
                 ),
-            )
-            .into());
+            ));
         }
         if hello.wheel_state_size as usize != std::mem::size_of::<WheelState>() {
             return Err(refuse(
@@ -165,8 +118,7 @@ impl TrackNode {
                     hello.wheel_state_size,
                     std::mem::size_of::<WheelState>()
                 ),
-            )
-            .into());
+            ));
         }
         let sizes = [
             (
@@ -185,19 +137,15 @@ impl TrackNode {
                 return Err(refuse(
                     &mut welcome,
                     format!("{name} is {theirs} bytes on the vehicle, {ours} on the track"),
-                )
-                .into());
+                ));
             }
         }
-        let (kind, what) = match self.cfg.track.model {
-            TrackModelKind::Beam => (
-                InterfaceKind::ContactPoint,
-                "the beam track needs the contact point",
-            ),
-            TrackModelKind::Plane => (
-                InterfaceKind::Axle,
-                "the plane track needs the axle: the deformable wheel lives in the track process",
-            ),
+        let kind = self.interface_kind();
+        let what = match kind {
+            InterfaceKind::ContactPoint => "the beam track needs the contact point",
+            InterfaceKind::Axle => {
+                "the plane track needs the axle: the deformable wheel lives in the track process"
+            }
         };
         if hello.interface_kind != kind as u32 {
             return Err(refuse(
@@ -206,35 +154,32 @@ impl TrackNode {
                     "interface kind {} ({what}, kind {})",
                     hello.interface_kind, kind as u32
                 ),
-            )
-            .into());
+            ));
         }
         let n = hello.n_wheels as usize;
         if n == 0 || n > MAX_WHEELS {
-            return Err(refuse(&mut welcome, format!("{n} wheels (1 ..= {MAX_WHEELS})")).into());
+            return Err(refuse(
+                &mut welcome,
+                format!("{n} wheels (1 ..= {MAX_WHEELS})"),
+            ));
         }
-        if self.cfg.track.model == TrackModelKind::Plane {
-            return self.accept_plane(hello, welcome);
+        if self.started {
+            return Err(CouplingError::Handshake("handshake repeated".into()));
         }
-        let track = self
+        let wheels: Vec<WheelStart> = (0..n)
+            .map(|i| WheelStart {
+                x: hello.start_x[i],
+                static_load: hello.static_load[i],
+                interface_mass: hello.interface_mass[i],
+            })
+            .collect();
+        if let Some(why) = self.track.check_wheels(&wheels)? {
+            return Err(refuse(&mut welcome, why));
+        }
+        self.track.prepare(&wheels)?;
+        let lambda = self
             .track
-            .take()
-            .ok_or_else(|| CouplingError::Handshake("handshake repeated".into()))?;
-
-        // Stable step: Weyl's bound on the coupled system, max(track, vehicle) + contact.
-        let m_rail = (0..track.n_nodes())
-            .map(|i| track.lumped_mass()[i])
-            .fold(f64::INFINITY, f64::min);
-        let mut lambda_contact: f64 = 0.0;
-        for i in 0..n {
-            let load = hello.static_load[i].max(0.0) * CONTACT_LOAD_MARGIN;
-            let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
-            let mw = hello.interface_mass[i];
-            let cross = k / (m_rail * mw).sqrt();
-            lambda_contact = lambda_contact.max((k / m_rail + cross).max(k / mw + cross));
-        }
-        let lambda_vehicle = vehicle_eigenvalue(hello);
-        let lambda = track.max_eigenvalue_bound().max(lambda_vehicle) + lambda_contact;
+            .coupled_eigenvalue_bound(&wheels, vehicle_eigenvalue(hello));
         self.dt_limit = critical_step(lambda);
         self.dt = choose_step(
             self.dt_limit,
@@ -242,101 +187,20 @@ impl TrackNode {
             self.cfg.integration.time_step,
         )?;
         self.n_steps = (self.cfg.motion.end_time / self.dt).round() as u64;
-
-        // Static equilibrium: gravity on the track plus the static wheel loads.
-        let mut f = track.gravity_load(self.gravity);
-        let mut weights = Vec::new();
+        let speed = Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
+        self.track
+            .start(&wheels, self.dt, speed, &mut welcome.static_z[..n])?;
+        self.started = true;
         for i in 0..n {
-            track.contact_weights_into(hello.start_x[i], self.patch, &mut weights);
-            for &(node, c) in &weights {
-                f[node] -= c * hello.static_load[i];
-            }
+            self.samples[i] = self.track.sample(i, &self.contacts[i], 0.0);
         }
-        let u = track.static_solve(&f)?;
-        let v = vec![0.0; u.len()];
-        for i in 0..n {
-            track.contact_weights_into(hello.start_x[i], self.patch, &mut weights);
-            let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
-            welcome.static_z[i] = rail - self.hertz.penetration(hello.static_load[i]);
-        }
-        let mut solver = BeamExplicit::with_layout(
-            track,
-            self.dt,
-            self.cfg.integration.threads,
-            self.gravity,
-            self.layout,
-        );
-        solver.set_state(&u, &v);
-        self.solver = Some(solver);
-        Ok(self.accepted(hello, welcome))
-    }
-
-    /// The plane model's part of [`accept`](Self::accept): the axle interface, the wheels in
-    /// static contact at their start, Δt from the mesh.
-    fn accept_plane(
-        &mut self,
-        hello: &VehicleHello,
-        mut welcome: TrackWelcome,
-    ) -> Result<TrackWelcome, CouplingError> {
-        let refuse = |w: &mut TrackWelcome, why: String| {
-            w.reason = text_field(&why);
-            CouplingError::Handshake(why)
-        };
-        let n = hello.n_wheels as usize;
-        if self.plane.is_some() {
-            return Err(CouplingError::Handshake("handshake repeated".into()).into());
-        }
-        let axle = crate::track::plane::rolling::axle_body_mass(&self.cfg)?;
-        for i in 0..n {
-            let m = hello.interface_mass[i];
-            if (m - axle).abs() > 1e-9 * axle {
-                return Err(refuse(
-                    &mut welcome,
-                    format!(
-                        "wheel {i}'s axle body is {m} kg; the plane track needs {axle} kg \
-                         (track.plane.wheel.axle_mass plus the disc's mass on the axle circle)"
-                    ),
-                )
-                .into());
-            }
-        }
-        let mut plane = PlaneRolling::new(
-            &self.cfg,
-            &hello.start_x[..n],
-            &hello.static_load[..n],
-            self.cfg.integration.threads,
-        )?;
-        let lambda_vehicle = vehicle_eigenvalue(hello);
-        let lambda_track = 4.0 / (plane.stable_dt() * plane.stable_dt());
-        self.dt_limit = critical_step(lambda_track.max(lambda_vehicle));
-        self.dt = choose_step(
-            self.dt_limit,
-            self.cfg.integration.safety_factor,
-            self.cfg.integration.time_step,
-        )?;
-        self.n_steps = (self.cfg.motion.end_time / self.dt).round() as u64;
-        plane.set_dt(self.dt);
-        let v0 = crate::config::motion::Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
-        if v0 != 0.0 {
-            plane.set_rolling_speed(v0);
-        }
-        for i in 0..n {
-            welcome.static_z[i] = -plane.static_approach(i);
-        }
-        self.plane = Some(plane);
-        Ok(self.accepted(hello, welcome))
-    }
-
-    /// Takes the vehicle's wheels, loads and identity from `hello` and fills the accepting
-    /// welcome with Δt and the step count (both models, after their set-up).
-    fn accepted(&mut self, hello: &VehicleHello, mut welcome: TrackWelcome) -> TrackWelcome {
-        self.n_wheels = hello.n_wheels as usize;
+        self.n_wheels = n;
         self.static_load = hello.static_load;
         self.vehicle_model = field_text(&hello.model_id);
         welcome.accepted = 1;
         welcome.dt = self.dt;
         welcome.n_steps = self.n_steps;
-        welcome
+        Ok(welcome)
     }
 
     /// The welcome that refuses `hello` for `reason`. The transport fills in its own wait
@@ -382,45 +246,27 @@ impl TrackNode {
                 found: ws.step,
             });
         }
+        if !self.started {
+            return Err(CouplingError::Handshake("step before handshake".into()));
+        }
+        let n = self.n_wheels;
+        self.track
+            .contact(&ws.x[..n], &ws.z[..n], &mut self.contacts[..n])
+            .map_err(CouplingError::Track)?;
         let mut out = InterfaceForce {
             step: ws.step,
             time: ws.time,
-            n_wheels: self.n_wheels as u32,
+            n_wheels: n as u32,
             ..InterfaceForce::default()
         };
-        if let Some(plane) = self.plane.as_mut() {
-            if let Some(e) = plane.take_error() {
-                return Err(CouplingError::Track(e));
-            }
-            let n = self.n_wheels;
-            plane.forces(&ws.x[..n], &ws.z[..n]);
-            for i in 0..n {
-                let (z, vz) = plane.rail_point(ws.x[i]);
-                out.force[i] = plane.axle_force(i);
-                out.z_rail[i] = z;
-                out.vz_rail[i] = vz;
-                out.in_contact[i] = u32::from(plane.contact_state(i).nodes > 0);
-                self.vz_before[i] = vz;
-            }
-            return Ok(out);
-        }
-        let solver = self
-            .solver
-            .as_mut()
-            .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
-        for i in 0..self.n_wheels {
-            let weights = &mut self.weights[i];
-            solver
-                .track()
-                .contact_weights_into(ws.x[i], self.patch, weights);
-            let rail = solver.rail_point_weighted(weights);
-            let force = self.hertz.force(rail.z - ws.z[i]);
-            solver.add_weighted_load(weights, -force);
-            out.force[i] = force;
-            out.z_rail[i] = rail.z;
-            out.vz_rail[i] = rail.vz;
-            out.in_contact[i] = u32::from(force > 0.0);
-            self.vz_before[i] = rail.vz;
+        for i in 0..n {
+            let c = &self.contacts[i];
+            out.force[i] = c.force;
+            out.z_rail[i] = c.z_rail;
+            out.vz_rail[i] = c.vz_rail;
+            out.in_contact[i] = u32::from(c.in_contact);
+            self.vz_before[i] = c.vz_rail;
+            self.z_wheel[i] = ws.z[i];
         }
         Ok(out)
     }
@@ -432,57 +278,45 @@ impl TrackNode {
         self.finish_advance();
     }
 
-    /// Starts the advance to step n + 1 on the beam solver's worker threads; the caller may do
-    /// unrelated work (e.g. advance the vehicle, or send it the force) before
-    /// [`finish_advance`](Self::finish_advance). The plane track does its whole step in
-    /// `finish_advance`, so that work comes before the plane's step there too.
+    /// Starts the advance to step n + 1 (on the track solver's worker threads where it has
+    /// them); the caller may do unrelated work (e.g. advance the vehicle, or send it the
+    /// force) before [`finish_advance`](Self::finish_advance). A model that steps as a whole
+    /// does its step in `finish_advance`, so that work comes before its step.
     #[inline]
     pub fn begin_advance(&mut self) {
-        if let Some(solver) = self.solver.as_mut() {
-            solver.begin_advance();
-        }
+        self.track.begin_advance();
     }
 
-    /// Advances the track to step n + 1 with `job` run at the start of the step, on the beam
-    /// solver's last rail worker thread if it has workers (see
-    /// [`BeamExplicit::advance_with`]), otherwise on the calling thread before the step.
+    /// Advances the track to step n + 1 with `job` run at the start of the step, on a worker
+    /// thread of the track solver where it has one, otherwise on the calling thread before the
+    /// step.
     pub fn advance_with(&mut self, job: &mut (dyn FnMut() + Send)) {
-        match self.solver.as_mut() {
-            Some(solver) => solver.advance_with(job),
-            None => job(),
-        }
+        self.track.advance_with(job);
         self.complete();
     }
 
     /// Completes the advance to step n + 1.
     #[inline]
     pub fn finish_advance(&mut self) {
-        if let Some(solver) = self.solver.as_mut() {
-            solver.finish_advance();
-        }
+        self.track.finish_advance();
         self.complete();
     }
 
-    /// The plane track's step, and the rail accelerations after either track's step.
+    /// After the step: the rail accelerations and the contact samples.
     #[inline]
     fn complete(&mut self) {
-        if let Some(plane) = self.plane.as_mut() {
-            plane.advance();
+        for i in 0..self.n_wheels {
+            let vz = self.track.rail_velocity_under(i);
+            self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
+            self.samples[i] = self.track.sample(i, &self.contacts[i], self.z_wheel[i]);
         }
-        if let Some(solver) = self.solver.as_mut() {
-            for i in 0..self.n_wheels {
-                let vz = solver.rail_point_weighted(&self.weights[i]).vz;
-                self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
-            }
-            self.step += 1;
-        }
-        if let Some(plane) = self.plane.as_ref() {
-            for i in 0..self.n_wheels {
-                let vz = plane.rail_point(plane.axle_x(i)).1;
-                self.rail_acc[i] = (vz - self.vz_before[i]) / self.dt;
-            }
-            self.step += 1;
-        }
+        self.step += 1;
+    }
+
+    /// What the track reported of each wheel's contact after the last step (one per wheel of
+    /// the handshake).
+    pub fn samples(&self) -> &[ContactSample] {
+        &self.samples[..self.n_wheels]
     }
 
     /// Rail acceleration a_n = (v_{n+½} − v_{n−½})/Δt under wheel `i` at the last step [m/s²].
@@ -510,144 +344,68 @@ impl TrackNode {
         self.step
     }
 
-    /// The explicit solver (after the handshake).
-    pub fn solver(&self) -> Option<&BeamExplicit> {
-        self.solver.as_ref()
+    /// The track model.
+    pub fn model(&self) -> &dyn TimeTrack {
+        self.track.as_ref()
     }
 
-    /// Contact law.
-    pub fn hertz(&self) -> &Hertz {
-        &self.hertz
+    /// Whether the samples carry contact geometry (contact length, pressure, friction).
+    pub fn has_contact_geometry(&self) -> bool {
+        self.track.has_contact_geometry()
     }
 
-    /// The plane model (after the handshake of a plane run).
-    pub fn plane(&self) -> Option<&PlaneRolling> {
-        self.plane.as_ref()
+    /// The wheel-rail contact force of wheel `i` at the last step [N] (see
+    /// [`ContactSample::force`]).
+    pub fn contact_force(&self, i: usize, _f: &InterfaceForce) -> f64 {
+        self.samples[i].force
     }
 
-    /// The wheel-rail contact force of wheel `i` at the last step [N]: the interface force
-    /// of the beam track, the sum of the nodal contact forces of the plane track (there the
-    /// interface force acts on the axle and includes the disc's inertia).
-    pub fn contact_force(&self, i: usize, f: &InterfaceForce) -> f64 {
-        match &self.plane {
-            Some(p) => p.contact_state(i).normal,
-            None => f.force[i],
-        }
-    }
-
-    /// Penetration of wheel `i` at the last step [m]: rail minus wheel contact point on the
-    /// beam track (the Hertz spring's compression), the largest nodal penetration left by the
-    /// plane track's kinematic contact.
-    pub fn penetration(&self, i: usize, ws: &WheelState, f: &InterfaceForce) -> f64 {
-        match &self.plane {
-            Some(p) => p.contact_state(i).penetration,
-            None => f.z_rail[i] - ws.z[i],
-        }
+    /// Penetration of wheel `i` at the last step [m] (see [`ContactSample::penetration`]).
+    pub fn penetration(&self, i: usize, _ws: &WheelState, _f: &InterfaceForce) -> f64 {
+        self.samples[i].penetration
     }
 
     /// Whether wheel `i` was in contact at the last step, by the same state as
-    /// [`contact_force`](Self::contact_force): the interface flag on the beam track; on the
-    /// plane track whether a tread node carried a contact force in the last advance (the
-    /// interface flag is set before that advance's contact solve, so it is the step before's).
-    pub fn in_contact(&self, i: usize, f: &InterfaceForce) -> bool {
-        match &self.plane {
-            Some(p) => p.contact_state(i).nodes > 0,
-            None => f.in_contact[i] != 0,
-        }
+    /// [`contact_force`](Self::contact_force).
+    pub fn in_contact(&self, i: usize, _f: &InterfaceForce) -> bool {
+        self.samples[i].in_contact
     }
 
-    /// Contact length of wheel `i` at the last step [m]: on the plane track the span from the
-    /// first to the last loaded tread node plus one tread node spacing (0 out of contact).
-    /// NaN on the beam track, whose point Hertz spring (F = C_H δ^{3/2}) has no contact
-    /// geometry.
+    /// Contact length of wheel `i` at the last step [m] (NaN without contact geometry).
     pub fn contact_length(&self, i: usize) -> f64 {
-        self.plane
-            .as_ref()
-            .map_or(f64::NAN, |p| p.contact_state(i).length)
+        self.samples[i].length
     }
 
-    /// Peak contact pressure of wheel `i` at the last step [Pa]: on the plane track the
-    /// largest nodal pressure, nodal normal force / (tread node spacing × contact thickness)
-    /// (0 out of contact). NaN on the beam track (point Hertz spring, no contact geometry).
+    /// Peak contact pressure of wheel `i` at the last step [Pa] (NaN without contact
+    /// geometry).
     pub fn peak_pressure(&self, i: usize) -> f64 {
-        self.plane
-            .as_ref()
-            .map_or(f64::NAN, |p| p.contact_state(i).peak_pressure)
+        self.samples[i].peak_pressure
     }
 
-    /// Tangential contact force of wheel `i` at the last step [N]: the force the wheel
-    /// exerts on the rail along +x (the direction of increasing track position), the sum of
-    /// the nodal friction forces of the plane track, i.e. minus
-    /// [`ContactState::tangential`](crate::track::plane::rolling::ContactState::tangential) (which
-    /// is the force on the wheel). NaN on the beam track, whose contact is frictionless and
-    /// vertical only.
+    /// Tangential contact force wheel `i` exerts on the rail along +x at the last step [N]
+    /// (NaN for a frictionless contact).
     pub fn tangential_force(&self, i: usize) -> f64 {
-        self.plane
-            .as_ref()
-            .map_or(f64::NAN, |p| -p.contact_state(i).tangential)
+        self.samples[i].tangential_force
     }
 
     /// Size figures of the track model (after the handshake).
     pub fn figures(&self) -> TrackFigures {
-        if let Some(p) = &self.plane {
-            let t = p.track();
-            return TrackFigures {
-                nodes: t.mesh.nodes.len(),
-                elements: p.elements(),
-                sleepers: self.cfg.track.support.bays + 1,
-                dofs: p.dofs(),
-                element_size: t.contact_element_size,
-                threads: p.threads(),
-                kernel: "plane Q4 element table".into(),
-            };
-        }
-        match &self.solver {
-            Some(s) => {
-                let t = s.track();
-                TrackFigures {
-                    nodes: t.n_nodes(),
-                    elements: t.n_elements(),
-                    sleepers: t.n_sleepers(),
-                    dofs: t.ndofs(),
-                    element_size: t.element_size(),
-                    threads: s.threads(),
-                    kernel: s.kernel_isa().into(),
-                }
-            }
-            None => TrackFigures {
-                nodes: 0,
-                elements: 0,
-                sleepers: 0,
-                dofs: 0,
-                element_size: 0.0,
-                threads: 0,
-                kernel: String::new(),
-            },
-        }
+        self.track.figures()
     }
 
     /// Sleeper spacing [m].
     pub fn sleeper_spacing(&self) -> f64 {
-        self.cfg.track.support.sleeper_spacing
+        self.track.sleeper_spacing()
     }
 
-    /// Span of the rail that [`rail_z`](Self::rail_z) describes [m]: the whole rail of the
-    /// beam, the fine middle part of the plane track.
+    /// Span of the rail that [`rail_z`](Self::rail_z) describes [m].
     pub fn rail_extent(&self) -> (f64, f64) {
-        if let Some(p) = &self.plane {
-            return p.track().middle;
-        }
-        self.solver
-            .as_ref()
-            .map_or((0.0, 0.0), |s| s.track().rail_extent())
+        self.track.rail_extent()
     }
 
     /// Rail (running-surface) displacement at `x` [m].
     pub fn rail_z(&self, x: f64) -> f64 {
-        if let Some(p) = &self.plane {
-            return p.rail_point(x).0;
-        }
-        self.solver.as_ref().map_or(0.0, |s| s.rail_point(x).z)
+        self.track.rail_z(x)
     }
 }
 

@@ -5,13 +5,25 @@ use super::messages::{
     text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WaitCode,
     WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
+use super::sample::{VehicleLayout, VehicleSample, MAX_BODIES};
 use crate::config::motion::Motion;
-use crate::config::RunConfig;
+use crate::config::{RunConfig, SchemeKind};
 use crate::coupling::CouplingError;
 use crate::integrate::central_difference::{CentralDifference, ExplicitState, ExplicitWorkspace};
 use crate::integrate::stability::critical_step;
-use crate::telemetry::{VehicleLayout, VehicleSample, MAX_BODIES};
 use crate::vehicle::{Observed, VehicleModel};
+
+/// Builds the vehicle of a validated configuration for its track: where the track carries the
+/// deformable wheel (the axle interface), the vehicle's wheel is the axle body
+/// ([`crate::track::interface_body_mass`]) instead of `vehicle.wheel_mass`.
+pub fn build_vehicle(cfg: &RunConfig) -> Box<dyn VehicleModel> {
+    if let Some(m) = crate::track::interface_body_mass(cfg) {
+        let mut c = cfg.clone();
+        c.vehicle.wheel_mass = m;
+        return crate::vehicle::build(&c);
+    }
+    crate::vehicle::build(cfg)
+}
 
 /// Vehicle process state.
 pub struct VehicleNode {
@@ -33,12 +45,14 @@ pub struct VehicleNode {
     before: ExplicitState,
     /// The contact point (beam track) or the axle (plane track).
     interface_kind: InterfaceKind,
+    /// `integration.scheme`: the vehicle's integrator.
+    scheme_kind: SchemeKind,
 }
 
 impl VehicleNode {
     /// Builds the vehicle of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Self {
-        let vehicle = crate::vehicle::build(cfg);
+        let vehicle = build_vehicle(cfg);
         let n = vehicle.ndofs();
         let n_wheels = vehicle.n_wheels().min(MAX_WHEELS);
         let mut offsets = [0.0; MAX_WHEELS];
@@ -65,10 +79,8 @@ impl VehicleNode {
             last_force: [0.0; MAX_WHEELS],
             before: ExplicitState::zeros(n),
             vehicle,
-            interface_kind: match cfg.track.model {
-                crate::config::TrackModelKind::Beam => InterfaceKind::ContactPoint,
-                crate::config::TrackModelKind::Plane => InterfaceKind::Axle,
-            },
+            scheme_kind: cfg.integration.scheme,
+            interface_kind: InterfaceKind::from(crate::track::interface_of(cfg)),
         }
     }
 
@@ -133,7 +145,9 @@ impl VehicleNode {
                 w.n_wheels, self.n_wheels
             )));
         }
-        self.scheme = CentralDifference { dt: w.dt };
+        self.scheme = match self.scheme_kind {
+            SchemeKind::CentralDifference => CentralDifference { dt: w.dt },
+        };
         self.workspace = Some(self.scheme.workspace(self.vehicle.as_ref()));
         let s = self
             .vehicle

@@ -1,11 +1,20 @@
-//! Time integration and the static solve.
+//! Time integration: the seam between models and integrators, the schemes, the stable step
+//! and the static solve.
 //!
-//! [`central_difference`] is the explicit scheme for any [`SecondOrderSystem`]; the beam track
-//! has a specialised, threaded implementation of the same scheme in
-//! [`crate::track::beam::explicit`]. [`stability`] turns a model's eigenvalue bound into the
-//! stable step. An implicit or modal integrator would be a sibling module here, using only
-//! [`SecondOrderSystem`].
+//! - [`SecondOrderSystem`]: what an integrator needs of a model, `M a + C v + K u = f_ext`
+//!   with lumped `M` (implemented by the beam track and every vehicle model);
+//! - [`central_difference`]: the scheme `integration.scheme = "central_difference"`, its
+//!   update formula for any [`SecondOrderSystem`] (the vehicle node steps with it);
+//! - [`stability`]: its stable step, 2/√λ_max from a model's eigenvalue bound, and the
+//!   configured step checked against it;
+//! - [`static_solve`]: the sparse Cholesky solve of the static start.
 //!
+//! Specialisations of the same scheme, bit for bit the same update in a faster form: the beam
+//! track's threaded structure-of-arrays solver (`track::beam::explicit`, in displacement form)
+//! and the plane track's element-table solvers (`track::plane::explicit` and
+//! `track::plane::rolling`, with the contact correction). Their stable steps come from
+//! [`stability`]. An implicit or modal integrator is a sibling module here, using only
+//! [`SecondOrderSystem`], and a new arm of `track::time_track`.
 
 pub mod central_difference;
 pub mod stability;

@@ -68,6 +68,20 @@ pub fn wait_for(a: &AtomicU64, target: u64) {
     }
 }
 
+/// How the rail ranges are laid out on threads and CPUs (the beam track's explicit solver; see `track::beam::explicit`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ThreadLayout {
+    /// Share of the rail nodes in the main thread's range, in (0, 1); `None` splits evenly.
+    pub main_share: Option<f64>,
+    /// CPUs to pin the main thread (at its first step) and the worker threads (at their
+    /// start) to; `None` leaves them to the scheduler.
+    pub cpus: Option<(usize, usize)>,
+    /// Each worker yields its CPU after finishing its range, so that a process sharing that
+    /// CPU (the vehicle under shared-core placement) runs then instead of at the scheduler's
+    /// next tick.
+    pub yield_after_range: bool,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

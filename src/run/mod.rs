@@ -114,7 +114,7 @@ pub(crate) fn track_recorders(cfg: &RunConfig, track: &TrackNode) -> Vec<Recorde
                 cfg.output.timeseries_rate,
                 cfg.analysis_window(),
             );
-            if track.plane().is_some() {
+            if track.has_contact_geometry() {
                 r.with_contact_geometry()
             } else {
                 r

@@ -114,7 +114,7 @@ pub(crate) fn wheel_of(cfg: &RunConfig, case: ReceptanceCase) -> Option<(f64, Op
         ReceptanceCase::Track => None,
         ReceptanceCase::WheelMass => Some((m, None)),
         ReceptanceCase::Hertz => {
-            let load = crate::vehicle::build(cfg).static_wheel_loads()[0];
+            let load = crate::coupling::vehicle_node::build_vehicle(cfg).static_wheel_loads()[0];
             let h = Hertz {
                 constant: cfg.contact.hertz_constant,
             };

@@ -25,15 +25,13 @@ use std::thread::JoinHandle;
 use serde::Serialize;
 
 use crate::config::RunConfig;
+pub use crate::coupling::sample::{VehicleLayout, VehicleSample, MAX_BODIES};
 use msgs::{Clock, ContactState, RailProfile, RunStatus, Time, VehicleState};
 
 /// File name of the run's MCAP log in the run folder.
 pub const TELEMETRY_MCAP: &str = "telemetry.mcap";
 /// File name of the vehicle process's MCAP log, merged into [`TELEMETRY_MCAP`] at the end.
 pub const VEHICLE_MCAP: &str = "vehicle_telemetry.mcap";
-
-/// Most bodies and suspension elements a vehicle sample carries.
-pub const MAX_BODIES: usize = 16;
 
 /// How often the telemetry thread drains the channel.
 const POLL: std::time::Duration = std::time::Duration::from_millis(5);
@@ -79,45 +77,6 @@ impl Role {
             Role::Combined => "railvib",
             Role::Track => "track",
             Role::Vehicle => "vehicle",
-        }
-    }
-}
-
-/// Vehicle bodies and suspension elements, named once for all samples.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct VehicleLayout {
-    /// Body names, e.g. `wheel_0`, `car_body` (at most [`MAX_BODIES`]).
-    pub bodies: Vec<String>,
-    /// Suspension element names, e.g. `primary_0` (at most [`MAX_BODIES`]).
-    pub suspensions: Vec<String>,
-}
-
-/// One vehicle sample (fixed size, no heap).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VehicleSample {
-    /// Step.
-    pub step: u64,
-    /// Simulation time [s].
-    pub time: f64,
-    /// Body displacements [m] (first `layout.bodies.len()` used).
-    pub displacement: [f64; MAX_BODIES],
-    /// Body velocities [m/s].
-    pub velocity: [f64; MAX_BODIES],
-    /// Body accelerations [m/s²].
-    pub acceleration: [f64; MAX_BODIES],
-    /// Suspension forces [N] (first `layout.suspensions.len()` used).
-    pub suspension_force: [f64; MAX_BODIES],
-}
-
-impl Default for VehicleSample {
-    fn default() -> Self {
-        Self {
-            step: 0,
-            time: 0.0,
-            displacement: [0.0; MAX_BODIES],
-            velocity: [0.0; MAX_BODIES],
-            acceleration: [0.0; MAX_BODIES],
-            suspension_force: [0.0; MAX_BODIES],
         }
     }
 }

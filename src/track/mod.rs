@@ -8,10 +8,13 @@ pub use crate::integrate::SecondOrderSystem;
 
 pub mod beam;
 pub mod plane;
+pub mod time;
+
+pub use time::{ContactSample, TimeTrack, TrackInterface, WheelContact, WheelStart};
 
 use serde::Serialize;
 
-use crate::config::ConfigError;
+use crate::config::{ConfigError, RunConfig, SchemeKind, TrackModelKind};
 use crate::integrate::StaticSolveError;
 use plane::track::PlaneError;
 
@@ -73,4 +76,49 @@ pub struct TrackFigures {
     pub threads: usize,
     /// Instruction set of the rail kernel.
     pub kernel: String,
+}
+
+/// The time-domain track of a validated configuration: the one place that picks the model
+/// (`track.model`) and its integrator (`integration.scheme`). A new integrator of a track is a
+/// new arm here.
+pub fn time_track(cfg: &RunConfig) -> Result<Box<dyn TimeTrack>, TrackError> {
+    Ok(match (cfg.track.model, cfg.integration.scheme) {
+        (TrackModelKind::Beam, SchemeKind::CentralDifference) => {
+            Box::new(beam::time_track::BeamTimeTrack::new(cfg)?)
+        }
+        (TrackModelKind::Plane, SchemeKind::CentralDifference) => {
+            Box::new(plane::time_track::PlaneTimeTrack::new(cfg)?)
+        }
+    })
+}
+
+/// Refuses configurations the time-domain track cannot run (checked before any set-up).
+pub fn check_time_config(cfg: &RunConfig) -> Result<(), ConfigError> {
+    match cfg.track.model {
+        TrackModelKind::Beam => Ok(()),
+        TrackModelKind::Plane => plane::time_track::PlaneTimeTrack::check_config(cfg),
+    }
+}
+
+/// The cut between track and vehicle the configured track model needs (known before the model
+/// is built, so that the vehicle can announce the matching interface).
+pub fn interface_of(cfg: &RunConfig) -> TrackInterface {
+    match cfg.track.model {
+        TrackModelKind::Beam => TrackInterface::ContactPoint,
+        TrackModelKind::Plane => TrackInterface::Axle,
+    }
+}
+
+/// The mass [kg] of the vehicle's interface body when the track carries the deformable wheel
+/// (the axle interface): the plane wheel's axle body, the axle mass plus the disc's mass on the
+/// rigid axle circle. `None` where the vehicle's own wheel mass stands (the contact point).
+/// Should the wheel mesh not build, the axle mass alone (the track reports why at the
+/// handshake).
+pub fn interface_body_mass(cfg: &RunConfig) -> Option<f64> {
+    match interface_of(cfg) {
+        TrackInterface::ContactPoint => None,
+        TrackInterface::Axle => {
+            Some(plane::rolling::axle_body_mass(cfg).unwrap_or(cfg.track.plane.wheel.axle_mass))
+        }
+    }
 }

@@ -71,24 +71,16 @@ pub trait VehicleModel: SecondOrderSystem + Send {
     fn suspension_forces_into(&self, u: &[f64], v: &[f64], out: &mut [f64]);
 }
 
-/// Builds the vehicle of a validated configuration.
-///
-/// On the plane track the wheel DOF is the axle (interface kind "axle"): its mass is
-/// [`crate::track::plane::rolling::axle_body_mass`] instead of `vehicle.wheel_mass`, because the
-/// deformable disc lives in the track process. (Should the wheel mesh not build, the track
-/// reports why at the handshake.)
+/// Builds the vehicle of a validated configuration (`vehicle.wheel_mass` is the wheel's mass;
+/// the coupling sets it to the axle body's for the plane track).
 pub fn build(cfg: &RunConfig) -> Box<dyn VehicleModel> {
     let g = cfg.gravity();
-    let mut v = cfg.vehicle.clone();
-    if cfg.track.model == crate::config::TrackModelKind::Plane {
-        v.wheel_mass = crate::track::plane::rolling::axle_body_mass(cfg)
-            .unwrap_or(cfg.track.plane.wheel.axle_mass);
-    }
+    let v = &cfg.vehicle;
     match v.model {
-        VehicleModelKind::SingleWheel => Box::new(SingleWheelVehicle::new(&v, g)),
-        VehicleModelKind::Bogie => Box::new(BogieVehicle::new(&v, g)),
+        VehicleModelKind::SingleWheel => Box::new(SingleWheelVehicle::new(v, g)),
+        VehicleModelKind::Bogie => Box::new(BogieVehicle::new(v, g)),
         VehicleModelKind::TwoSingleWheels => {
-            Box::new(IndependentWheels::new(&v, v.wheel_offsets(), g))
+            Box::new(IndependentWheels::new(v, v.wheel_offsets(), g))
         }
     }
 }

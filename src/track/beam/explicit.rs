@@ -1,4 +1,5 @@
-//! Explicit central-difference solver specialised for the beam track: structure-of-arrays
+//! Explicit central-difference solver specialised for the beam track (the scheme of
+//! [`crate::integrate::central_difference`], rewritten): structure-of-arrays
 //! state in displacement form, a fused vectorised rail kernel, and the rail split over worker
 //! threads that live for the whole run.
 //!
@@ -211,19 +212,7 @@ fn pin_or_warn(cpu: usize, who: &str) {
     }
 }
 
-/// How the rail ranges are laid out on threads and CPUs (see [`BeamExplicit::with_layout`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ThreadLayout {
-    /// Share of the rail nodes in the main thread's range, in (0, 1); `None` splits evenly.
-    pub main_share: Option<f64>,
-    /// CPUs to pin the main thread (at its first step) and the worker threads (at their
-    /// start) to; `None` leaves them to the scheduler.
-    pub cpus: Option<(usize, usize)>,
-    /// Each worker yields its CPU after finishing its range, so that a process sharing that
-    /// CPU (the vehicle under shared-core placement) runs then instead of at the scheduler's
-    /// next tick.
-    pub yield_after_range: bool,
-}
+pub use crate::platform::ThreadLayout;
 
 impl BeamExplicit {
     /// A solver at rest (zero displacement) with time step `dt` [s], `threads` ≥ 1 rail

@@ -4,13 +4,15 @@
 //! - [`element`]: the two-node Timoshenko element;
 //! - [`mesh`]: the mesh and its assembly ([`BeamTrack`]);
 //! - [`explicit`]: the threaded explicit solver, with its rail kernel in `kernel`;
-//! - [`harmonic`]: the frequency-domain solve (`railvib receptance`).
+//! - [`harmonic`]: the frequency-domain solve (`railvib receptance`);
+//! - [`time_track`]: the beam behind the time-stepping seam [`crate::track::TimeTrack`].
 
 pub mod element;
 pub mod explicit;
 pub mod harmonic;
 mod kernel;
 pub mod mesh;
+pub mod time_track;
 
 pub use element::TimoshenkoSection;
 pub use mesh::{BeamTrack, RailCoefficients};

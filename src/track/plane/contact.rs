@@ -26,6 +26,8 @@ use super::constraint::Reduction;
 use super::track::{PlaneError, PlaneTrack, ReducedSystem, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::RunConfig;
+use crate::contact::gap::segment_parameter;
+use crate::contact::Surface;
 
 /// Result of one static contact solve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -76,14 +78,7 @@ impl StaticContact {
     }
 }
 
-/// 2D Hertz line contact of two equal plane-stress cylinders/half-planes: (a, p₀) for the force
-/// `f` [N] over thickness `b` [m], radius `r` [m], Young's modulus `e` [Pa] (E* = E/2).
-pub fn hertz_line(f: f64, b: f64, r: f64, e: f64) -> (f64, f64) {
-    let q = f / b;
-    let e_star = 0.5 * e;
-    let a = (4.0 * q * r / (std::f64::consts::PI * e_star)).sqrt();
-    (a, 2.0 * q / (std::f64::consts::PI * a))
-}
+pub use crate::contact::hertz_line;
 
 /// A sparse Cholesky factor of a reduced SPD system.
 struct Factor {
@@ -256,7 +251,7 @@ pub fn solve_static(
             track.mesh.nodes[rail_nodes[k]][0],
             track.mesh.nodes[rail_nodes[k + 1]][0],
         );
-        let t = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
+        let t = segment_parameter(x, x0, x1).clamp(0.0, 1.0);
         interp[(i, k)] = 1.0 - t;
         interp[(i, k + 1)] = t;
     }
@@ -279,9 +274,13 @@ pub fn solve_static(
     let cxz = wheel_block(0, 1) + rail_block(0, 1);
     let czx = wheel_block(1, 0) + rail_block(1, 0);
     let czz = wheel_block(1, 1) + rail_block(1, 1);
+    // Initial gaps: the wheel nodes above the undeformed (flat, z = 0) running surface.
     let g0: Vec<f64> = cand
         .iter()
-        .map(|&(w, n)| wheels[w].mesh.nodes[n][1])
+        .map(|&(w, n)| {
+            let [x, z] = wheels[w].mesh.nodes[n];
+            Surface::Smooth.node_gap(x, z)
+        })
         .collect();
 
     // Active-set iteration. State per node: 0 open, 1 stick, 2 slip +x traction, 3 slip −x.

@@ -1,4 +1,5 @@
-//! Explicit central differences for the (linear, small-strain) plane track — the first slice
+//! Explicit central differences ([`crate::integrate::central_difference`], specialised) for
+//! the (linear, small-strain) plane track — the first slice
 //! of the plane model's time stepping.
 //!
 //! `v_{n+½} = v_{n−½} + Δt·M⁻¹(f_ext − f_int(u_n, v_{n−½}))`, `u_{n+1} = u_n + Δt·v_{n+½}` on the

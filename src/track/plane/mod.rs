@@ -17,5 +17,6 @@ pub mod harmonic;
 pub mod kernel;
 pub mod mesh;
 pub mod rolling;
+pub mod time_track;
 pub mod track;
 pub mod wheel;

@@ -1,5 +1,6 @@
 //! The plane model in the time domain: deformable wheels rolling on the plane track with
-//! frictional contact, explicit central differences with lumped masses.
+//! frictional contact, explicit central differences with lumped masses (the scheme of
+//! [`crate::integrate::central_difference`], specialised with a contact correction).
 //!
 //! **Wheel kinematics (one corotational frame per wheel).** A wheel node's inertial position
 //! is `y = C₀ + X + d` (reference centre C₀, reference offset X, inertial displacement d). The
@@ -42,6 +43,9 @@ use super::kernel::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::{Rolling, RunConfig};
+use crate::contact::friction::{coulomb, sticks};
+use crate::contact::gap::{segment_gap, segment_parameter};
+use crate::contact::Surface as RailSurface;
 
 /// Convergence tolerance of the contact solver [m]: its Gauss–Seidel sweeps stop when no
 /// force changes a gap by more than this.
@@ -172,6 +176,8 @@ struct Wheel {
 
 /// The rolling plane model: track and wheels.
 pub struct PlaneRolling {
+    /// The surface term in the node-to-segment gap (smooth today).
+    irregularity: RailSurface,
     track: PlaneTrack,
     nt: usize,
     n: usize,
@@ -452,6 +458,7 @@ impl PlaneRolling {
         s[..nt].copy_from_slice(&stat.track_displacement);
         let pool = ForcePool::new(Arc::clone(&table), threads);
         let mut solver = Self {
+            irregularity: RailSurface::Smooth,
             track,
             nt,
             n,
@@ -832,8 +839,10 @@ impl PlaneRolling {
                     p[0]
                 ));
             }
-            let t = (p[0] - s0[0]) / (s1[0] - s0[0]);
-            let gap = p[1] - ((1.0 - t) * s0[1] + t * s1[1]);
+            let t = segment_parameter(p[0], s0[0], s1[0]);
+            let gap = self
+                .irregularity
+                .node_gap(p[0], segment_gap(p[1], s0[1], s1[1], t));
             if gap >= 0.0 {
                 continue;
             }
@@ -920,8 +929,7 @@ impl PlaneRolling {
                                 + (1.0 - cd.t) * self.fx[j] / m0
                                 + cd.t * self.fx[j + 1] / m1);
                     let w_t = dt2 * (1.0 / m_s + (1.0 - cd.t).powi(2) / m0 + cd.t * cd.t / m1);
-                    let cap = self.mu * cd.lambda;
-                    let new = (cd.tau - slip / w_t).clamp(-cap, cap);
+                    let new = coulomb(cd.tau - slip / w_t, self.mu, cd.lambda);
                     let dt_ = new - cd.tau;
                     if dt_ != 0.0 {
                         self.fx[j] += (1.0 - cd.t) * dt_;
@@ -956,7 +964,7 @@ impl PlaneRolling {
                 out.nodes += 1;
                 out.normal += cd.lambda;
                 out.tangential += cd.tau;
-                if cd.tau.abs() < self.mu * cd.lambda * (1.0 - 1e-12) {
+                if sticks(cd.tau, self.mu, cd.lambda) {
                     out.stick += 1;
                 }
                 out.peak_pressure = out
@@ -995,9 +1003,12 @@ impl PlaneRolling {
         for c in 0..self.cand.len() {
             let cd = self.cand[c];
             let w = &self.wheels[k];
+            let px = w.centre0[0] + w.xref[cd.node][0] + w.d[2 * cd.node];
             let pz = w.centre0[1] + w.xref[cd.node][1] + w.d[2 * cd.node + 1];
             let (s0, s1) = (self.surface_at(cd.seg), self.surface_at(cd.seg + 1));
-            let gap = pz - ((1.0 - cd.t) * s0[1] + cd.t * s1[1]);
+            let gap = self
+                .irregularity
+                .node_gap(px, segment_gap(pz, s0[1], s1[1], cd.t));
             out.penetration = out.penetration.max(-gap);
         }
         if out.nodes > 0 {

@@ -1,0 +1,257 @@
+//! The beam track behind the time-stepping seam: the contact-point interface, with the Hertz
+//! spring between the vehicle's rigid wheel and the rail solved here, on the threaded explicit
+//! solver of [`super::explicit`].
+
+use super::explicit::{BeamExplicit, ThreadLayout};
+use super::BeamTrack;
+use crate::config::{RunConfig, MAX_WHEELS};
+use crate::contact::{Hertz, Surface};
+use crate::integrate::SecondOrderSystem;
+use crate::track::time::{ContactSample, TimeTrack, TrackInterface, WheelContact, WheelStart};
+use crate::track::{TrackError, TrackFigures};
+
+/// Factor on the static wheel load at which the contact stiffness enters the stable-step bound:
+/// the Hertz spring stiffens as F^{1/3}, so 4× the static load covers dynamic peaks with a
+/// 1.59× stiffer spring.
+const CONTACT_LOAD_MARGIN: f64 = 4.0;
+
+/// The beam track in the time domain.
+pub struct BeamTimeTrack {
+    /// The model until [`TimeTrack::start`] hands it to the solver.
+    track: Option<BeamTrack>,
+    solver: Option<BeamExplicit>,
+    layout: ThreadLayout,
+    threads: usize,
+    gravity: f64,
+    hertz: Hertz,
+    surface: Surface,
+    /// Contact patch length [m] (0: point contact).
+    patch: f64,
+    element_size: f64,
+    sleeper_spacing: f64,
+    /// Contact weights of each wheel at the current step.
+    weights: Vec<Vec<(usize, f64)>>,
+}
+
+impl BeamTimeTrack {
+    /// The beam track of a validated configuration.
+    pub fn new(cfg: &RunConfig) -> Result<Self, TrackError> {
+        Ok(Self {
+            track: Some(BeamTrack::from_run_config(cfg)?),
+            solver: None,
+            layout: ThreadLayout::default(),
+            threads: cfg.integration.threads,
+            gravity: cfg.gravity(),
+            hertz: Hertz {
+                constant: cfg.contact.hertz_constant,
+            },
+            surface: Surface::Smooth,
+            patch: cfg.contact.patch_length,
+            element_size: cfg.track.mesh.element_size,
+            sleeper_spacing: cfg.track.support.sleeper_spacing,
+            weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(256)).collect(),
+        })
+    }
+
+    /// Lays the rail ranges out on threads and CPUs (before [`TimeTrack::start`]).
+    pub fn set_thread_layout(&mut self, layout: ThreadLayout) {
+        self.layout = layout;
+    }
+
+    /// The explicit solver (after [`TimeTrack::start`]).
+    pub fn solver(&self) -> Option<&BeamExplicit> {
+        self.solver.as_ref()
+    }
+
+    /// The model, before or after the start.
+    fn model(&self) -> Option<&BeamTrack> {
+        self.track
+            .as_ref()
+            .or_else(|| self.solver.as_ref().map(|s| s.track()))
+    }
+}
+
+impl TimeTrack for BeamTimeTrack {
+    fn interface(&self) -> TrackInterface {
+        TrackInterface::ContactPoint
+    }
+
+    fn model_id(&self) -> String {
+        format!(
+            "railvib {} beam h={:e}",
+            env!("CARGO_PKG_VERSION"),
+            self.element_size
+        )
+    }
+
+    fn set_thread_layout(&mut self, layout: ThreadLayout) {
+        BeamTimeTrack::set_thread_layout(self, layout);
+    }
+
+    fn prepare(&mut self, _wheels: &[WheelStart]) -> Result<(), TrackError> {
+        Ok(())
+    }
+
+    /// Weyl's bound on the coupled system: max(track, vehicle) + contact.
+    fn coupled_eigenvalue_bound(&self, wheels: &[WheelStart], vehicle: f64) -> f64 {
+        let Some(track) = self.model() else {
+            return f64::INFINITY;
+        };
+        let m_rail = (0..track.n_nodes())
+            .map(|i| track.lumped_mass()[i])
+            .fold(f64::INFINITY, f64::min);
+        let mut lambda_contact: f64 = 0.0;
+        for w in wheels {
+            let load = w.static_load.max(0.0) * CONTACT_LOAD_MARGIN;
+            let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
+            let mw = w.interface_mass;
+            let cross = k / (m_rail * mw).sqrt();
+            lambda_contact = lambda_contact.max((k / m_rail + cross).max(k / mw + cross));
+        }
+        track.max_eigenvalue_bound().max(vehicle) + lambda_contact
+    }
+
+    /// Static equilibrium: gravity on the track plus the static wheel loads.
+    fn start(
+        &mut self,
+        wheels: &[WheelStart],
+        dt: f64,
+        _speed: f64,
+        static_z: &mut [f64],
+    ) -> Result<(), TrackError> {
+        let Some(track) = self.track.take() else {
+            return Ok(());
+        };
+        let mut f = track.gravity_load(self.gravity);
+        let mut weights = Vec::new();
+        for w in wheels {
+            track.contact_weights_into(w.x, self.patch, &mut weights);
+            for &(node, c) in &weights {
+                f[node] -= c * w.static_load;
+            }
+        }
+        let u = track.static_solve(&f)?;
+        let v = vec![0.0; u.len()];
+        for (i, w) in wheels.iter().enumerate() {
+            track.contact_weights_into(w.x, self.patch, &mut weights);
+            let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
+            static_z[i] = rail - self.hertz.penetration(w.static_load);
+        }
+        let mut solver =
+            BeamExplicit::with_layout(track, dt, self.threads, self.gravity, self.layout);
+        solver.set_state(&u, &v);
+        self.solver = Some(solver);
+        Ok(())
+    }
+
+    #[inline]
+    fn contact(&mut self, x: &[f64], z: &[f64], out: &mut [WheelContact]) -> Result<(), String> {
+        let Some(solver) = self.solver.as_mut() else {
+            return Err("the beam track stepped before its start".into());
+        };
+        for i in 0..x.len() {
+            let weights = &mut self.weights[i];
+            solver
+                .track()
+                .contact_weights_into(x[i], self.patch, weights);
+            let rail = solver.rail_point_weighted(weights);
+            let force = self
+                .hertz
+                .force(self.surface.point_penetration(x[i], rail.z, z[i]));
+            solver.add_weighted_load(weights, -force);
+            out[i] = WheelContact {
+                force,
+                z_rail: rail.z,
+                vz_rail: rail.vz,
+                in_contact: force > 0.0,
+            };
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn begin_advance(&mut self) {
+        if let Some(solver) = self.solver.as_mut() {
+            solver.begin_advance();
+        }
+    }
+
+    #[inline]
+    fn finish_advance(&mut self) {
+        if let Some(solver) = self.solver.as_mut() {
+            solver.finish_advance();
+        }
+    }
+
+    fn advance_with(&mut self, job: &mut (dyn FnMut() + Send)) {
+        match self.solver.as_mut() {
+            Some(solver) => solver.advance_with(job),
+            None => job(),
+        }
+    }
+
+    #[inline]
+    fn rail_velocity_under(&self, i: usize) -> f64 {
+        self.solver
+            .as_ref()
+            .map_or(0.0, |s| s.rail_point_weighted(&self.weights[i]).vz)
+    }
+
+    /// The interface force is the Hertz force; the penetration the spring's compression. The
+    /// point spring (F = C_H δ^{3/2}) has no contact geometry and no friction: NaN.
+    #[inline]
+    fn sample(&self, _i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
+        ContactSample {
+            force: c.force,
+            penetration: c.z_rail - z_wheel,
+            in_contact: c.in_contact,
+            length: f64::NAN,
+            peak_pressure: f64::NAN,
+            tangential_force: f64::NAN,
+        }
+    }
+
+    fn has_contact_geometry(&self) -> bool {
+        false
+    }
+
+    fn figures(&self) -> TrackFigures {
+        match &self.solver {
+            Some(s) => {
+                let t = s.track();
+                TrackFigures {
+                    nodes: t.n_nodes(),
+                    elements: t.n_elements(),
+                    sleepers: t.n_sleepers(),
+                    dofs: t.ndofs(),
+                    element_size: t.element_size(),
+                    threads: s.threads(),
+                    kernel: s.kernel_isa().into(),
+                }
+            }
+            None => TrackFigures {
+                nodes: 0,
+                elements: 0,
+                sleepers: 0,
+                dofs: 0,
+                element_size: 0.0,
+                threads: 0,
+                kernel: String::new(),
+            },
+        }
+    }
+
+    fn rail_extent(&self) -> (f64, f64) {
+        self.solver
+            .as_ref()
+            .map_or((0.0, 0.0), |s| s.track().rail_extent())
+    }
+
+    fn rail_z(&self, x: f64) -> f64 {
+        self.solver.as_ref().map_or(0.0, |s| s.rail_point(x).z)
+    }
+
+    fn sleeper_spacing(&self) -> f64 {
+        self.sleeper_spacing
+    }
+}

@@ -35,7 +35,12 @@ const DOC: &str = "docs/architecture.md";
 const BEGIN: &str = "<!-- layers: begin -->";
 const END: &str = "<!-- layers: end -->";
 /// The crate root and the binary: above every layer, not checked.
-const EXEMPT: [&str; 4] = ["src/lib.rs", "src/main.rs", "src/launch.rs", "src/cli/mod.rs"];
+const EXEMPT: [&str; 4] = [
+    "src/lib.rs",
+    "src/main.rs",
+    "src/launch.rs",
+    "src/cli/mod.rs",
+];
 
 // ---------------------------------------------------------------------------------------------
 // The layer table

@@ -1,6 +1,28 @@
 //! What the nodes hand to telemetry and outputs after a step: plain data, so that those layers
 //! never call back into a node.
 
+pub use crate::track::ContactSample;
+
+/// Points along the rail at which a rail deflection profile is taken: `points` ≥ 2 points
+/// from `x_start` [m] at the spacing `dx` [m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RailWindow {
+    /// First point [m].
+    pub x_start: f64,
+    /// Spacing [m].
+    pub dx: f64,
+    /// Number of points.
+    pub points: usize,
+}
+
+impl RailWindow {
+    /// Position of point `k` [m].
+    #[inline]
+    pub fn x(&self, k: usize) -> f64 {
+        self.x_start + k as f64 * self.dx
+    }
+}
+
 /// Most bodies and suspension elements a vehicle sample carries.
 pub const MAX_BODIES: usize = 16;
 

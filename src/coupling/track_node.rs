@@ -8,6 +8,7 @@ use super::messages::{
 };
 use crate::config::motion::Motion;
 use crate::config::{ConfigError, RunConfig};
+use crate::coupling::sample::RailWindow;
 use crate::coupling::CouplingError;
 use crate::integrate::stability::{choose_step, critical_step};
 use crate::platform::ThreadLayout;
@@ -354,23 +355,6 @@ impl TrackNode {
         self.track.has_contact_geometry()
     }
 
-    /// The wheel-rail contact force of wheel `i` at the last step [N] (see
-    /// [`ContactSample::force`]).
-    pub fn contact_force(&self, i: usize, _f: &InterfaceForce) -> f64 {
-        self.samples[i].force
-    }
-
-    /// Penetration of wheel `i` at the last step [m] (see [`ContactSample::penetration`]).
-    pub fn penetration(&self, i: usize, _ws: &WheelState, _f: &InterfaceForce) -> f64 {
-        self.samples[i].penetration
-    }
-
-    /// Whether wheel `i` was in contact at the last step, by the same state as
-    /// [`contact_force`](Self::contact_force).
-    pub fn in_contact(&self, i: usize, _f: &InterfaceForce) -> bool {
-        self.samples[i].in_contact
-    }
-
     /// Contact length of wheel `i` at the last step [m] (NaN without contact geometry).
     pub fn contact_length(&self, i: usize) -> f64 {
         self.samples[i].length
@@ -406,6 +390,12 @@ impl TrackNode {
     /// Rail (running-surface) displacement at `x` [m].
     pub fn rail_z(&self, x: f64) -> f64 {
         self.track.rail_z(x)
+    }
+
+    /// Appends the rail (running-surface) displacement [m] at every point of `window` to
+    /// `out`: the rail profile the node hands to telemetry.
+    pub fn rail_profile_into(&self, window: &RailWindow, out: &mut Vec<f64>) {
+        out.extend((0..window.points).map(|k| self.track.rail_z(window.x(k))));
     }
 }
 

@@ -74,8 +74,8 @@ pub(crate) const PROGRESS_EVERY: u64 = 8192;
 /// The vehicle's own signals in the run folder.
 pub const VEHICLE_CSV: &str = "vehicle.csv";
 
-/// Track-side recording of one step for every wheel: the interface messages and the rail
-/// acceleration.
+/// Track-side recording of one step for every wheel: the interface messages, the track
+/// node's contact samples and the rail acceleration.
 #[inline]
 pub(crate) fn record_track(
     recs: &mut [Recorder],
@@ -84,22 +84,38 @@ pub(crate) fn record_track(
     f: &InterfaceForce,
     track: &TrackNode,
 ) {
-    for (i, rec) in recs.iter_mut().enumerate() {
+    for ((i, rec), s) in recs.iter_mut().enumerate().zip(track.samples()) {
         rec.record(
             n,
             TimeRow {
                 t: ws.time,
                 x: ws.x[i],
-                force: track.contact_force(i, f),
+                force: s.force,
                 z_wheel: ws.z[i],
                 z_rail: f.z_rail[i],
                 a_rail: track.rail_acceleration(i),
-                in_contact: u8::from(track.in_contact(i, f)),
-                contact_length: track.contact_length(i),
-                peak_pressure: track.peak_pressure(i),
-                tangential_force: track.tangential_force(i),
+                in_contact: u8::from(s.in_contact),
+                contact_length: s.length,
+                peak_pressure: s.peak_pressure,
+                tangential_force: s.tangential_force,
             },
         );
+    }
+}
+
+/// Track-side telemetry of one step from what the track node hands on: its contact samples
+/// and, when one is due, the rail profile over the window the sampler asks for.
+#[inline]
+pub(crate) fn sample_track(
+    sampler: &TrackSampler,
+    tel: &mut Telemetry,
+    ws: &WheelState,
+    f: &InterfaceForce,
+    track: &TrackNode,
+) {
+    sampler.after_step(tel, ws, f, track.samples());
+    if let Some(w) = sampler.rail_window(tel, ws, track.rail_extent()) {
+        sampler.send_rail(tel, ws, &w, |buf| track.rail_profile_into(&w, buf));
     }
 }
 
@@ -309,7 +325,7 @@ impl Prepared {
         let t0 = Instant::now();
         let stepped = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
             let n = s.wheel.step;
-            sampler.after_step(tel, s.wheel, s.force, s.track);
+            sample_track(&sampler, tel, s.wheel, s.force, s.track);
             if Telemetry::due(n, tel.every.vehicle) {
                 tel.send(Record::Vehicle(s.vehicle.telemetry_sample()));
             }

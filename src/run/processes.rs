@@ -29,8 +29,8 @@ use crate::error::{CouplingError, RunError};
 use crate::output::recorder::{Recorder, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
 use crate::run::{
-    record_track, summarise, track_recorders, Progress, RunContext, Simulated, PROGRESS_EVERY,
-    VEHICLE_CSV,
+    record_track, sample_track, summarise, track_recorders, Progress, RunContext, Simulated,
+    PROGRESS_EVERY, VEHICLE_CSV,
 };
 use crate::telemetry::inspect::merge_into;
 use crate::telemetry::msgs::RunStatus;
@@ -242,7 +242,7 @@ fn track_loop(
             });
         }
         record_track(recs, n, &ws, &f, track);
-        sampler.after_step(tel, &ws, &f, track);
+        sample_track(sampler, tel, &ws, &f, track);
         if (n + 1) % PROGRESS_EVERY == 0 {
             progress.update(n + 1);
         }

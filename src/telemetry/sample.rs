@@ -1,6 +1,10 @@
 //! Sampling of the track side: contact per wheel, rail profiles, the clock and the run status,
 //! taken after each step at the decimation of [`super::Decimation`]. The same sampler serves
 //! the in-process loop and the track process, so both give the same telemetry.
+//!
+//! The sampler reads only what it is handed: the step's messages, the track node's
+//! [`ContactSample`]s, and a rail profile that the caller fills over the window the sampler
+//! asks for ([`TrackSampler::rail_window`]). It never sees a node.
 
 use std::time::Instant;
 
@@ -8,7 +12,7 @@ use super::msgs::{Clock, ContactState, RunStatus, Time};
 use super::{RailSample, Record, Telemetry};
 use crate::config::MAX_WHEELS;
 use crate::coupling::messages::{InterfaceForce, WheelState};
-use crate::coupling::TrackNode;
+use crate::coupling::sample::{ContactSample, RailWindow};
 
 /// Track-side sampler of one run.
 pub struct TrackSampler {
@@ -34,7 +38,7 @@ impl TrackSampler {
         tel: &mut Telemetry,
         ws: &WheelState,
         f: &InterfaceForce,
-        track: &TrackNode,
+        contacts: &[ContactSample],
     ) {
         if !tel.active() {
             return;
@@ -43,20 +47,24 @@ impl TrackSampler {
         let every = tel.every;
         if Telemetry::due(n, every.contact) {
             let stamp = Time::from_seconds(ws.time);
-            for i in 0..(ws.n_wheels as usize).min(MAX_WHEELS) {
+            for (i, c) in contacts
+                .iter()
+                .enumerate()
+                .take((ws.n_wheels as usize).min(MAX_WHEELS))
+            {
                 tel.send(Record::Contact(ContactState {
                     stamp,
                     step: n,
                     wheel_id: i as u32,
                     position: ws.x[i],
-                    contact_force: track.contact_force(i, f),
-                    penetration: track.penetration(i, ws, f),
+                    contact_force: c.force,
+                    penetration: c.penetration,
                     rail_z: f.z_rail[i],
                     wheel_z: ws.z[i],
-                    in_contact: track.in_contact(i, f),
-                    tangential_force: track.tangential_force(i),
-                    contact_length: track.contact_length(i),
-                    peak_pressure: track.peak_pressure(i),
+                    in_contact: c.in_contact,
+                    tangential_force: c.tangential_force,
+                    contact_length: c.length,
+                    peak_pressure: c.peak_pressure,
                 }));
             }
         }
@@ -70,15 +78,25 @@ impl TrackSampler {
             let s = self.status(done, RunStatus::STATE_RUNNING);
             tel.send(Record::Status(s));
         }
-        if Telemetry::due(done, every.rail) {
-            self.rail(tel, done, ws, track);
-        }
     }
 
-    /// The rail deflection at step `done` over the window around the wheels of `ws`.
-    fn rail(&self, tel: &mut Telemetry, done: u64, ws: &WheelState, track: &TrackNode) {
+    /// The rail window around the wheels of `ws` whose deflection is due after step n (`None`
+    /// when no rail profile is due or telemetry is off), within the span `extent` [m] that the
+    /// track describes. The caller fills it with [`RailWindow::x`] and hands it to
+    /// [`send_rail`](Self::send_rail).
+    #[inline]
+    pub fn rail_window(
+        &self,
+        tel: &Telemetry,
+        ws: &WheelState,
+        extent: (f64, f64),
+    ) -> Option<RailWindow> {
+        let done = ws.step + 1;
+        if !tel.active() || !Telemetry::due(done, tel.every.rail) {
+            return None;
+        }
         let nw = (ws.n_wheels as usize).clamp(1, MAX_WHEELS);
-        let (lo, hi) = track.rail_extent();
+        let (lo, hi) = extent;
         let (wmin, wmax) = ws.x[..nw]
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
@@ -88,18 +106,36 @@ impl TrackSampler {
         let x0 = (wmin - half).max(lo);
         let x1 = (wmax + half).min(hi);
         let m = tel.rail_points;
+        Some(RailWindow {
+            x_start: x0,
+            dx: (x1 - x0) / (m - 1) as f64,
+            points: m,
+        })
+    }
+
+    /// Sends the rail deflection `z` [m] over `window` (from [`rail_window`](Self::rail_window)
+    /// for the step of `ws`): `fill` writes one displacement per window point into the
+    /// telemetry's pooled buffer (no allocation). Nothing is sent when no buffer is free.
+    pub fn send_rail(
+        &self,
+        tel: &mut Telemetry,
+        ws: &WheelState,
+        window: &RailWindow,
+        fill: impl FnOnce(&mut Vec<f64>),
+    ) {
+        let done = ws.step + 1;
+        let nw = (ws.n_wheels as usize).clamp(1, MAX_WHEELS);
         let Some(mut buf) = tel.rail_buffer() else {
             return;
         };
-        let dx = (x1 - x0) / (m - 1) as f64;
-        buf.extend((0..m).map(|k| track.rail_z(x0 + k as f64 * dx)));
+        fill(&mut buf);
         let mut wheels = [0.0; MAX_WHEELS];
         wheels[..nw].copy_from_slice(&ws.x[..nw]);
         tel.send(Record::Rail(RailSample {
             step: done,
             time: done as f64 * self.dt,
-            x_start: x0,
-            dx,
+            x_start: window.x_start,
+            dx: window.dx,
             wheels,
             n_wheels: nw,
             displacement: buf,

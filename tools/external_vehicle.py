@@ -270,7 +270,7 @@ def round_half_away(x: float) -> float:
 
 
 class Motion:
-    """src/vehicle/motion.rs."""
+    """src/config/motion.rs."""
 
     def __init__(self, motion: dict, start_x: float):
         self.start_x = start_x

@@ -6,6 +6,7 @@ pub mod error;
 pub mod mesh_plot;
 pub mod plot;
 pub mod recorder;
+pub mod run_files;
 pub mod run_folder;
 pub mod spectrum;
 pub mod summary;

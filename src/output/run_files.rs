@@ -1,0 +1,227 @@
+//! The files of a run folder: `timeseries.csv` (one row per recorded step, per-wheel columns),
+//! `vehicle.csv`, `spectrum.csv`, the plots and `summary.json`.
+
+use crate::config::{wheel_label, RunConfig};
+use crate::output::column;
+use crate::output::plot::{line_plot, PlotSpec, Series};
+use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
+use crate::output::run_folder::RunFolder;
+use crate::output::spectrum::AmplitudeSpectrum;
+use crate::output::summary::Summary;
+use crate::output::OutputError;
+
+/// The vehicle's own signals in the run folder.
+pub const VEHICLE_CSV: &str = "vehicle.csv";
+
+/// Per-wheel columns of `timeseries.csv` on every track.
+const TIMESERIES_COLUMNS: [&str; 6] = [
+    "wheel_x [m]",
+    "contact_force [N]",
+    "wheel_z [m]",
+    "rail_z [m]",
+    "rail_acceleration [m/s^2]",
+    "in_contact [-]",
+];
+
+/// Per-wheel columns of `timeseries.csv` on a track with contact geometry (the plane track),
+/// appended for every wheel after all wheels' [`TIMESERIES_COLUMNS`].
+const CONTACT_GEOMETRY_COLUMNS: [&str; 3] = [
+    "contact_length [m]",
+    "peak_pressure [Pa]",
+    "tangential_force [N]",
+];
+
+/// What a run folder holds.
+pub struct RunFiles<'a> {
+    /// The resolved configuration.
+    pub cfg: &'a RunConfig,
+    /// One recorder per wheel.
+    pub recorders: &'a [Recorder],
+    /// The vehicle's signals, when recorded in this process.
+    pub vehicle: Option<&'a VehicleRecorder>,
+    /// One contact-force spectrum per wheel.
+    pub spectra: &'a [AmplitudeSpectrum],
+    /// The summary.
+    pub summary: &'a Summary,
+    /// Why the run is incomplete (`None`: it completed).
+    pub incomplete: Option<String>,
+}
+
+/// Writes `timeseries.csv`, `vehicle.csv` (if recorded here), `spectrum.csv`, the plots and
+/// `summary.json` into `folder`, then marks it complete or, with `run.incomplete`, records why
+/// not.
+pub fn write_run(folder: &RunFolder, run: &RunFiles<'_>) -> Result<(), OutputError> {
+    let n = run.recorders.len();
+    let labels: Vec<String> = (0..n).map(|i| wheel_label(i, n)).collect();
+    // The plane track appends its contact geometry, per wheel, after every wheel's common
+    // columns (so those keep their positions); beam runs keep exactly their columns.
+    let geometry = run.recorders.iter().any(|r| r.contact_geometry);
+    folder.write_with("timeseries.csv", |w| {
+        write!(w, "time [s]")?;
+        for l in &labels {
+            for stem in TIMESERIES_COLUMNS {
+                write!(w, ",{}", column(l, stem))?;
+            }
+        }
+        if geometry {
+            for l in &labels {
+                for stem in CONTACT_GEOMETRY_COLUMNS {
+                    write!(w, ",{}", column(l, stem))?;
+                }
+            }
+        }
+        writeln!(w)?;
+        let rows = run.recorders[0].rows.len();
+        for k in 0..rows {
+            write!(w, "{:.9e}", run.recorders[0].rows[k].t)?;
+            for rec in run.recorders {
+                let r = &rec.rows[k];
+                write!(
+                    w,
+                    ",{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{}",
+                    r.x, r.force, r.z_wheel, r.z_rail, r.a_rail, r.in_contact
+                )?;
+            }
+            if geometry {
+                for rec in run.recorders {
+                    let r = &rec.rows[k];
+                    write!(
+                        w,
+                        ",{:.9e},{:.9e},{:.9e}",
+                        r.contact_length, r.peak_pressure, r.tangential_force
+                    )?;
+                }
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })?;
+    if let Some(v) = &run.vehicle {
+        folder.write_with(VEHICLE_CSV, |w| v.write_csv(w))?;
+    }
+    let s = &run.spectra[0];
+    let kmax = if s.df > 0.0 {
+        ((run.cfg.output.spectrum_max_frequency / s.df).floor() as usize)
+            .min(s.amplitude.len().saturating_sub(1))
+    } else {
+        0
+    };
+    folder.write_with("spectrum.csv", |w| {
+        write!(w, "frequency [Hz]")?;
+        for l in &labels {
+            write!(w, ",{}", column(l, "contact_force_amplitude [N]"))?;
+        }
+        writeln!(w)?;
+        // Empty when the run stopped before the analysis window.
+        for k in 0..(kmax + 1).min(s.amplitude.len()) {
+            write!(w, "{:.6e}", s.frequency(k))?;
+            for sp in run.spectra {
+                write!(w, ",{:.9e}", sp.amplitude[k])?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })?;
+    if run.cfg.output.plots {
+        plots(run, folder)?;
+    }
+    let json = serde_json::to_string_pretty(&run.summary).map_err(|e| OutputError::Serialise {
+        path: folder.path("summary.json"),
+        message: e.to_string(),
+    })?;
+    folder.write("summary.json", json.as_bytes())?;
+    match &run.incomplete {
+        None => folder.finish(true, ""),
+        Some(why) => folder.finish(false, why),
+    }
+}
+
+fn plots(run: &RunFiles<'_>, folder: &RunFolder) -> Result<(), OutputError> {
+    let (w0, w1) = run.cfg.analysis_window();
+    let n = run.recorders.len();
+    let in_window = |rec: &Recorder, f: &dyn Fn(&TimeRow) -> f64| -> Vec<(f64, f64)> {
+        rec.rows
+            .iter()
+            .filter(|r| r.t >= w0 && r.t < w1)
+            .map(|r| (r.t, f(r)))
+            .collect()
+    };
+    let labels: Vec<String> = (0..n).map(|i| wheel_label(i, n)).collect();
+    let title = format!("{} — contact force", run.cfg.name);
+    let force: Vec<Series> = run
+        .recorders
+        .iter()
+        .zip(&labels)
+        .map(|(rec, l)| Series {
+            label: l,
+            points: in_window(rec, &|r| r.force * 1e-3),
+        })
+        .collect();
+    line_plot(
+        &folder.path("contact_force.png"),
+        &PlotSpec {
+            title: &title,
+            x_label: "time [s]",
+            y_label: "contact force [kN]",
+        },
+        &force,
+    )?;
+    let fmax = run.cfg.output.spectrum_max_frequency.min(2000.0);
+    let title = format!(
+        "{} — contact force spectrum (window {:.3}–{:.3} s)",
+        run.cfg.name, w0, w1
+    );
+    let spectra: Vec<Series> = run
+        .spectra
+        .iter()
+        .zip(&labels)
+        .map(|(s, l)| Series {
+            label: l,
+            points: (1..s.amplitude.len())
+                .map(|k| (s.frequency(k), s.amplitude[k] * 1e-3))
+                .take_while(|p| p.0 <= fmax)
+                .collect(),
+        })
+        .collect();
+    line_plot(
+        &folder.path("contact_force_spectrum.png"),
+        &PlotSpec {
+            title: &title,
+            x_label: "frequency [Hz]",
+            y_label: "amplitude [kN]",
+        },
+        &spectra,
+    )?;
+    let title = format!("{} — vertical displacement", run.cfg.name);
+    let names: Vec<(String, String)> = labels
+        .iter()
+        .map(|l| {
+            if l.is_empty() {
+                ("wheel".to_string(), "rail at contact".to_string())
+            } else {
+                (format!("{l} wheel"), format!("rail at {l} contact"))
+            }
+        })
+        .collect();
+    let mut disp = Vec::new();
+    for (rec, (wheel, rail)) in run.recorders.iter().zip(&names) {
+        disp.push(Series {
+            label: wheel,
+            points: in_window(rec, &|r| r.z_wheel * 1e3),
+        });
+        disp.push(Series {
+            label: rail,
+            points: in_window(rec, &|r| r.z_rail * 1e3),
+        });
+    }
+    line_plot(
+        &folder.path("wheel_displacement.png"),
+        &PlotSpec {
+            title: &title,
+            x_label: "time [s]",
+            y_label: "displacement [mm]",
+        },
+        &disp,
+    )?;
+    Ok(())
+}

@@ -122,3 +122,13 @@ pub fn interface_body_mass(cfg: &RunConfig) -> Option<f64> {
         }
     }
 }
+
+/// Whether the configured track steps as a whole on its own threads (the plane track) rather
+/// than in rail ranges that a shared-core placement can hand over between two processes (the
+/// beam track): `coupling.placement = "auto"` keeps separate cores for it.
+pub fn steps_as_a_whole(cfg: &RunConfig) -> bool {
+    match cfg.track.model {
+        TrackModelKind::Beam => false,
+        TrackModelKind::Plane => true,
+    }
+}

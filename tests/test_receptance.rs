@@ -20,8 +20,9 @@ use rustfft::num_complex::Complex64 as C;
 use railvib::analytical::timoshenko_span::simply_supported_omega;
 use railvib::config::{RunConfig, TrackConfig};
 use railvib::track::beam::explicit::BeamExplicit;
-use railvib::track::beam::harmonic::{wheel_stiffness, HarmonicSolver};
+use railvib::track::beam::harmonic::HarmonicSolver;
 use railvib::track::beam::BeamTrack;
+use railvib::track::harmonic::wheel_stiffness;
 use railvib::track::{SecondOrderSystem, TrackModel};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;

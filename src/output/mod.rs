@@ -5,6 +5,7 @@ pub mod compare;
 pub mod error;
 pub mod mesh_plot;
 pub mod plot;
+pub mod receptance;
 pub mod recorder;
 pub mod run_folder;
 pub mod spectrum;

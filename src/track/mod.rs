@@ -7,6 +7,7 @@
 pub use crate::integrate::SecondOrderSystem;
 
 pub mod beam;
+pub mod harmonic;
 pub mod plane;
 
 use serde::Serialize;

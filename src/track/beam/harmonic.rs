@@ -8,10 +8,14 @@
 //! frequency, exactly (no modal truncation). `tests/test_receptance.rs` checks it against faer's
 //! sparse LU of the uncondensed system.
 
+use std::any::Any;
+
 use rustfft::num_complex::Complex64 as C;
 
 use super::BeamTrack;
 use crate::integrate::SecondOrderSystem;
+use crate::track::harmonic::{HarmonicSolve, HarmonicTrack, WheelCoupling};
+use crate::track::TrackError;
 
 /// A complex 2×2 matrix `[[a, b], [c, d]]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -226,12 +230,43 @@ impl<'a> HarmonicSolver<'a> {
     }
 }
 
-/// Dynamic stiffness [N/m] of a wheel of mass `m` [kg] at ω [rad/s]: rigidly attached
-/// (`spring = None`: −ω²m) or on a contact spring `k` (series: k·(−ω²m)/(k − ω²m)).
-pub fn wheel_stiffness(omega: f64, m: f64, spring: Option<f64>) -> C {
-    let inertia = -omega * omega * m;
-    match spring {
-        None => C::new(inertia, 0.0),
-        Some(k) => C::new(k * inertia / (k + inertia), 0.0),
+impl HarmonicSolve for HarmonicSolver<'_> {
+    fn solve(&mut self, omega: f64, load: &[(usize, f64)], attached: C) -> Result<(), TrackError> {
+        HarmonicSolver::solve(self, omega, load, attached);
+        Ok(())
+    }
+
+    fn displacement(&self, weights: &[(usize, f64)]) -> C {
+        HarmonicSolver::displacement(self, weights)
+    }
+}
+
+/// The beam in the frequency domain: the load point as requested, the point-load contact
+/// weights, the wheel's dynamic stiffness in every solve.
+impl HarmonicTrack for BeamTrack {
+    fn load_point(&self, x: f64) -> f64 {
+        x
+    }
+
+    fn weights(&self, x: f64) -> Result<Vec<(usize, f64)>, TrackError> {
+        let mut w = Vec::new();
+        self.contact_weights_into(x, 0.0, &mut w);
+        Ok(w)
+    }
+
+    fn solver(&self) -> Box<dyn HarmonicSolve + '_> {
+        Box::new(HarmonicSolver::new(self))
+    }
+
+    fn nodes(&self) -> usize {
+        self.n_nodes()
+    }
+
+    fn wheel_coupling(&self) -> WheelCoupling {
+        WheelCoupling::InSolve
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
     }
 }

@@ -6,6 +6,8 @@
 //! Exact for the linear model: no modal truncation, non-proportional damping (pads, ballast)
 //! included as is.
 
+use std::any::Any;
+
 use faer::c64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuSymbolicParams, NumericLu, SymbolicLu};
@@ -15,6 +17,8 @@ use faer::{Conj, Par};
 use rustfft::num_complex::Complex64 as C;
 
 use super::track::{PlaneError, PlaneTrack, ReducedSystem};
+use crate::track::harmonic::{HarmonicSolve, HarmonicTrack, WheelCoupling};
+use crate::track::TrackError;
 
 /// K, M and C on one sparsity pattern, with the symbolic LU of that pattern.
 pub struct HarmonicOperator {
@@ -166,12 +170,27 @@ impl<'a> HarmonicSolver<'a> {
             Par::Seq,
             MemStack::new(&mut self.scratch),
         );
-        Ok(self
-            .rhs
+        Ok(self.solution())
+    }
+
+    /// The response of all free DOFs of the last [`solve`](Self::solve).
+    pub fn solution(&self) -> &[c64] {
+        self.rhs
             .col(0)
             .try_as_col_major()
             .expect("contiguous")
-            .as_slice())
+            .as_slice()
+    }
+}
+
+impl HarmonicSolve for HarmonicSolver<'_> {
+    fn solve(&mut self, omega: f64, load: &[(usize, f64)], attached: C) -> Result<(), TrackError> {
+        HarmonicSolver::solve(self, omega, load, attached)?;
+        Ok(())
+    }
+
+    fn displacement(&self, weights: &[(usize, f64)]) -> C {
+        PlaneHarmonic::displacement(self.solution(), weights)
     }
 }
 
@@ -221,5 +240,33 @@ impl PlaneHarmonic {
     pub fn expand(&self, x: &[c64]) -> Vec<C> {
         let xs: Vec<C> = x.iter().map(|v| C::new(v.re, v.im)).collect();
         self.system.reduction.expand(&xs)
+    }
+}
+
+/// The plane track in the frequency domain: the load point snapped to the running surface, the
+/// track alone in every solve and the wheel by the Sherman–Morrison scaling.
+impl HarmonicTrack for PlaneHarmonic {
+    fn load_point(&self, x: f64) -> f64 {
+        self.track.mesh.nodes[self.track.surface_node_near(x)][0]
+    }
+
+    fn weights(&self, x: f64) -> Result<Vec<(usize, f64)>, TrackError> {
+        Ok(self.surface_load(x)?)
+    }
+
+    fn solver(&self) -> Box<dyn HarmonicSolve + '_> {
+        Box::new(HarmonicSolver::new(&self.operator))
+    }
+
+    fn nodes(&self) -> usize {
+        self.track.mesh.nodes.len()
+    }
+
+    fn wheel_coupling(&self) -> WheelCoupling {
+        WheelCoupling::RankOne
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
     }
 }

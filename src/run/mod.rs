@@ -8,7 +8,6 @@
 
 pub mod contact;
 pub mod mesh;
-mod plane_receptance;
 pub mod processes;
 pub mod receptance;
 

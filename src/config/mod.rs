@@ -2,7 +2,9 @@
 //!
 //! Every field is SI. Each field's doc gives unit, valid range and default. Unknown keys are
 //! errors. [`RunConfig::validate`] checks every range once, before any stepping, and names the
-//! offending field in its error.
+//! offending field in its error. Each section validates itself: `validate.rs` runs the
+//! sections in order, and its module doc lists where each section's checks live (one file per
+//! section under `validate/`; `[track.plane]` in `plane.rs`).
 
 mod error;
 pub mod motion;
@@ -369,6 +371,13 @@ impl Default for SupportConfig {
     }
 }
 
+impl SupportConfig {
+    /// Length of the supported track, first to last sleeper [m]: `bays · sleeper_spacing`.
+    pub fn supported_length(&self) -> f64 {
+        self.bays as f64 * self.sleeper_spacing
+    }
+}
+
 /// Rail mesh.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -684,6 +693,20 @@ impl Default for AnalysisConfig {
     }
 }
 
+impl AnalysisConfig {
+    /// The window `[start, end]` [s] after defaults: `window_start` or, by default, the ramp
+    /// time of the `"study"` profile or half the end time of the `"constant"` one;
+    /// `window_end` or, by default, the end time of `motion`.
+    pub fn window(&self, motion: &MotionConfig) -> (f64, f64) {
+        let start = self.window_start.unwrap_or(match motion.profile {
+            SpeedProfile::Study => motion.ramp_time,
+            SpeedProfile::Constant => 0.5 * motion.end_time,
+        });
+        let end = self.window_end.unwrap_or(motion.end_time);
+        (start, end)
+    }
+}
+
 /// Run-folder contents.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -983,20 +1006,12 @@ impl RunConfig {
 
     /// Distance travelled by the wheel over the run [m].
     pub fn path_length(&self) -> f64 {
-        crate::config::motion::Motion::from_config(&self.motion, 0.0).position(self.motion.end_time)
+        self.motion.path_length()
     }
 
-    /// The analysis window `[start, end]` [s] after defaults.
+    /// The analysis window `[start, end]` [s] after defaults (see [`AnalysisConfig::window`]).
     pub fn analysis_window(&self) -> (f64, f64) {
-        let start = self
-            .analysis
-            .window_start
-            .unwrap_or(match self.motion.profile {
-                SpeedProfile::Study => self.motion.ramp_time,
-                SpeedProfile::Constant => 0.5 * self.motion.end_time,
-            });
-        let end = self.analysis.window_end.unwrap_or(self.motion.end_time);
-        (start, end)
+        self.analysis.window(&self.motion)
     }
 }
 

@@ -48,6 +48,13 @@ impl Motion {
     }
 }
 
+impl MotionConfig {
+    /// Distance travelled over the run, from t = 0 to `end_time` [m].
+    pub fn path_length(&self) -> f64 {
+        Motion::from_config(self, 0.0).position(self.end_time)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,34 @@
+//! `[integration]`.
+
+use super::positive;
+use crate::config::{ConfigError, IntegrationConfig};
+
+impl IntegrationConfig {
+    /// Checks every `integration` field against its documented range (the time step only
+    /// when given; its stable limit is the model's, checked when the model is built).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let sf = self.safety_factor;
+        if !(sf.is_finite() && sf > 0.0 && sf <= 1.0) {
+            return Err(ConfigError::range(
+                "integration.safety_factor",
+                sf,
+                "(0, 1]",
+            ));
+        }
+        if let Some(dt) = self.time_step {
+            positive("integration.time_step", dt)?;
+        }
+        positive(
+            "integration.gravity_acceleration",
+            self.gravity_acceleration,
+        )?;
+        if !(1..=64).contains(&self.threads) {
+            return Err(ConfigError::range(
+                "integration.threads",
+                self.threads,
+                "1 ..= 64",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,33 +1,15 @@
 //! In-process transport: the track and vehicle nodes of one process exchange the step messages
-//! by direct calls, in the same order as over shared memory.
+//! by direct calls, in the same order as over shared memory. [`InProcess`] is the track
+//! loop's [`TrackTransport`]; the loop itself is [`lockstep::run_track`](super::lockstep).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::messages::{InterfaceForce, WheelState};
+use super::messages::{ControlKind, InterfaceForce, WheelState};
+use super::transport::TrackTransport;
 use super::CouplingError;
 use super::{TrackNode, VehicleNode};
 
-/// What an observer sees after each step n: both messages of the step and the two nodes after
-/// they advanced to n + 1.
-pub struct StepView<'a> {
-    /// Vehicle → track message of step n.
-    pub wheel: &'a WheelState,
-    /// Track → vehicle message of step n.
-    pub force: &'a InterfaceForce,
-    /// Track node after the step.
-    pub track: &'a TrackNode,
-    /// Vehicle node after the step (its [`VehicleNode::signals_into`] gives step n).
-    pub vehicle: &'a VehicleNode,
-}
-
-/// How a lockstep run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RunEnd {
-    /// All steps were taken.
-    Completed,
-    /// The interrupt flag was raised; the run stopped after the given number of steps.
-    Interrupted,
-}
+pub use super::lockstep::RunEnd;
 
 /// Handshakes the two nodes (static equilibrium, Δt), without stepping.
 pub fn connect(track: &mut TrackNode, vehicle: &mut VehicleNode) -> Result<(), CouplingError> {
@@ -37,42 +19,56 @@ pub fn connect(track: &mut TrackNode, vehicle: &mut VehicleNode) -> Result<(), C
     Ok(())
 }
 
-/// Runs the lockstep loop to the end, calling `observe` after every step. Checks `interrupt`
-/// every 1024 steps.
-pub fn run_lockstep<F>(
-    track: &mut TrackNode,
-    vehicle: &mut VehicleNode,
-    interrupt: &AtomicBool,
-    mut observe: F,
-) -> Result<RunEnd, CouplingError>
-where
-    F: FnMut(&StepView<'_>),
-{
-    let n_steps = track.n_steps();
-    for n in 0..n_steps {
-        if n % 1024 == 0 && interrupt.load(Ordering::Relaxed) {
-            return Ok(RunEnd::Interrupted);
-        }
-        let ws = vehicle.wheel_state();
-        let f = track.contact(&ws)?;
+/// The vehicle node of this process as the track loop's peer: the wheel state is read from it
+/// and the force applied to it by direct calls. There is nobody to tell about a stop (the
+/// vehicle steps only inside the track's loop) and no finish handshake.
+pub struct InProcess<'a> {
+    vehicle: &'a mut VehicleNode,
+    interrupt: &'a AtomicBool,
+}
+
+impl<'a> InProcess<'a> {
+    /// The transport to `vehicle` (handshaken with the track, see [`connect`]); the run stops
+    /// when `interrupt` is raised.
+    pub fn new(vehicle: &'a mut VehicleNode, interrupt: &'a AtomicBool) -> Self {
+        Self { vehicle, interrupt }
+    }
+
+    /// The vehicle node (after a step: advanced to n + 1; its
+    /// [`VehicleNode::signals_into`] gives step n).
+    #[inline]
+    pub fn vehicle(&self) -> &VehicleNode {
+        self.vehicle
+    }
+}
+
+impl TrackTransport for InProcess<'_> {
+    #[inline]
+    fn receive_wheel_state(&mut self, _step: u64) -> Result<WheelState, CouplingError> {
+        Ok(self.vehicle.wheel_state())
+    }
+
+    #[inline]
+    fn advance_and_deliver(
+        &mut self,
+        track: &mut TrackNode,
+        force: &InterfaceForce,
+    ) -> Result<(), CouplingError> {
         // The vehicle advances while the track's worker threads sweep the rail.
         track.begin_advance();
-        let advanced = vehicle.advance(&f);
+        let advanced = self.vehicle.advance(force);
         track.finish_advance();
-        advanced?;
-        if !f.finite() || !ws.finite() {
-            return Err(CouplingError::Diverged {
-                step: n,
-                time: ws.time,
-                what: "the contact force",
-            });
-        }
-        observe(&StepView {
-            wheel: &ws,
-            force: &f,
-            track,
-            vehicle,
-        });
+        advanced
     }
-    Ok(RunEnd::Completed)
+
+    fn finish(&mut self, _steps: u64) -> Result<(), CouplingError> {
+        Ok(())
+    }
+
+    fn stop(&mut self, _kind: ControlKind, _step: u64, _reason: &str) {}
+
+    #[inline]
+    fn interrupted(&self) -> bool {
+        self.interrupt.load(Ordering::Relaxed)
+    }
 }

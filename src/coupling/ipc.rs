@@ -40,6 +40,8 @@ use iceoryx2::prelude::*;
 use super::messages::{
     Control, ControlKind, InterfaceForce, Sender, TrackWelcome, VehicleHello, WaitCode, WheelState,
 };
+use super::transport::{TrackTransport, VehicleTransport};
+use super::TrackNode;
 use crate::config::{CouplingConfig, WaitStrategy};
 use crate::coupling::CouplingError;
 
@@ -120,15 +122,39 @@ fn terr(what: impl std::fmt::Display) -> CouplingError {
     CouplingError::Transport(what.to_string())
 }
 
-/// The flavour of the ports the track's rail worker uses (the interface force): inter-process
-/// with the shared-memory layout and names of `ipc::Service`, but with thread-safe port
-/// handles, so that another thread than the one that made them may use them.
-type Threadsafe = iceoryx2::service::ipc_threadsafe::Service;
+/// An iceoryx2 service flavour the transport runs on, with its thread-safe twin.
+///
+/// The track's rail worker sends the interface force from another thread than the one that
+/// made the track's ports, so those ports come from [`Flavour::Threadsafe`]: the same
+/// resources and names as `Self` (the two share their storage), but port handles another
+/// thread may use.
+///
+/// * [`ipc::Service`] (the default, used by the binary): shared memory between processes; the
+///   peer's liveness is its node's file lock (`Node::state_of`), so a crashed peer process is
+///   reported at once ([`CouplingError::PeerDied`]).
+/// * [`local::Service`]: process-local memory, for a track and a vehicle on two threads of one
+///   process (tests). Liveness is iceoryx2's process-local node registry: a peer whose node was
+///   dropped (its thread ended or unwound) is gone ([`CouplingError::PeerGone`], with this
+///   process's pid); a peer cannot die without its process, so `PeerDied` does not occur.
+pub trait Flavour: iceoryx2::service::Service {
+    /// The thread-safe flavour with the same resources.
+    type Threadsafe: iceoryx2::service::Service;
+    /// Name for messages and test output.
+    const NAME: &'static str;
+}
+
+impl Flavour for ipc::Service {
+    type Threadsafe = iceoryx2::service::ipc_threadsafe::Service;
+    const NAME: &'static str = "ipc";
+}
+
+impl Flavour for local::Service {
+    type Threadsafe = iceoryx2::service::local_threadsafe::Service;
+    const NAME: &'static str = "local";
+}
 
 type PubSubOf<S, T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>;
-type PubSub<T> = PubSubOf<ipc::Service, T>;
 type EventServiceOf<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
-type EventService = EventServiceOf<ipc::Service>;
 
 /// A message or the peer's control message, whichever came first.
 enum Got<T> {
@@ -137,10 +163,10 @@ enum Got<T> {
 }
 
 /// What both sides share: the node, the control channel and the wake-up events.
-struct Link {
+struct Link<S: Flavour> {
     run_id: String,
     iox: Config,
-    node: Node<ipc::Service>,
+    node: Node<S>,
     me: Sender,
     peer_name: &'static str,
     peer: Option<UniqueNodeId>,
@@ -157,13 +183,13 @@ struct Link {
     interrupt: Arc<AtomicBool>,
     /// See [`IpcOptions::yield_while_spinning`].
     yield_while_spinning: bool,
-    control_pub: Publisher<ipc::Service, Control, ()>,
-    control_sub: Subscriber<ipc::Service, Control, ()>,
-    listener: Listener<ipc::Service>,
-    notifier: Notifier<ipc::Service>,
-    _control: PubSub<Control>,
-    _inbox: EventService,
-    _outbox: EventService,
+    control_pub: Publisher<S, Control, ()>,
+    control_sub: Subscriber<S, Control, ()>,
+    listener: Listener<S>,
+    notifier: Notifier<S>,
+    _control: PubSubOf<S, Control>,
+    _inbox: EventServiceOf<S>,
+    _outbox: EventServiceOf<S>,
 }
 
 fn open_pubsub<T: Debug + ZeroCopySend + Copy, S: iceoryx2::service::Service>(
@@ -216,7 +242,7 @@ fn create_node<S: iceoryx2::service::Service>(
         .map_err(|e| terr(format!("cannot create the iceoryx2 node: {e:?}")))
 }
 
-impl Link {
+impl<S: Flavour> Link<S> {
     fn open(
         me: Sender,
         opts: &IpcOptions,
@@ -229,7 +255,7 @@ impl Link {
             Sender::Track => ("railvib-track", "vehicle", "to_track", "to_vehicle"),
             Sender::Vehicle => ("railvib-vehicle", "track", "to_vehicle", "to_track"),
         };
-        let node = create_node::<ipc::Service>(my_name, &iox)?;
+        let node = create_node::<S>(my_name, &iox)?;
         let control = open_pubsub::<Control, _>(&node, &service_name(&opts.run_id, "control"))?;
         let control_pub = control
             .publisher_builder()
@@ -276,7 +302,7 @@ impl Link {
     }
 
     /// Remembers the peer's node (the first publisher of `svc` that is not this node).
-    fn learn_peer<T: Debug + ZeroCopySend + Copy>(&mut self, svc: &PubSub<T>) {
+    fn learn_peer<T: Debug + ZeroCopySend + Copy>(&mut self, svc: &PubSubOf<S, T>) {
         let own = *self.node.id();
         let mut peer = None;
         svc.dynamic_config().list_publishers(|d| {
@@ -289,8 +315,7 @@ impl Link {
         });
         self.peer = peer;
         if let Some(id) = peer {
-            if let Ok(Some(NodeState::Alive(view))) = Node::<ipc::Service>::state_of(&self.iox, id)
-            {
+            if let Ok(Some(NodeState::Alive(view))) = Node::<S>::state_of(&self.iox, id) {
                 if let Some(d) = view.details() {
                     self.peer_pid = d.process_id().value() as u32;
                 }
@@ -311,7 +336,7 @@ impl Link {
     #[inline]
     fn send<T: Debug + ZeroCopySend + Copy>(
         &self,
-        publisher: &Publisher<ipc::Service, T, ()>,
+        publisher: &Publisher<S, T, ()>,
         value: T,
         what: &str,
     ) -> Result<(), CouplingError> {
@@ -343,7 +368,7 @@ impl Link {
             if matches!(self.poll_control(), Ok(Some(_))) {
                 return;
             }
-            match Node::<ipc::Service>::state_of(&self.iox, id) {
+            match Node::<S>::state_of(&self.iox, id) {
                 Ok(Some(NodeState::Alive(_))) => {}
                 _ => return,
             }
@@ -387,7 +412,7 @@ impl Link {
         let Some(id) = self.peer else {
             return Ok(());
         };
-        match Node::<ipc::Service>::state_of(&self.iox, id) {
+        match Node::<S>::state_of(&self.iox, id) {
             Ok(Some(NodeState::Dead(view))) => {
                 let pid = view
                     .details()
@@ -417,7 +442,7 @@ impl Link {
     /// every check interval (the vehicle resends its hello there).
     fn wait_for<T, F>(
         &self,
-        sub: &Subscriber<ipc::Service, T, ()>,
+        sub: &Subscriber<S, T, ()>,
         waiting_for: &'static str,
         step: u64,
         timeout: Duration,
@@ -568,15 +593,15 @@ impl Link {
 }
 
 /// The four step-protocol services of a run, opened (or created) by either side.
-struct StepServices {
-    hello: PubSub<VehicleHello>,
-    welcome: PubSub<TrackWelcome>,
-    ws: PubSub<WheelState>,
-    force: PubSub<InterfaceForce>,
+struct StepServices<S: Flavour> {
+    hello: PubSubOf<S, VehicleHello>,
+    welcome: PubSubOf<S, TrackWelcome>,
+    ws: PubSubOf<S, WheelState>,
+    force: PubSubOf<S, InterfaceForce>,
 }
 
-impl StepServices {
-    fn open(link: &Link) -> Result<Self, CouplingError> {
+impl<S: Flavour> StepServices<S> {
+    fn open(link: &Link<S>) -> Result<Self, CouplingError> {
         let (node, id) = (&link.node, &link.run_id);
         Ok(Self {
             hello: open_pubsub(node, &service_name(id, "hello"))?,
@@ -588,30 +613,30 @@ impl StepServices {
 }
 
 /// The track's end of the transport (the server side of the lockstep).
-pub struct IpcTrack {
-    link: Link,
-    services: StepServices,
-    hello_sub: Subscriber<ipc::Service, VehicleHello, ()>,
-    welcome_pub: Publisher<ipc::Service, TrackWelcome, ()>,
-    ws_sub: Subscriber<ipc::Service, WheelState, ()>,
-    force: ForcePorts,
+pub struct IpcTrack<S: Flavour = ipc::Service> {
+    link: Link<S>,
+    services: StepServices<S>,
+    hello_sub: Subscriber<S, VehicleHello, ()>,
+    welcome_pub: Publisher<S, TrackWelcome, ()>,
+    ws_sub: Subscriber<S, WheelState, ()>,
+    force: ForcePorts<S>,
 }
 
 /// The track's interface-force publisher and a notifier of the vehicle's wake-up event, on a
 /// node of their own with thread-safe handles: [`IpcTrack::force_sender`] lends them to the
 /// rail worker that sends the force. (Fields drop in order: ports, services, node.)
-struct ForcePorts {
-    publisher: Publisher<Threadsafe, InterfaceForce, ()>,
-    notifier: Notifier<Threadsafe>,
-    _service: PubSubOf<Threadsafe, InterfaceForce>,
-    _event: EventServiceOf<Threadsafe>,
-    _node: Node<Threadsafe>,
+struct ForcePorts<S: Flavour> {
+    publisher: Publisher<S::Threadsafe, InterfaceForce, ()>,
+    notifier: Notifier<S::Threadsafe>,
+    _service: PubSubOf<S::Threadsafe, InterfaceForce>,
+    _event: EventServiceOf<S::Threadsafe>,
+    _node: Node<S::Threadsafe>,
 }
 
-impl ForcePorts {
-    fn open(link: &Link) -> Result<Self, CouplingError> {
-        let node = create_node::<Threadsafe>("railvib-track-force", &link.iox)?;
-        let service = open_pubsub::<InterfaceForce, Threadsafe>(
+impl<S: Flavour> ForcePorts<S> {
+    fn open(link: &Link<S>) -> Result<Self, CouplingError> {
+        let node = create_node::<S::Threadsafe>("railvib-track-force", &link.iox)?;
+        let service = open_pubsub::<InterfaceForce, S::Threadsafe>(
             &node,
             &service_name(&link.run_id, "interface_force"),
         )?;
@@ -629,13 +654,13 @@ impl ForcePorts {
 
 /// Sends the interface force; may be used from another thread than the one that owns the
 /// [`IpcTrack`] (see [`IpcTrack::force_sender`]).
-pub struct ForceSender<'a> {
-    publisher: &'a Publisher<Threadsafe, InterfaceForce, ()>,
-    notifier: &'a Notifier<Threadsafe>,
+pub struct ForceSender<'a, S: Flavour = ipc::Service> {
+    publisher: &'a Publisher<S::Threadsafe, InterfaceForce, ()>,
+    notifier: &'a Notifier<S::Threadsafe>,
     notify: bool,
 }
 
-impl ForceSender<'_> {
+impl<S: Flavour> ForceSender<'_, S> {
     /// Sends the interface force of a step and wakes the vehicle (unless it busy-polls).
     #[inline]
     pub fn send(&self, f: &InterfaceForce) -> Result<(), CouplingError> {
@@ -652,8 +677,19 @@ impl ForceSender<'_> {
 }
 
 impl IpcTrack {
-    /// Opens (or creates) the run's services and all track-side ports.
+    /// Opens (or creates) the run's services and all track-side ports, over shared memory
+    /// between processes ([`ipc::Service`]); [`IpcTrack::open_flavour`] for another flavour.
     pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
+        Self::open_flavour(opts, interrupt)
+    }
+}
+
+impl<S: Flavour> IpcTrack<S> {
+    /// Opens (or creates) the run's services and all track-side ports on flavour `S`.
+    pub fn open_flavour(
+        opts: &IpcOptions,
+        interrupt: Arc<AtomicBool>,
+    ) -> Result<Self, CouplingError> {
         let link = Link::open(Sender::Track, opts, interrupt)?;
         let sv = StepServices::open(&link)?;
         let port = |e: &dyn Debug| terr(format!("cannot create a track port: {e:?}"));
@@ -741,7 +777,7 @@ impl IpcTrack {
     /// The interface-force sender, which another thread may use while this one waits: the
     /// track node lends it to its rail worker for the step.
     #[inline]
-    pub fn force_sender(&self) -> ForceSender<'_> {
+    pub fn force_sender(&self) -> ForceSender<'_, S> {
         ForceSender {
             publisher: &self.force.publisher,
             notifier: &self.force.notifier,
@@ -776,18 +812,29 @@ impl IpcTrack {
 }
 
 /// The vehicle's end of the transport (the client side of the lockstep).
-pub struct IpcVehicle {
-    link: Link,
-    services: StepServices,
-    hello_pub: Publisher<ipc::Service, VehicleHello, ()>,
-    welcome_sub: Subscriber<ipc::Service, TrackWelcome, ()>,
-    ws_pub: Publisher<ipc::Service, WheelState, ()>,
-    force_sub: Subscriber<ipc::Service, InterfaceForce, ()>,
+pub struct IpcVehicle<S: Flavour = ipc::Service> {
+    link: Link<S>,
+    services: StepServices<S>,
+    hello_pub: Publisher<S, VehicleHello, ()>,
+    welcome_sub: Subscriber<S, TrackWelcome, ()>,
+    ws_pub: Publisher<S, WheelState, ()>,
+    force_sub: Subscriber<S, InterfaceForce, ()>,
 }
 
 impl IpcVehicle {
-    /// Opens (or creates) the run's services and all vehicle-side ports.
+    /// Opens (or creates) the run's services and all vehicle-side ports, over shared memory
+    /// between processes ([`ipc::Service`]); [`IpcVehicle::open_flavour`] for another flavour.
     pub fn open(opts: &IpcOptions, interrupt: Arc<AtomicBool>) -> Result<Self, CouplingError> {
+        Self::open_flavour(opts, interrupt)
+    }
+}
+
+impl<S: Flavour> IpcVehicle<S> {
+    /// Opens (or creates) the run's services and all vehicle-side ports on flavour `S`.
+    pub fn open_flavour(
+        opts: &IpcOptions,
+        interrupt: Arc<AtomicBool>,
+    ) -> Result<Self, CouplingError> {
         let link = Link::open(Sender::Vehicle, opts, interrupt)?;
         let sv = StepServices::open(&link)?;
         let port = |e: &dyn Debug| terr(format!("cannot create a vehicle port: {e:?}"));
@@ -878,5 +925,70 @@ impl IpcVehicle {
     /// waits (up to [`LINGER`]) until it has read it.
     pub fn stop(&self, kind: ControlKind, step: u64, reason: &str) {
         self.link.send_goodbye(kind, step, reason);
+    }
+}
+
+impl<S: Flavour> TrackTransport for IpcTrack<S>
+where
+    Publisher<S::Threadsafe, InterfaceForce, ()>: Sync,
+    Notifier<S::Threadsafe>: Sync,
+{
+    #[inline]
+    fn receive_wheel_state(&mut self, step: u64) -> Result<WheelState, CouplingError> {
+        IpcTrack::receive_wheel_state(self, step)
+    }
+
+    /// The force goes out from the beam's last rail thread at the start of its range (under
+    /// shared-core placement: on the vehicle's CPU, which reads it next), so the send is off
+    /// the main thread. The plane track sends first and then steps, so the vehicle's step
+    /// overlaps the plane's.
+    #[inline]
+    fn advance_and_deliver(
+        &mut self,
+        track: &mut TrackNode,
+        force: &InterfaceForce,
+    ) -> Result<(), CouplingError> {
+        let mut sent = Ok(());
+        let sender = self.force_sender();
+        track.advance_with(&mut || sent = sender.send(force));
+        sent
+    }
+
+    fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
+        IpcTrack::finish(self, steps)
+    }
+
+    fn stop(&mut self, kind: ControlKind, step: u64, reason: &str) {
+        IpcTrack::stop(self, kind, step, reason);
+    }
+
+    #[inline]
+    fn interrupted(&self) -> bool {
+        self.link.interrupt.load(Ordering::Relaxed)
+    }
+}
+
+impl<S: Flavour> VehicleTransport for IpcVehicle<S> {
+    #[inline]
+    fn send_wheel_state(&mut self, ws: &WheelState) -> Result<(), CouplingError> {
+        IpcVehicle::send_wheel_state(self, ws)
+    }
+
+    #[inline]
+    fn receive_force(&mut self, step: u64) -> Result<InterfaceForce, CouplingError> {
+        IpcVehicle::receive_force(self, step)
+    }
+
+    fn finish(&mut self, steps: u64) -> Result<(), CouplingError> {
+        IpcVehicle::finish(self, steps)
+    }
+
+    fn stop(&mut self, kind: ControlKind, step: u64, reason: &str) {
+        IpcVehicle::stop(self, kind, step, reason);
+    }
+
+    #[inline]
+    fn interrupted(&self) -> bool {
+        self.link.interrupt.load(Ordering::Relaxed)
     }
 }

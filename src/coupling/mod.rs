@@ -11,10 +11,13 @@
 pub mod error;
 pub mod in_process;
 pub mod ipc;
+pub mod lockstep;
 pub mod messages;
 pub mod track_node;
+pub mod transport;
 pub mod vehicle_node;
 
 pub use error::CouplingError;
+pub use lockstep::RunEnd;
 pub use track_node::TrackNode;
 pub use vehicle_node::VehicleNode;

@@ -18,7 +18,8 @@ use std::time::Instant;
 
 use crate::config::wheel_label;
 use crate::config::RunConfig;
-use crate::coupling::in_process::{connect, run_lockstep, RunEnd};
+use crate::coupling::in_process::{connect, InProcess, RunEnd};
+use crate::coupling::lockstep::run_track;
 use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{OutputError, RunError};
@@ -67,9 +68,6 @@ pub struct Simulated {
     /// How the loop ended.
     pub end: RunEnd,
 }
-
-/// Steps between progress updates.
-pub(crate) const PROGRESS_EVERY: u64 = 8192;
 
 /// The vehicle's own signals in the run folder.
 pub const VEHICLE_CSV: &str = "vehicle.csv";
@@ -307,18 +305,22 @@ impl Prepared {
         progress.start(n_steps);
         let sampler = TrackSampler::new(n_steps, dt);
         let t0 = Instant::now();
-        let stepped = run_lockstep(&mut self.track, &mut self.vehicle, interrupt, |s| {
-            let n = s.wheel.step;
-            sampler.after_step(tel, s.wheel, s.force, s.track);
-            if Telemetry::due(n, tel.every.vehicle) {
-                tel.send(Record::Vehicle(s.vehicle.telemetry_sample()));
-            }
-            record_track(&mut recs, n, s.wheel, s.force, s.track);
-            vrec.record(n, s.wheel.time, |row| s.vehicle.signals_into(row));
-            if (n + 1) % PROGRESS_EVERY == 0 {
-                progress.update(n + 1);
-            }
-        });
+        let mut port = InProcess::new(&mut self.vehicle, interrupt);
+        let stepped = run_track(
+            &mut self.track,
+            &mut port,
+            |s| {
+                let n = s.wheel.step;
+                let vehicle = s.peer.vehicle();
+                sampler.after_step(tel, s.wheel, s.force, s.track);
+                if Telemetry::due(n, tel.every.vehicle) {
+                    tel.send(Record::Vehicle(vehicle.telemetry_sample()));
+                }
+                record_track(&mut recs, n, s.wheel, s.force, s.track);
+                vrec.record(n, s.wheel.time, |row| vehicle.signals_into(row));
+            },
+            |done| progress.update(done),
+        );
         let wall = t0.elapsed().as_secs_f64();
         let state = match &stepped {
             Ok(RunEnd::Completed) => RunStatus::STATE_COMPLETE,

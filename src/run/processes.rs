@@ -16,51 +16,26 @@
 //! ```
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
 use crate::config::{CorePlan, RunConfig};
-use crate::coupling::in_process::RunEnd;
 use crate::coupling::ipc::{IpcOptions, IpcTrack, IpcVehicle};
-use crate::coupling::messages::{ControlKind, WheelState};
+use crate::coupling::lockstep::{finish_vehicle, run_track, run_vehicle, RunEnd};
+use crate::coupling::messages::ControlKind;
 use crate::coupling::{TrackNode, VehicleNode};
-use crate::error::{CouplingError, RunError};
-use crate::output::recorder::{Recorder, VehicleRecorder};
+use crate::error::RunError;
+use crate::output::recorder::VehicleRecorder;
 use crate::output::run_folder::RunFolder;
 use crate::run::{
-    record_track, summarise, track_recorders, Progress, RunContext, Simulated, PROGRESS_EVERY,
-    VEHICLE_CSV,
+    record_track, summarise, track_recorders, Progress, RunContext, Simulated, VEHICLE_CSV,
 };
 use crate::telemetry::inspect::merge_into;
 use crate::telemetry::msgs::RunStatus;
 use crate::telemetry::sample::TrackSampler;
 use crate::telemetry::{Record, Role, Telemetry, VehicleLayout, TELEMETRY_MCAP, VEHICLE_MCAP};
 use crate::track::beam::explicit::ThreadLayout;
-
-/// Steps between checks of the interrupt flag inside the loops.
-const INTERRUPT_EVERY: u64 = 1024;
-
-/// True when the error comes from the peer (so this side must not send an abort back).
-fn peer_caused(e: &RunError) -> bool {
-    matches!(
-        e,
-        RunError::Coupling(
-            CouplingError::PeerAborted { .. }
-                | CouplingError::PeerDied { .. }
-                | CouplingError::PeerGone { .. }
-                | CouplingError::PeerInterrupted { .. }
-        )
-    )
-}
-
-/// How a receive ended when it did not deliver a message but the run should stop cleanly.
-fn interruption(e: &CouplingError) -> bool {
-    matches!(
-        e,
-        CouplingError::Interrupted { .. } | CouplingError::PeerInterrupted { .. }
-    )
-}
 
 /// Runs the track node of a two-process run: waits for a vehicle on the run's services
 /// (`announce` is called once the services are open), steps in lockstep, and writes the run
@@ -126,13 +101,16 @@ pub fn execute_track(
     progress.start(n_steps);
     let sampler = TrackSampler::new(n_steps, dt);
     let t_loop = Instant::now();
-    let stepped = track_loop(
+    // On an error the loop has told the vehicle (unless the vehicle caused it).
+    let stepped = run_track(
         &mut track,
         &mut port,
-        &mut recs,
-        progress,
-        &interrupt,
-        (&sampler, &mut tel),
+        |s| {
+            let n = s.wheel.step;
+            record_track(&mut recs, n, s.wheel, s.force, s.track);
+            sampler.after_step(&mut tel, s.wheel, s.force, s.track);
+        },
+        |done| progress.update(done),
     );
     let wall = t_loop.elapsed().as_secs_f64();
     progress.update(track.step());
@@ -147,9 +125,7 @@ pub fn execute_track(
     let end = match stepped {
         Ok(end) => end,
         Err(e) => {
-            if !peer_caused(&e) {
-                port.stop(ControlKind::Abort, track.step(), &e.to_string());
-            }
+            let e = RunError::from(e);
             let _ = folder.finish(false, &format!("run failed: {e}"));
             return Err(e);
         }
@@ -195,62 +171,6 @@ pub fn merge_vehicle_log(folder: &RunFolder) -> Option<u64> {
             eprintln!("railvib: could not merge {VEHICLE_MCAP} into {TELEMETRY_MCAP}: {e}");
             None
         }
-    }
-}
-
-fn track_loop(
-    track: &mut TrackNode,
-    port: &mut IpcTrack,
-    recs: &mut [Recorder],
-    progress: &dyn Progress,
-    interrupt: &AtomicBool,
-    (sampler, tel): (&TrackSampler, &mut Telemetry),
-) -> Result<RunEnd, RunError> {
-    let n_steps = track.n_steps();
-    for n in 0..n_steps {
-        if n % INTERRUPT_EVERY == 0 && interrupt.load(Ordering::Relaxed) {
-            port.stop(
-                ControlKind::Interrupted,
-                n,
-                "the track was interrupted (SIGINT/SIGTERM)",
-            );
-            return Ok(RunEnd::Interrupted);
-        }
-        let ws = match port.receive_wheel_state(n) {
-            Ok(ws) => ws,
-            Err(e @ CouplingError::Interrupted { .. }) => {
-                port.stop(ControlKind::Interrupted, n, &e.to_string());
-                return Ok(RunEnd::Interrupted);
-            }
-            Err(CouplingError::PeerInterrupted { .. }) => return Ok(RunEnd::Interrupted),
-            Err(e) => return Err(e.into()),
-        };
-        let f = track.contact(&ws)?;
-        // The force goes out from the beam's last rail thread at the start of its range
-        // (under shared-core placement: on the vehicle's CPU, which reads it next), so the
-        // send is off the main thread. The plane track sends first and then steps, so the
-        // vehicle's step overlaps the plane's.
-        let mut sent = Ok(());
-        let sender = port.force_sender();
-        track.advance_with(&mut || sent = sender.send(&f));
-        sent?;
-        if !f.finite() || !ws.finite() {
-            return Err(RunError::Diverged {
-                step: n,
-                time: ws.time,
-                what: "the contact force",
-            });
-        }
-        record_track(recs, n, &ws, &f, track);
-        sampler.after_step(tel, &ws, &f, track);
-        if (n + 1) % PROGRESS_EVERY == 0 {
-            progress.update(n + 1);
-        }
-    }
-    match port.finish(n_steps) {
-        Ok(()) => Ok(RunEnd::Completed),
-        Err(e) if interruption(&e) => Ok(RunEnd::Interrupted),
-        Err(e) => Err(e.into()),
     }
 }
 
@@ -314,7 +234,13 @@ pub fn execute_vehicle(
         }
     }
     let t0 = Instant::now();
-    let stepped = vehicle_loop(&mut vehicle, &mut port, &mut rec, &interrupt, &mut tel);
+    // On an error the loop has told the track (unless the track caused it).
+    let stepped = run_vehicle(&mut vehicle, &mut port, |n, time, v| {
+        if Telemetry::due(n, tel.every.vehicle) {
+            tel.send(Record::Vehicle(v.telemetry_sample()));
+        }
+        rec.record(n, time, |row| v.signals_into(row));
+    });
     let wall = t0.elapsed().as_secs_f64();
     // The log is complete before the track hears finish (it merges the log then).
     let report = tel.finish();
@@ -331,84 +257,21 @@ pub fn execute_vehicle(
             .map_err(RunError::from),
         None => Ok(()),
     };
-    let end = match stepped {
-        Ok(end) => end,
-        Err(e) => {
-            if !peer_caused(&e) {
-                port.stop(ControlKind::Abort, vehicle.step(), &e.to_string());
-            }
-            return Err(e);
-        }
-    };
+    let end = stepped?;
     if let Err(e) = written {
         port.stop(ControlKind::Abort, vehicle.step(), &e.to_string());
         return Err(e);
     }
     let steps = vehicle.step();
-    match end {
-        RunEnd::Completed => match port.finish(steps) {
-            Ok(()) => {}
-            Err(e) if interruption(&e) => {
-                return Ok(VehicleEnd {
-                    end: RunEnd::Interrupted,
-                    steps,
-                    steps_planned: n_steps,
-                    wall,
-                })
-            }
-            Err(e) => return Err(e.into()),
-        },
-        RunEnd::Interrupted => {}
-    }
+    let end = match end {
+        // The outputs are complete: now the finish handshake.
+        RunEnd::Completed => finish_vehicle(&mut port, steps)?,
+        RunEnd::Interrupted => RunEnd::Interrupted,
+    };
     Ok(VehicleEnd {
         end,
         steps,
         steps_planned: n_steps,
         wall,
     })
-}
-
-fn vehicle_loop(
-    vehicle: &mut VehicleNode,
-    port: &mut IpcVehicle,
-    rec: &mut VehicleRecorder,
-    interrupt: &AtomicBool,
-    tel: &mut Telemetry,
-) -> Result<RunEnd, RunError> {
-    let n_steps = vehicle.n_steps();
-    let mut ws: WheelState = vehicle.wheel_state();
-    if n_steps > 0 {
-        port.send_wheel_state(&ws)?;
-    }
-    for n in 0..n_steps {
-        if n % INTERRUPT_EVERY == 0 && interrupt.load(Ordering::Relaxed) {
-            port.stop(
-                ControlKind::Interrupted,
-                n,
-                "the vehicle was interrupted (SIGINT/SIGTERM)",
-            );
-            return Ok(RunEnd::Interrupted);
-        }
-        let f = match port.receive_force(n) {
-            Ok(f) => f,
-            Err(e @ CouplingError::Interrupted { .. }) => {
-                port.stop(ControlKind::Interrupted, n, &e.to_string());
-                return Ok(RunEnd::Interrupted);
-            }
-            Err(CouplingError::PeerInterrupted { .. }) => return Ok(RunEnd::Interrupted),
-            Err(e) => return Err(e.into()),
-        };
-        vehicle.advance(&f)?;
-        // The next state goes out before the bookkeeping: the track waits for it.
-        let time = ws.time;
-        if n + 1 < n_steps {
-            ws = vehicle.wheel_state();
-            port.send_wheel_state(&ws)?;
-        }
-        if Telemetry::due(n, tel.every.vehicle) {
-            tel.send(Record::Vehicle(vehicle.telemetry_sample()));
-        }
-        rec.record(n, time, |row| vehicle.signals_into(row));
-    }
-    Ok(RunEnd::Completed)
 }

@@ -61,7 +61,7 @@ pub trait TrackModel: SecondOrderSystem {
 }
 
 /// Size of the track model.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct TrackFigures {
     /// Rail nodes.
     pub nodes: usize,

@@ -229,15 +229,7 @@ impl TimeTrack for BeamTimeTrack {
                     kernel: s.kernel_isa().into(),
                 }
             }
-            None => TrackFigures {
-                nodes: 0,
-                elements: 0,
-                sleepers: 0,
-                dofs: 0,
-                element_size: 0.0,
-                threads: 0,
-                kernel: String::new(),
-            },
+            None => TrackFigures::default(),
         }
     }
 

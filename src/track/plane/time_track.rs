@@ -214,15 +214,7 @@ impl TimeTrack for PlaneTimeTrack {
                     kernel: "plane Q4 element table".into(),
                 }
             }
-            None => TrackFigures {
-                nodes: 0,
-                elements: 0,
-                sleepers: 0,
-                dofs: 0,
-                element_size: 0.0,
-                threads: 0,
-                kernel: String::new(),
-            },
+            None => TrackFigures::default(),
         }
     }
 

@@ -419,13 +419,14 @@ fn refused_hello(
 
 #[test]
 fn a_peer_with_another_protocol_version_is_refused_at_the_handshake() {
-    let (reason, err) = refused_hello(|h| h.protocol_version = 1);
+    // A version-2 peer: the handshake layouts are the same in both versions, so it is told.
+    let (reason, err) = refused_hello(|h| h.protocol_version = 2);
     assert!(
-        reason.contains("protocol version 1 (track speaks 2)"),
+        reason.contains("protocol version 2 (track speaks 3)"),
         "{reason}"
     );
     assert!(
-        err.contains("handshake refused: protocol version 1"),
+        err.contains("handshake refused: protocol version 2"),
         "{err}"
     );
 }
@@ -434,7 +435,7 @@ fn a_peer_with_another_protocol_version_is_refused_at_the_handshake() {
 fn a_peer_with_another_payload_layout_is_refused_at_the_handshake() {
     let (reason, err) = refused_hello(|h| h.wheel_state_size = 200);
     assert!(
-        reason.contains("WheelState is 200 bytes on the vehicle, 216 on the track"),
+        reason.contains("WheelState is 200 bytes on the vehicle, 296 on the track"),
         "{reason}"
     );
     assert!(err.contains("WheelState is 200 bytes"), "{err}");
@@ -531,7 +532,8 @@ fn a_vehicle_abort_reaches_the_track_with_its_reason() {
     vehicle.start(&welcome).unwrap();
     // Three honest steps, then an abort.
     for n in 0..3 {
-        port.send_wheel_state(&vehicle.wheel_state()).unwrap();
+        port.send_wheel_state(&vehicle.pop_outgoing().unwrap())
+            .unwrap();
         let f = port.receive_force(n).unwrap();
         vehicle.advance(&f).unwrap();
     }

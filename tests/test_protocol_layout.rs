@@ -80,7 +80,7 @@ fn rust_layouts() -> Vec<StructLayout> {
                 wheel_state_size,
                 interface_force_size,
                 control_size,
-                reserved,
+                communication_step_ns,
                 dt_limit,
                 interface_mass,
                 static_load,
@@ -98,7 +98,7 @@ fn rust_layouts() -> Vec<StructLayout> {
                 n_wheels,
                 wait_strategy,
                 interface_force_size,
-                reserved,
+                substeps,
                 dt,
                 n_steps,
                 static_z,
@@ -110,13 +110,27 @@ fn rust_layouts() -> Vec<StructLayout> {
             WheelState,
             "railvib_wheel_state",
             "RAILVIB_WHEEL_STATE_TYPE_NAME",
-            [step, time, n_wheels, reserved, x, z, vz]
+            [
+                step,
+                time,
+                n_wheels,
+                reserved,
+                x,
+                z,
+                vz,
+                applied_force,
+                speed,
+                acceleration
+            ]
         ),
         layout!(
             InterfaceForce,
             "railvib_interface_force",
             "RAILVIB_INTERFACE_FORCE_TYPE_NAME",
-            [step, time, n_wheels, reserved, force, z_rail, vz_rail, in_contact]
+            [
+                step, time, n_wheels, reserved, force, z_rail, vz_rail, in_contact, force_end,
+                z_body, vz_body
+            ]
         ),
         layout!(
             Control,
@@ -164,10 +178,7 @@ fn rust_constants() -> BTreeMap<&'static str, u64> {
         ("MAX_WHEELS", MAX_WHEELS as u64),
         ("TEXT_LEN", TEXT_LEN as u64),
         ("REASON_LEN", REASON_LEN as u64),
-        (
-            "INTERFACE_CONTACT_POINT",
-            InterfaceKind::ContactPoint as u64,
-        ),
+        ("INTERFACE_CONTACT", InterfaceKind::Contact as u64),
         ("INTERFACE_AXLE", InterfaceKind::Axle as u64),
         ("WAIT_BUSY", WaitCode::Busy as u64),
         ("WAIT_EVENT", WaitCode::Event as u64),
@@ -313,7 +324,7 @@ fn c_header_matches_the_rust_layouts() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 43, "every field of the five structs is checked");
+    assert_eq!(checked, 49, "every field of the five structs is checked");
     for (name, v) in &constants {
         assert_eq!(consts.get(*name), Some(v), "RAILVIB_{name} in C vs Rust");
     }
@@ -414,7 +425,7 @@ fn python_mirror_matches_the_rust_layouts() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 43, "every field of the five structs is checked");
+    assert_eq!(checked, 49, "every field of the five structs is checked");
 
     let consts = python_json("--constants");
     for (name, v) in rust_constants() {

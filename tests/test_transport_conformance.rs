@@ -487,15 +487,23 @@ mod conformance {
 
     pub fn wrong_protocol_version_is_refused<H: Harness>() {
         refused::<H>(
-            |h| h.protocol_version = 1,
-            "protocol version 1 (track speaks 2)",
+            |h| h.protocol_version = 2,
+            "protocol version 2 (track speaks 3)",
+        );
+    }
+
+    pub fn other_communication_step_is_refused<H: Harness>() {
+        refused::<H>(
+            |h| h.communication_step_ns = 20_000,
+            "communication step: vehicle 2e-5 s, track 0 = solver step \
+             (coupling.communication_step)",
         );
     }
 
     pub fn wrong_interface_kind_is_refused<H: Harness>() {
         refused::<H>(
             |h| h.interface_kind = InterfaceKind::Axle as u32,
-            "interface kind 2 (the beam track needs the contact point, kind 1)",
+            "interface: vehicle `axle`, track `contact` (coupling.interface)",
         );
     }
 
@@ -647,6 +655,10 @@ macro_rules! conformance_tests {
         #[test]
         fn wrong_protocol_version_is_refused() {
             conformance::wrong_protocol_version_is_refused::<$h>();
+        }
+        #[test]
+        fn other_communication_step_is_refused() {
+            conformance::other_communication_step_is_refused::<$h>();
         }
         #[test]
         fn wrong_interface_kind_is_refused() {

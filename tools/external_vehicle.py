@@ -5,7 +5,10 @@ It plays the vehicle side of the step protocol (msgs/PROTOCOL.md) against a rail
 started with ``--vehicle external --run-id R``, and integrates the same model as railvib's own
 vehicle (src/vehicle/single_wheel.rs: wheel mass, primary spring and dashpot, sprung mass with a
 dead force) with the same central-difference scheme in the same floating-point operation order,
-so the contact force is bit-identical to a railvib run with its own vehicle.
+so the contact force is bit-identical to a railvib run with its own vehicle. It speaks protocol
+version 3: both interface kinds (``coupling.interface``: "contact", the default, and "axle") and
+any communication step (``coupling.communication_step``, default 0: one exchange per solver
+step), mirroring src/coupling/vehicle_node.rs.
 
 Usage::
 
@@ -18,17 +21,23 @@ The config is a railvib case file (TOML, as ``railvib run`` takes, or the resolv
 ``motion`` and ``integration`` are errors (other sections are left to railvib, which reads the
 same file), and ``--set`` overrides work as in railvib. The vehicle reads the sections ``vehicle``, ``motion``,
 ``integration`` (gravity), ``track.support`` (for the default start position), ``output``
-(``timeseries_rate``, for the CSV) and ``coupling`` (``wait``, ``spin_time``, ``peer_timeout``,
-``connect_timeout``: the defaults of the options of the same names). The track takes Δt and the
-number of steps from its own copy of the config; the vehicle adopts them from the welcome.
+(``timeseries_rate``, for the CSV) and ``coupling`` (``communication_step`` and ``interface``,
+which go into the hello and must equal the track's; ``wait``, ``spin_time``, ``peer_timeout``,
+``connect_timeout``: the defaults of the options of the same names). The track takes Δt, the
+sub-steps per exchange and the number of exchanges from its own copy of the config; the vehicle
+adopts them from the welcome and chooses its own steps per exchange (as railvib's vehicle:
+⌈H/Δt_v⌉ steps of its stable step × ``integration.safety_factor``, one step of Δt when the
+exchange is the solver step).
 
 ``--csv`` writes the file railvib's own vehicle writes as ``vehicle.csv``, byte for byte:
-one row per recorded step n, all at t_n, in Rust's ``{:.9e}`` format, with the header
-``time [s],wheel_z [m],sprung_mass_z [m],primary_force [N],contact_force [N]`` (primary force
-positive in compression, from the state at t_n before the step). Rows are decimated as railvib
-decimates its CSVs (every max(1, round(1/(output.timeseries_rate*dt))) steps, from step 0), or
-written for every step with ``--csv-every-step``. After an error or an interruption the file
-holds the steps done.
+one row per recorded exchange k, in Rust's ``{:.9e}`` format, with the header
+``time [s],wheel_z [m],sprung_mass_z [m],primary_force [N],contact_force [N]``: the state at the
+start of the last interval integrated (its time in the first column; "contact": T_k, "axle":
+T_{k+1}, one ahead), the primary force (positive in compression) from that state, and the last
+interface force received. Rows are decimated as railvib decimates its CSVs (every
+max(1, round(1/(output.timeseries_rate*H))) exchanges, from exchange 0, H the communication
+step), or written for every exchange with ``--csv-every-step``. After an error or an
+interruption the file holds the exchanges done.
 
 Exit status: 0 finished (the track confirmed the finish), 1 run error (refusal, protocol error,
 timeout, peer abort, interruption or death of the track), 2 usage or config error, 130
@@ -61,6 +70,8 @@ MODEL_ID = f"railvib-py {TOOL_VERSION} single_wheel"
 NODE_NAME = "py-vehicle"
 HELLO_INTERVAL = 0.1  # s, resend period of the hello until the welcome arrives
 CHECK_INTERVAL = 0.1  # s, silence after which the interrupt flag and the track's node are checked
+WS_LEAF = "wheel_state" + rp.STEP_SERVICE_SUFFIX  # the per-exchange services of protocol 3
+FORCE_LEAF = "interface_force" + rp.STEP_SERVICE_SUFFIX
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -122,6 +133,8 @@ DEFAULTS = {
         "peer_timeout": 10.0,
         "connect_timeout": 60.0,
         "track_threads": 1,
+        "communication_step": 0.0,
+        "interface": "contact",
     },
 }
 # Sections whose unknown keys are errors here, as in railvib (the vehicle's own); in the others
@@ -242,6 +255,9 @@ def validate(cfg: dict) -> None:
         _positive("motion.speed", m["speed"])
         if not (math.isfinite(m["ramp_time"]) and 0.0 < m["ramp_time"] < m["end_time"]):
             raise UsageError(f"config: motion.ramp_time = {m['ramp_time']} is out of range: (0, motion.end_time = {m['end_time']})")
+    sf = i["safety_factor"]
+    if not (math.isfinite(sf) and 0.0 < sf <= 1.0):
+        raise UsageError(f"config: integration.safety_factor = {sf} is out of range: (0, 1]")
     _positive("track.support.sleeper_spacing", s["sleeper_spacing"])
     _positive("integration.gravity_acceleration", i["gravity_acceleration"])
     _positive("output.timeseries_rate", o["timeseries_rate"])
@@ -252,6 +268,18 @@ def validate(cfg: dict) -> None:
     for k in ("peer_timeout", "connect_timeout"):
         if not (math.isfinite(c[k]) and 0.1 <= c[k] <= 3600.0):
             raise UsageError(f"config: coupling.{k} = {c[k]} is out of range: [0.1, 3600] s")
+    # src/config/validate/coupling.rs
+    h = c["communication_step"]
+    if not (math.isfinite(h) and h >= 0.0):
+        raise UsageError(f"config: coupling.communication_step = {h} is out of range: 0 (the solver step) or a positive time in s")
+    ns = h * 1e9
+    if ns > 4294967295.0 or abs(ns - round_half_away(ns)) > 1e-6 * max(ns, 1.0):
+        raise UsageError(
+            f"config: coupling.communication_step = {h} is out of range: a whole number of nanoseconds "
+            "up to 4.29 s (the handshake carries it in ns)"
+        )
+    if c["interface"] not in rp.INTERFACE_KINDS:
+        raise UsageError(f"config: coupling.interface = {c['interface']!r}: \"contact\" or \"axle\"")
 
 
 def round_half_away(x: float) -> float:
@@ -281,6 +309,16 @@ class Motion:
         if t < self.ramp_time:
             return self.start_x + 0.5 * self.speed / self.ramp_time * t * t
         return self.start_x + 0.5 * self.speed * self.ramp_time + self.speed * (t - self.ramp_time)
+
+    def velocity(self, t: float) -> float:
+        if t < self.ramp_time:
+            return self.speed * t / self.ramp_time
+        return self.speed
+
+    def acceleration(self, t: float) -> float:
+        if t < self.ramp_time:
+            return self.speed / self.ramp_time
+        return 0.0
 
 
 def start_x(cfg: dict) -> float:
@@ -328,28 +366,63 @@ class SingleWheel:
         return 2.0 / math.sqrt(self.max_eigenvalue())
 
 
+def communication_step_ns(h: float) -> int:
+    """src/coupling/exchange.rs communication_step_ns: ``(h * 1e9).round() as u32``."""
+    ns = round_half_away(h * 1e9)
+    if ns != ns:
+        return 0
+    return int(min(max(ns, 0.0), 4294967295.0))
+
+
+def vehicle_substeps(substeps: int, dt: float, dt_vehicle: float) -> int:
+    """src/coupling/exchange.rs vehicle_substeps: the vehicle's steps per exchange for a track
+    plan of ``substeps`` x ``dt`` and the vehicle's own stable step ``dt_vehicle`` [s]."""
+    if substeps <= 1 or not (math.isfinite(dt_vehicle) and dt_vehicle > 0.0):
+        return max(substeps, 1)
+    h = float(substeps) * dt
+    n = h / dt_vehicle * (1.0 - 1e-12)
+    if n >= 1e9:
+        return 1000000000
+    return max(math.ceil(n), 1)
+
+
 class VehicleNode:
-    """src/coupling/vehicle_node.rs: hello(), start(), wheel_state(), advance()."""
+    """src/coupling/vehicle_node.rs: hello(), start(), message(), integrate_interval(),
+    advance(), record_time() and signals_into() for the single wheel."""
 
     def __init__(self, cfg: dict):
         self.vehicle = SingleWheel(cfg["vehicle"], gravity(cfg))
         self.motion = Motion(cfg["motion"], start_x(cfg))
-        self.dt = 0.0
-        self.n_steps = 0
-        self.step = 0
-        self.u = [0.0, 0.0]  # displacements at step n [m]
-        self.v = [0.0, 0.0]  # velocities at step n - 1/2 [m/s]
+        coupling = cfg["coupling"]
+        self.interface = rp.INTERFACE_KINDS[coupling["interface"]]
+        self.communication_step_ns = communication_step_ns(coupling["communication_step"])
+        self.safety_factor = cfg["integration"]["safety_factor"]
+        self.dt = 0.0  # the track's solver step (welcome) [s]
+        self.track_substeps = 1  # m
+        self.substeps = 1  # s, the vehicle's steps per exchange
+        self.h = 0.0  # communication step H = m*dt [s]
+        self.dt_v = 0.0  # the vehicle's step [s]
+        self.n_steps = 0  # exchanges
+        self.step = 0  # exchanges completed
+        self.u = [0.0, 0.0]  # displacements at the current time [m]
+        self.v = [0.0, 0.0]  # velocities half a vehicle step before it [m/s]
+        self.before_u = [0.0, 0.0]  # u and v at the start of the last interval integrated
+        self.before_v = [0.0, 0.0]
+        self.before_time = 0.0
+        self.last_force = 0.0  # the last interface force received [N]
+        self.body = (0.0, 0.0)  # axle: the interface body from the track, (z, vz)
+        self.outgoing = []  # messages to send, oldest first (axle: one ahead)
 
     def hello(self, wait_code: int) -> rp.VehicleHello:
         h = rp.VehicleHello()
         h.protocol_version = rp.PROTOCOL_VERSION
-        h.interface_kind = rp.INTERFACE_CONTACT_POINT
+        h.interface_kind = self.interface
         h.n_wheels = 1
         h.wait_strategy = wait_code
         h.wheel_state_size = ctypes.sizeof(rp.WheelState)
         h.interface_force_size = ctypes.sizeof(rp.InterfaceForce)
         h.control_size = ctypes.sizeof(rp.Control)
-        h.reserved = 0
+        h.communication_step_ns = self.communication_step_ns
         h.dt_limit = self.vehicle.dt_limit()
         h.interface_mass[0] = self.vehicle.m0
         h.static_load[0] = self.vehicle.static_wheel_load()
@@ -368,14 +441,123 @@ class VehicleNode:
                 f"{ctypes.sizeof(rp.InterfaceForce)} on the vehicle"
             )
         if w.n_wheels != 1:
-            raise RunError(f"the track answered for {w.n_wheels} wheels; this vehicle has 1")
+            raise RunError(f"the track answered for {w.n_wheels} wheels, the vehicle has 1")
         if not (math.isfinite(w.dt) and w.dt > 0.0):
             raise RunError(f"the track sent the time step {w.dt!r}")
+        m = max(w.substeps, 1)
+        own = self.vehicle.dt_limit() * self.safety_factor
+        s = vehicle_substeps(m, w.dt, own)
         self.dt = w.dt
+        self.track_substeps = m
+        self.substeps = s
+        self.h = float(m) * w.dt
+        self.dt_v = w.dt if s == 1 and m == 1 else self.h / float(s)
         self.n_steps = w.n_steps
-        self.u = self.vehicle.static_state(w.static_z[0])
+        self.u = list(self.vehicle.static_state(w.static_z[0]))
         self.v = [0.0, 0.0]
+        self.before_u = list(self.u)
+        self.before_v = [0.0, 0.0]
+        self.before_time = 0.0
         self.step = 0
+        self.last_force = self.vehicle.static_wheel_load()
+        self.outgoing = []
+        if self.n_steps == 0:
+            return
+        self.outgoing.append(self.message(0))
+        if self.interface == rp.INTERFACE_AXLE:
+            self.body = (w.static_z[0], 0.0)
+            self.integrate_interval(0)
+            if self.n_steps > 1:
+                self.outgoing.append(self.message(1))
+
+    def message(self, k: int) -> rp.WheelState:
+        """The WheelState of exchange k from the current state (at T_k = k*H)."""
+        veh, motion = self.vehicle, self.motion
+        t = k * self.h
+        ws = rp.WheelState()
+        ws.step = k
+        ws.time = t
+        ws.n_wheels = 1
+        ws.speed = motion.velocity(t)
+        ws.acceleration = motion.acceleration(t)
+        x = motion.position(t)
+        u0, u1 = self.u
+        v0, v1 = self.v
+        # external_forces(contact = 0) - internal_force, wheel row
+        s_int = veh.k1 * (u0 - u1) + veh.c1 * (v0 - v1)
+        ws.x[0] = x + 0.0
+        ws.z[0] = u0
+        ws.vz[0] = v0
+        ws.applied_force[0] = (0.0 - veh.m0 * veh.g) - s_int
+        return ws
+
+    def mark_before(self, k: int) -> None:
+        """mark_before(): the state at T_k the signals report ("axle": the body at the state
+        the track returned)."""
+        if self.interface == rp.INTERFACE_AXLE:
+            self.u[0], self.v[0] = self.body
+        self.before_u = list(self.u)
+        self.before_v = list(self.v)
+        self.before_time = k * self.h
+
+    def integrate_interval(self, k: int) -> None:
+        """Exchange interval k: s steps of dt_v under the last force held ("contact"), or with
+        the interface body prescribed on the line z + vz*tau ("axle")."""
+        veh = self.vehicle
+        self.mark_before(k)
+        axle = self.interface == rp.INTERFACE_AXLE
+        dt = self.dt_v
+        k1, c1 = veh.k1, veh.c1
+        dtm0, dtm1 = dt / veh.m0, dt / veh.m1
+        # external_forces(last_force), once before the steps
+        fe0 = self.last_force - veh.m0 * veh.g
+        fe1 = -veh.dead_force - veh.m1 * veh.g
+        u0, u1 = self.u
+        v0, v1 = self.v
+        z, vz = self.body
+        for j in range(self.substeps):
+            if axle:
+                u0 = z + vz * (float(j) * dt)
+                v0 = vz
+            s_int = k1 * (u0 - u1) + c1 * (v0 - v1)
+            v0 += dtm0 * (fe0 - s_int)
+            u0 += dt * v0
+            v1 += dtm1 * (fe1 - -s_int)
+            u1 += dt * v1
+        if axle:
+            u0 = z + vz * self.h
+            v0 = vz
+        self.u = [u0, u1]
+        self.v = [v0, v1]
+
+    def advance(self, f_step: int, force: float, z_body: float, vz_body: float) -> None:
+        """Takes the answer of the current exchange and advances (queues what is due)."""
+        if f_step != self.step:
+            raise RunError(f"step mismatch: expected the interface force of exchange {self.step}, got exchange {f_step}")
+        self.last_force = force
+        if self.interface == rp.INTERFACE_CONTACT:
+            self.integrate_interval(self.step)
+            self.step += 1
+            if self.step < self.n_steps:
+                self.outgoing.append(self.message(self.step))
+        else:
+            self.body = (z_body, vz_body)
+            self.step += 1
+            if self.step >= self.n_steps:
+                self.mark_before(self.step)
+            else:
+                self.integrate_interval(self.step)
+                if self.step + 1 < self.n_steps:
+                    self.outgoing.append(self.message(self.step + 1))
+
+    def csv_row(self) -> str:
+        """signals_into() at record_time(): the state at the start of the last interval
+        integrated and the last force received, as a vehicle.csv row."""
+        veh = self.vehicle
+        u0, u1 = self.before_u
+        v0, v1 = self.before_v
+        primary = -(veh.k1 * (u1 - u0) + veh.c1 * (v1 - v0))
+        return f"{fmt_e9(self.before_time)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(self.last_force)}\n"
 
 
 # --------------------------------------------------------------------------------------------
@@ -426,8 +608,8 @@ class Transport:
             self.services = svc  # keep the port factories alive
             self.hello_pub = svc["hello"].publisher_builder().create()
             self.welcome_sub = svc["welcome"].subscriber_builder().create()
-            self.ws_pub = svc["wheel_state"].publisher_builder().create()
-            self.force_sub = svc["interface_force"].subscriber_builder().create()
+            self.ws_pub = svc[WS_LEAF].publisher_builder().create()
+            self.force_sub = svc[FORCE_LEAF].subscriber_builder().create()
             self.control_pub = svc["control"].publisher_builder().create()
             self.control_sub = svc["control"].subscriber_builder().create()
             self.notifier = svc["to_track"].notifier_builder().create()
@@ -481,7 +663,7 @@ class Transport:
         if self.peer_id is None:
             return None
         try:
-            states = self.services["wheel_state"].nodes
+            states = self.services[WS_LEAF].nodes
         except Exception:
             return None
         for st in states:
@@ -621,7 +803,7 @@ class Transport:
                 raise self.control_error(c, "the finish answer", steps)
             if time.monotonic() >= deadline:
                 raise RunError(
-                    f"timed out after {self.peer_timeout:g} s waiting for the finish answer from the track after {steps} steps"
+                    f"timed out after {self.peer_timeout:g} s waiting for the finish answer from the track after {steps} exchanges"
                 )
             self.check_peer("the finish answer", steps)
             try:
@@ -695,84 +877,146 @@ def run(args, cfg, iox2, stop) -> int:
         t_connect = time.monotonic()
         welcome = tr.handshake(node.hello(rp.WAIT_CODES[wait]))
         node.start(welcome)
-        dt, n_steps = node.dt, node.n_steps
+        dt, n_steps, h = node.dt, node.n_steps, node.h
+        m, n_sub = node.track_substeps, node.substeps
+        kind = {v: k for k, v in rp.INTERFACE_KINDS.items()}[node.interface]
+        plan = f"{n_steps} exchanges of {h:.6e} s ({m} track steps of {dt:.6e} s, {n_sub} vehicle steps of {node.dt_v:.6e} s)"
+        if m == 1 and n_sub == 1:
+            plan = f"{n_steps} steps of {dt:.6e} s"
         say(
-            f"run {args.run_id}: track {rp.field_text(welcome.model_id)!r} accepted; {n_steps} steps of {dt:.6e} s "
+            f"run {args.run_id}: track {rp.field_text(welcome.model_id)!r} accepted; {plan}, interface {kind} "
             f"(handshake {time.monotonic() - t_connect:.3f} s, wait {wait}, track waits "
             f"{ {v: k for k, v in rp.WAIT_CODES.items()}.get(welcome.wait_strategy, welcome.wait_strategy)})"
         )
         if csv is not None:
             rate = cfg["output"]["timeseries_rate"]
-            decimation = 1 if args.csv_every_step else max(int(round_half_away(1.0 / (rate * dt))), 1)
+            # VehicleRecorder::new(n_exchanges, H, rate): decimation over exchanges
+            decimation = 1 if args.csv_every_step else max(int(round_half_away(1.0 / (rate * h))), 1)
             csv.write(CSV_HEADER + "\n")
         else:
             decimation = 0
 
-        # Hot loop: locals only. The arithmetic is CentralDifference::step over
-        # SingleWheelVehicle::internal_force_into / external_forces, term by term.
-        veh = node.vehicle
-        m0g = veh.m0 * veh.g
-        body_ext = -veh.dead_force - veh.m1 * veh.g
-        k1, c1 = veh.k1, veh.c1
-        dtm0, dtm1 = dt / veh.m0, dt / veh.m1
-        u0, u1 = node.u
-        v0, v1 = node.v
-        position = node.motion.position
-        ws = rp.WheelState()
-        ws.n_wheels = 1
-        ws_addr = ctypes.addressof(ws)
-        ws_size = ctypes.sizeof(rp.WheelState)
-        InterfaceForce = rp.InterfaceForce
         ws_pub, force_sub, notifier = tr.ws_pub, tr.force_sub, tr.notifier
         notify = tr.notify_peer
         memmove = ctypes.memmove
         wait_for = tr.wait_for
         isfinite = math.isfinite
+        InterfaceForce = rp.InterfaceForce
+        ws_size = ctypes.sizeof(rp.WheelState)
         t_start = time.perf_counter()
-        for n in range(n_steps):
-            step = n
-            if stop:
-                raise Interrupted(f"interrupted at step {n}")
-            t = n * dt
-            ws.step = n
-            ws.time = t
-            x = position(t)
-            ws.x[0] = x
-            ws.z[0] = u0
-            ws.vz[0] = v0
-            sample = ws_pub.loan_uninit()
-            memmove(sample.payload_ptr, ws_addr, ws_size)
-            sample.assume_init().send()
-            if notify:
-                notifier.notify()
-            s = force_sub.receive()
-            if s is None:
-                kind, s = wait_for(force_sub, "the interface force", n, peer_timeout)
-                if kind == "control":
-                    raise tr.control_error(s, "an interface force", n)
-            f = InterfaceForce.from_address(s.payload_ptr)
-            f_step = f.step
-            contact = f.force[0]
-            s.delete()
-            if f_step != n:
-                raise RunError(f"step mismatch: expected the interface force of step {n}, got step {f_step}")
-            if not isfinite(contact) or not isfinite(u0):
-                raise RunError(f"the contact force diverged at step {n} (t = {t:.6e} s): force {contact!r}, wheel z {u0!r}")
-            if decimation and n % decimation == 0:
-                primary = -(k1 * (u1 - u0) + c1 * (v1 - v0))
-                csv.write(f"{fmt_e9(t)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(contact)}\n")
-            # advance(): f_ext = external_forces(contact); scheme.step(...)
-            s_int = k1 * (u0 - u1) + c1 * (v0 - v1)
-            v0 += dtm0 * ((contact - m0g) - s_int)
-            u0 += dt * v0
-            v1 += dtm1 * (body_ext - -s_int)
-            u1 += dt * v1
+        if node.interface == rp.INTERFACE_CONTACT and m == 1 and n_sub == 1:
+            # The per-step lockstep (communication step 0, or one at most the stable step).
+            # Hot loop: locals only. The arithmetic is VehicleNode::message, then
+            # CentralDifference::step over SingleWheelVehicle::internal_force_into /
+            # external_forces, term by term; the internal force of the message at T_n is the one
+            # of the step from T_n (the same expression of the same state).
+            veh = node.vehicle
+            m0g = veh.m0 * veh.g
+            no_contact = 0.0 - m0g  # external_forces(0)[wheel]
+            body_ext = -veh.dead_force - veh.m1 * veh.g
+            k1, c1 = veh.k1, veh.c1
+            dtv = node.dt_v  # == dt
+            dtm0, dtm1 = dtv / veh.m0, dtv / veh.m1
+            u0, u1 = node.u
+            v0, v1 = node.v
+            # Motion::position / velocity / acceleration with their constant sub-expressions
+            # hoisted (the same operations in the same order).
+            mo = node.motion
+            ramp, speed, sx = mo.ramp_time, mo.speed, mo.start_x
+            ramp_c = 0.5 * speed / ramp if ramp > 0.0 else 0.0
+            ramp_acc = speed / ramp if ramp > 0.0 else 0.0
+            cruise_x = sx + 0.5 * speed * ramp
+            ws = rp.WheelState()
+            ws.n_wheels = 1
+            ws_x, ws_z, ws_vz, ws_af = ws.x, ws.z, ws.vz, ws.applied_force  # views into ws
+            ws_addr = ctypes.addressof(ws)
+            for n in range(n_steps):
+                step = n
+                if stop:
+                    raise Interrupted(f"interrupted at step {n}")
+                t = n * h
+                ws.step = n
+                ws.time = t
+                if t < ramp:
+                    ws_x[0] = (sx + ramp_c * t * t) + 0.0
+                    ws.speed = speed * t / ramp
+                    ws.acceleration = ramp_acc
+                else:
+                    ws_x[0] = (cruise_x + speed * (t - ramp)) + 0.0
+                    ws.speed = speed
+                    ws.acceleration = 0.0
+                s_int = k1 * (u0 - u1) + c1 * (v0 - v1)
+                ws_z[0] = u0
+                ws_vz[0] = v0
+                ws_af[0] = no_contact - s_int
+                sample = ws_pub.loan_uninit()
+                memmove(sample.payload_ptr, ws_addr, ws_size)
+                sample.assume_init().send()
+                if notify:
+                    notifier.notify()
+                s = force_sub.receive()
+                if s is None:
+                    kind, s = wait_for(force_sub, "the interface force", n, peer_timeout)
+                    if kind == "control":
+                        raise tr.control_error(s, "an interface force", n)
+                f = InterfaceForce.from_address(s.payload_ptr)
+                f_step = f.step
+                contact = f.force[0]
+                s.delete()
+                if f_step != n:
+                    raise RunError(f"step mismatch: expected the interface force of step {n}, got step {f_step}")
+                if not isfinite(contact) or not isfinite(u0):
+                    raise RunError(f"the contact force diverged at step {n} (t = {t:.6e} s): force {contact!r}, wheel z {u0!r}")
+                if decimation and n % decimation == 0:
+                    primary = -(k1 * (u1 - u0) + c1 * (v1 - v0))
+                    csv.write(f"{fmt_e9(t)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(contact)}\n")
+                # advance(): integrate_interval(n) under the contact force
+                v0 += dtm0 * ((contact - m0g) - s_int)
+                u0 += dtv * v0
+                v1 += dtm1 * (body_ext - -s_int)
+                u1 += dtv * v1
+            node.u, node.v, node.step = [u0, u1], [v0, v1], n_steps
+        else:
+            # Any communication step, either interface kind: VehicleNode as in vehicle_node.rs
+            # (for "axle" one message ahead), the lockstep loop of lockstep.rs run_vehicle.
+            outgoing = node.outgoing
+
+            def send_due():
+                for w in outgoing:
+                    sample = ws_pub.loan_uninit()
+                    memmove(sample.payload_ptr, ctypes.addressof(w), ws_size)
+                    sample.assume_init().send()
+                    if notify:
+                        notifier.notify()
+                outgoing.clear()
+
+            send_due()
+            for k in range(n_steps):
+                step = k
+                if stop:
+                    raise Interrupted(f"interrupted at exchange {k}")
+                s = force_sub.receive()
+                if s is None:
+                    kind, s = wait_for(force_sub, "the interface force", k, peer_timeout)
+                    if kind == "control":
+                        raise tr.control_error(s, "an interface force", k)
+                f = InterfaceForce.from_address(s.payload_ptr)
+                f_step, force, z_body, vz_body = f.step, f.force[0], f.z_body[0], f.vz_body[0]
+                s.delete()
+                if not isfinite(force) or not isfinite(node.u[0]):
+                    raise RunError(
+                        f"the interface force diverged at exchange {k} (t = {k * h:.6e} s): force {force!r}, wheel z {node.u[0]!r}"
+                    )
+                node.advance(f_step, force, z_body, vz_body)
+                # The next message goes out before the bookkeeping: the track waits for it.
+                send_due()
+                if decimation and k % decimation == 0:
+                    csv.write(node.csv_row())
         step = n_steps
-        node.u, node.v, node.step = [u0, u1], [v0, v1], n_steps
         wall = time.perf_counter() - t_start
         tr.finish(n_steps)
         say(
-            f"finished {n_steps} steps in {wall:.3f} s ({wall / max(n_steps, 1) * 1e6:.2f} us per step, "
+            f"finished {n_steps} exchanges in {wall:.3f} s ({wall / max(n_steps, 1) * 1e6:.2f} us per exchange, "
             f"round trip with both models); track confirmed the finish"
         )
         return EXIT_OK
@@ -808,8 +1052,8 @@ def parse_args(argv):
     p.add_argument("--spin-time", type=float, metavar="S", help="hybrid spin budget before sleeping [s] (default coupling.spin_time, 2e-4)")
     p.add_argument("--connect-timeout", type=float, metavar="S", help="longest wait for the welcome [s] (default coupling.connect_timeout, 60)")
     p.add_argument("--peer-timeout", type=float, metavar="S", help="longest silence of the track while stepping [s] (default coupling.peer_timeout, 10)")
-    p.add_argument("--csv", metavar="OUT.csv", help="write the vehicle's time series (decimated like railvib's timeseries.csv)")
-    p.add_argument("--csv-every-step", action="store_true", help="with --csv: one row per step")
+    p.add_argument("--csv", metavar="OUT.csv", help="write the vehicle's time series as railvib's vehicle.csv (decimated like railvib's CSVs)")
+    p.add_argument("--csv-every-step", action="store_true", help="with --csv: one row per exchange")
     p.add_argument("--quiet", action="store_true", help="print errors only")
     a = p.parse_args(argv)
     for name in ("connect_timeout", "peer_timeout"):

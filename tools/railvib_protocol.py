@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""ctypes mirror of the railvib step protocol (version 2).
+"""ctypes mirror of the railvib step protocol (version 3).
 
 The source of truth is ``src/coupling/messages.rs``; ``msgs/PROTOCOL.md`` documents every field
 and ``msgs/railvib_protocol.h`` is the C mirror. ``tests/test_protocol_layout.rs`` checks this
@@ -12,6 +12,13 @@ This module needs only the standard library; :func:`service_name` returns plain 
 iceoryx2 binding (``pip install iceoryx2==0.10.0``) is imported only by :func:`iox2_service_name`.
 Each struct has a ``type_name()`` staticmethod: the iceoryx2 binding uses it as the payload type
 name, which must equal the Rust ``#[type_name(..)]`` for the services to open.
+
+Version 3 exchanges once per communication step H = m·dt (``TrackWelcome.substeps`` = m track
+solver steps per exchange; m = 1 is the version-2 arithmetic bit for bit). The handshake payloads
+(``VehicleHello``, ``TrackWelcome``, ``Control``) keep their version-2 size and offsets on their
+version-2 service names, so a peer of another version can open them and be refused by
+``protocol_version``; the per-exchange payloads travel on services whose names carry the version
+(``wheel_state.v3``, ``interface_force.v3``, see :data:`STEP_SERVICE_SUFFIX`).
 """
 
 import ctypes
@@ -22,7 +29,9 @@ if sys.byteorder != "little":  # pragma: no cover - the protocol is little-endia
     raise ImportError("the railvib protocol is little-endian; this host is big-endian")
 
 #: Protocol version; a peer with another version is refused at the handshake.
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
+#: Suffix of the per-exchange service names: a peer of another version never opens them.
+STEP_SERVICE_SUFFIX = ".v3"
 #: Largest number of wheels a message carries.
 MAX_WHEELS = 8
 #: Length of the model-identity text fields [bytes], NUL-padded UTF-8.
@@ -30,9 +39,10 @@ TEXT_LEN = 64
 #: Length of the reason text fields (refusal, abort) [bytes], NUL-padded UTF-8.
 REASON_LEN = 128
 
-# InterfaceKind
-INTERFACE_CONTACT_POINT = 1  #: the wheel's contact point on a beam track
-INTERFACE_AXLE = 2  #: the axle centre of a deformable wheel that lives in the track process
+# InterfaceKind (coupling.interface): which side owns each wheel's interface body.
+INTERFACE_CONTACT = 1  #: "contact": the vehicle owns the body, sends its state, gets the impulse-averaged force
+INTERFACE_AXLE = 2  #: "axle": the body lives in the track; the vehicle sends the other forces, gets the body state
+INTERFACE_KINDS = {"contact": INTERFACE_CONTACT, "axle": INTERFACE_AXLE}
 
 # WaitCode
 WAIT_BUSY = 0  #: spins on the subscriber; the peer need not notify
@@ -45,17 +55,18 @@ SENDER_TRACK = 1
 SENDER_VEHICLE = 2
 
 # Control.kind
-CONTROL_FINISH = 1  #: all steps taken (the track answers the vehicle's finish with its own)
+CONTROL_FINISH = 1  #: all exchanges taken (the track answers the vehicle's finish with its own)
 CONTROL_ABORT = 2  #: stops because of an error described in `reason`
 CONTROL_INTERRUPTED = 3  #: stops because it was asked to (SIGINT/SIGTERM)
 CONTROL_KINDS = {CONTROL_FINISH: "finish", CONTROL_ABORT: "abort", CONTROL_INTERRUPTED: "interrupted"}
 
 #: Service leaves under ``railvib/<run id>/``: (leaf, payload struct name or None for events).
+#: The per-exchange leaves carry :data:`STEP_SERVICE_SUFFIX`; the handshake leaves do not.
 SERVICES = {
     "hello": "VehicleHello",  # pub-sub, vehicle -> track
     "welcome": "TrackWelcome",  # pub-sub, track -> vehicle
-    "wheel_state": "WheelState",  # pub-sub, vehicle -> track
-    "interface_force": "InterfaceForce",  # pub-sub, track -> vehicle
+    "wheel_state" + STEP_SERVICE_SUFFIX: "WheelState",  # pub-sub, vehicle -> track, every exchange
+    "interface_force" + STEP_SERVICE_SUFFIX: "InterfaceForce",  # pub-sub, track -> vehicle, every exchange
     "control": "Control",  # pub-sub, both directions
     "to_track": None,  # event, the vehicle wakes the track
     "to_vehicle": None,  # event, the track wakes the vehicle
@@ -71,7 +82,8 @@ _reason = ctypes.c_uint8 * REASON_LEN
 
 
 class VehicleHello(ctypes.Structure):
-    """Vehicle -> track, once before stepping (resent every 100 ms until the welcome)."""
+    """Vehicle -> track, once before stepping (resent every 100 ms until the welcome); layout
+    frozen since version 2."""
 
     _fields_ = [
         ("protocol_version", _u32),  # PROTOCOL_VERSION of the sender
@@ -81,7 +93,7 @@ class VehicleHello(ctypes.Structure):
         ("wheel_state_size", _u32),  # sizeof(WheelState) on the sender [bytes]
         ("interface_force_size", _u32),  # sizeof(InterfaceForce) on the sender [bytes]
         ("control_size", _u32),  # sizeof(Control) on the sender [bytes]
-        ("reserved", _u32),  # 0
+        ("communication_step_ns", _u32),  # coupling.communication_step [ns]; 0 = the solver step
         ("dt_limit", _f64),  # stable step of the vehicle alone [s] (inf if none)
         ("interface_mass", _wheels_f64),  # mass carrying each interface point [kg]
         ("static_load", _wheels_f64),  # static vertical wheel load [N], compressive
@@ -95,7 +107,7 @@ class VehicleHello(ctypes.Structure):
 
 
 class TrackWelcome(ctypes.Structure):
-    """Track -> vehicle, answer to the hello."""
+    """Track -> vehicle, answer to the hello; layout frozen since version 2."""
 
     _fields_ = [
         ("protocol_version", _u32),
@@ -103,9 +115,9 @@ class TrackWelcome(ctypes.Structure):
         ("n_wheels", _u32),
         ("wait_strategy", _u32),  # WAIT_* of the track
         ("interface_force_size", _u32),  # sizeof(InterfaceForce) on the sender [bytes]
-        ("reserved", _u32),
-        ("dt", _f64),  # time step both sides use [s]
-        ("n_steps", _u64),  # steps to run
+        ("substeps", _u32),  # track solver steps per exchange m >= 1; H = m*dt
+        ("dt", _f64),  # the track's solver step [s], <= the vehicle's dt_limit
+        ("n_steps", _u64),  # exchanges to run (m = 1: the steps)
         ("static_z", _wheels_f64),  # static interface displacement [m], z up
         ("model_id", _text),
         ("reason", _reason),  # why refused (empty when accepted)
@@ -117,16 +129,19 @@ class TrackWelcome(ctypes.Structure):
 
 
 class WheelState(ctypes.Structure):
-    """Vehicle -> track, every step n: the interface kinematics at t_n."""
+    """Vehicle -> track, at every exchange k: the interface at T_k = k*H."""
 
     _fields_ = [
-        ("step", _u64),  # n
-        ("time", _f64),  # t_n = n*dt [s]
+        ("step", _u64),  # exchange index k
+        ("time", _f64),  # T_k = k*H [s]
         ("n_wheels", _u32),
-        ("reserved", _u32),
-        ("x", _wheels_f64),  # wheel position along the track [m]
-        ("z", _wheels_f64),  # interface displacement at t_n [m], z up
-        ("vz", _wheels_f64),  # interface velocity at t_{n-1/2} [m/s]
+        ("reserved", _u32),  # 0
+        ("x", _wheels_f64),  # wheel position along the track at T_k [m]
+        ("z", _wheels_f64),  # interface body displacement at T_k [m], z up (axle: the vehicle's prediction, unused)
+        ("vz", _wheels_f64),  # interface body velocity at T_k - dt/2 [m/s] (axle: as z)
+        ("applied_force", _wheels_f64),  # every force on the body but the interface force, at T_k [N], z up
+        ("speed", _f64),  # travel speed at T_k [m/s]
+        ("acceleration", _f64),  # travel acceleration at T_k [m/s^2]; x(tau) = x + speed*tau + acceleration*tau^2/2
     ]
 
     @staticmethod
@@ -135,17 +150,21 @@ class WheelState(ctypes.Structure):
 
 
 class InterfaceForce(ctypes.Structure):
-    """Track -> vehicle, every step n: the interface force from the track state at t_n."""
+    """Track -> vehicle, answer to the WheelState of exchange k, after the m track sub-steps
+    t_j = T_k + j*dt, j = 0 .. m-1."""
 
     _fields_ = [
-        ("step", _u64),  # n (echo of the WheelState)
-        ("time", _f64),  # t_n [s]
+        ("step", _u64),  # k (echo of the WheelState)
+        ("time", _f64),  # T_k [s]
         ("n_wheels", _u32),
-        ("reserved", _u32),
-        ("force", _wheels_f64),  # contact force [N], compressive >= 0, pushes the wheel up
-        ("z_rail", _wheels_f64),  # rail displacement under the wheel at t_n [m]
-        ("vz_rail", _wheels_f64),  # rail velocity under the wheel at t_{n-1/2} [m/s]
-        ("in_contact", _wheels_u32),  # 1 in contact, 0 contact lost
+        ("reserved", _u32),  # 0
+        ("force", _wheels_f64),  # impulse-averaged interface force (1/m) sum_j F(t_j) [N], >= 0, pushes the body up
+        ("z_rail", _wheels_f64),  # rail displacement under the wheel at T_k [m]
+        ("vz_rail", _wheels_f64),  # rail velocity under the wheel at T_k - dt/2 [m/s]
+        ("in_contact", _wheels_u32),  # 1 in contact at T_k, 0 contact lost
+        ("force_end", _wheels_f64),  # interface force of the last sub-step, at T_k + H - dt [N]
+        ("z_body", _wheels_f64),  # the track's interface body at T_k + H [m] (axle: the body; contact: prediction)
+        ("vz_body", _wheels_f64),  # its velocity at T_k + H - dt/2 [m/s]
     ]
 
     @staticmethod
@@ -159,7 +178,7 @@ class Control(ctypes.Structure):
     _fields_ = [
         ("sender", _u32),  # SENDER_*
         ("kind", _u32),  # CONTROL_*
-        ("step", _u64),  # steps the sender has completed
+        ("step", _u64),  # exchanges the sender has completed
         ("reason", _reason),  # NUL-padded UTF-8; empty for finish
     ]
 
@@ -172,7 +191,7 @@ class Control(ctypes.Structure):
 STRUCTS = (VehicleHello, TrackWelcome, WheelState, InterfaceForce, Control)
 
 #: Sizes [bytes] fixed by the protocol (checked at import).
-SIZES = {"VehicleHello": 296, "TrackWelcome": 296, "WheelState": 216, "InterfaceForce": 248, "Control": 144}
+SIZES = {"VehicleHello": 296, "TrackWelcome": 296, "WheelState": 296, "InterfaceForce": 440, "Control": 144}
 
 for _s in STRUCTS:
     if ctypes.sizeof(_s) != SIZES[_s.__name__] or ctypes.alignment(_s) != 8:
@@ -200,9 +219,17 @@ def field_text(f) -> str:
 
 def service_name(run_id: str, leaf: str) -> str:
     """Full iceoryx2 service name of ``leaf`` (a key of :data:`SERVICES`) in run ``run_id``."""
+    if leaf in ("wheel_state", "interface_force"):
+        raise ValueError(f"the per-exchange service is {leaf + STEP_SERVICE_SUFFIX!r} in protocol {PROTOCOL_VERSION}; use step_service()")
     if leaf not in SERVICES:
         raise ValueError(f"unknown service {leaf!r}; one of {', '.join(SERVICES)}")
     return f"railvib/{run_id}/{leaf}"
+
+
+def step_service(run_id: str, leaf: str) -> str:
+    """Full name of a per-exchange service (``"wheel_state"`` or ``"interface_force"``) in run
+    ``run_id``: the leaf with :data:`STEP_SERVICE_SUFFIX` (``step_service`` in ipc.rs)."""
+    return service_name(run_id, leaf + STEP_SERVICE_SUFFIX)
 
 
 def check_run_id(run_id: str) -> None:
@@ -244,7 +271,7 @@ def constants() -> dict:
         "MAX_WHEELS": MAX_WHEELS,
         "TEXT_LEN": TEXT_LEN,
         "REASON_LEN": REASON_LEN,
-        "INTERFACE_CONTACT_POINT": INTERFACE_CONTACT_POINT,
+        "INTERFACE_CONTACT": INTERFACE_CONTACT,
         "INTERFACE_AXLE": INTERFACE_AXLE,
         "WAIT_BUSY": WAIT_BUSY,
         "WAIT_EVENT": WAIT_EVENT,

@@ -130,10 +130,41 @@ pub enum Placement {
     SeparateCores,
 }
 
+/// Which side owns each wheel's interface body at the track–vehicle cut (the rigid wheel on
+/// the beam track, the axle body on the plane track).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingInterface {
+    /// The vehicle owns the body and sends its state at each exchange; the track computes the
+    /// interface force at each of its sub-steps from a predicted trajectory (the body
+    /// integrated on the track side with the vehicle's other forces held) and returns the
+    /// impulse-averaged force.
+    Contact,
+    /// The body lives in the track process, so the stiff contact loop is solved inside the
+    /// track's solver; the vehicle sends the force its suspension and loads put on the body
+    /// and prescribes the body's returned state on its side.
+    Axle,
+}
+
 /// Track-vehicle coupling.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CouplingConfig {
+    /// Communication step H [s]: the simulated time between two exchanges of track and
+    /// vehicle. 0 (default): the solver step, one exchange per track step (bit-identical to a
+    /// run without a communication step). Otherwise the track takes m = ⌈H/Δt⌉ steps of
+    /// H/m per exchange (Δt its stable step; the remainder is absorbed by shortening the
+    /// step, never by a partial step). The vehicle steps with the track's Δt under the
+    /// `contact` interface and with ⌈H/Δt_v⌉ steps of its own stable step Δt_v under `axle`.
+    /// 0 ≤ H ≤ the shortest period the coupling must resolve (`contact`: the wheel on the
+    /// contact stiffness, ≈ 3.9 ms in the default case; `axle`: the wheel on its primary
+    /// suspension or the sleeper-passing period, ≈ 28.6 ms; see
+    /// `coupling::exchange::communication_step_limit`), in whole nanoseconds. The run ends at
+    /// the exchange nearest `motion.end_time`.
+    pub communication_step: f64,
+    /// `"contact"` (default) or `"axle"`: which side owns each wheel's interface body (see
+    /// [`CouplingInterface`]).
+    pub interface: CouplingInterface,
     /// `"processes"` (default: track and vehicle as two child processes over iceoryx2) or
     /// `"in_process"`. Results are bit-identical.
     pub transport: TransportKind,
@@ -244,6 +275,8 @@ impl CouplingConfig {
 impl Default for CouplingConfig {
     fn default() -> Self {
         Self {
+            communication_step: 0.0,
+            interface: CouplingInterface::Contact,
             transport: TransportKind::Processes,
             wait: WaitStrategy::Hybrid,
             spin_time: 2e-4,

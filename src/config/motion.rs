@@ -46,6 +46,16 @@ impl Motion {
             self.speed
         }
     }
+
+    /// Wheel acceleration at time `t` [m/s²].
+    #[inline]
+    pub fn acceleration(&self, t: f64) -> f64 {
+        if t < self.ramp_time {
+            self.speed / self.ramp_time
+        } else {
+            0.0
+        }
+    }
 }
 
 impl MotionConfig {

@@ -34,8 +34,8 @@ impl<'a> InProcess<'a> {
         Self { vehicle, interrupt }
     }
 
-    /// The vehicle node (after a step: advanced to n + 1; its
-    /// [`VehicleNode::signals_into`] gives step n).
+    /// The vehicle node (after an exchange: its [`VehicleNode::signals_into`] gives the state
+    /// at [`VehicleNode::record_time`]).
     #[inline]
     pub fn vehicle(&self) -> &VehicleNode {
         self.vehicle
@@ -44,8 +44,12 @@ impl<'a> InProcess<'a> {
 
 impl TrackTransport for InProcess<'_> {
     #[inline]
-    fn receive_wheel_state(&mut self, _step: u64) -> Result<WheelState, CouplingError> {
-        Ok(self.vehicle.wheel_state())
+    fn receive_wheel_state(&mut self, step: u64) -> Result<WheelState, CouplingError> {
+        self.vehicle.pop_outgoing().ok_or_else(|| {
+            CouplingError::Handshake(format!(
+                "the vehicle has no message for exchange {step} (not started, or past its end)"
+            ))
+        })
     }
 
     #[inline]

@@ -6,8 +6,8 @@
 //!   pub-sub railvib/R/hello            VehicleHello    vehicle → track (resent every 100 ms
 //!                                                                       until the welcome)
 //!   pub-sub railvib/R/welcome          TrackWelcome    track → vehicle
-//!   pub-sub railvib/R/wheel_state      WheelState      vehicle → track, every step
-//!   pub-sub railvib/R/interface_force  InterfaceForce  track → vehicle, every step
+//!   pub-sub railvib/R/wheel_state.v3      WheelState      vehicle → track, every exchange
+//!   pub-sub railvib/R/interface_force.v3  InterfaceForce  track → vehicle, every exchange
 //!   pub-sub railvib/R/control          Control         both ways (finish, abort, interrupted)
 //!   event   railvib/R/to_track         wakes the track after each vehicle message
 //!   event   railvib/R/to_vehicle       wakes the vehicle after each track message
@@ -110,6 +110,15 @@ pub fn service_name(run_id: &str, leaf: &str) -> String {
     format!("railvib/{run_id}/{leaf}")
 }
 
+/// Name of a per-exchange service of run `run_id`: the leaf with the protocol version
+/// ([`STEP_SERVICE_SUFFIX`](super::messages::STEP_SERVICE_SUFFIX)).
+pub fn step_service(run_id: &str, leaf: &str) -> String {
+    service_name(
+        run_id,
+        &format!("{leaf}{}", super::messages::STEP_SERVICE_SUFFIX),
+    )
+}
+
 fn code_of(w: WaitStrategy) -> WaitCode {
     match w {
         WaitStrategy::Busy => WaitCode::Busy,
@@ -176,6 +185,8 @@ struct Link<S: Flavour> {
     /// The hybrid strategy's current spin budget: `spin` while the peer answers within it,
     /// halved after each wait that outlasted it.
     spin_now: std::cell::Cell<Duration>,
+    /// Wall time spent in [`Link::wait_for`] until a message came [s].
+    waited: std::cell::Cell<f64>,
     peer_timeout: Duration,
     connect_timeout: Duration,
     /// Notify the peer after each send (false when it busy-polls).
@@ -286,6 +297,7 @@ impl<S: Flavour> Link<S> {
             wait: opts.wait,
             spin: opts.spin,
             spin_now: std::cell::Cell::new(opts.spin),
+            waited: std::cell::Cell::new(0.0),
             peer_timeout: opts.peer_timeout,
             connect_timeout: opts.connect_timeout,
             notify_peer: true,
@@ -466,6 +478,8 @@ impl<S: Flavour> Link<S> {
                 // halves it each time, so this side stops taking a core the peer needs.
                 let now = self.spin_now.get();
                 self.spin_now.set(if slept { now / 2 } else { self.spin });
+                self.waited
+                    .set(self.waited.get() + start.elapsed().as_secs_f64());
                 return Ok(Got::Msg(*s));
             }
             if let Some(c) = self.poll_control()? {
@@ -606,8 +620,8 @@ impl<S: Flavour> StepServices<S> {
         Ok(Self {
             hello: open_pubsub(node, &service_name(id, "hello"))?,
             welcome: open_pubsub(node, &service_name(id, "welcome"))?,
-            ws: open_pubsub(node, &service_name(id, "wheel_state"))?,
-            force: open_pubsub(node, &service_name(id, "interface_force"))?,
+            ws: open_pubsub(node, &step_service(id, "wheel_state"))?,
+            force: open_pubsub(node, &step_service(id, "interface_force"))?,
         })
     }
 }
@@ -638,7 +652,7 @@ impl<S: Flavour> ForcePorts<S> {
         let node = create_node::<S::Threadsafe>("railvib-track-force", &link.iox)?;
         let service = open_pubsub::<InterfaceForce, S::Threadsafe>(
             &node,
-            &service_name(&link.run_id, "interface_force"),
+            &step_service(&link.run_id, "interface_force"),
         )?;
         let event = open_event(&node, &service_name(&link.run_id, "to_vehicle"))?;
         let port = |e: &dyn Debug| terr(format!("cannot create a track port: {e:?}"));
@@ -714,6 +728,11 @@ impl<S: Flavour> IpcTrack<S> {
     /// The run id.
     pub fn run_id(&self) -> &str {
         &self.link.run_id
+    }
+
+    /// Wall time this side has waited for the vehicle's messages so far [s].
+    pub fn waited(&self) -> f64 {
+        self.link.waited.get()
     }
 
     /// Waits (up to the connect timeout) for a vehicle's hello.

@@ -3,13 +3,20 @@
 //! ([`run_vehicle`] and [`finish_vehicle`], for the vehicle process).
 //!
 //! ```text
-//!   for n in 0..n_steps:
-//!       every 1024 steps: interrupt flag?  → stop(Interrupted), RunEnd::Interrupted
-//!       track:   ws = receive_wheel_state(n); F = track.contact(ws);
-//!                advance_and_deliver(track, F); diverged?; observe(step view)
-//!       vehicle: F = receive_force(n); vehicle.advance(F); send_wheel_state(n + 1); observe
+//!   for k in 0..n_exchanges:
+//!       every 1024 solver steps: interrupt flag?  → stop(Interrupted), RunEnd::Interrupted
+//!       track:   ws = receive_wheel_state(k); track.begin_exchange(ws)
+//!                for each of the m sub-steps: track.substep_contact()
+//!                    last: advance_and_deliver(track, answer) — else track.advance()
+//!                    diverged?; observe(sub-step view)
+//!       vehicle: F = receive_force(k); vehicle.advance(F); send what it queued; observe
 //!   finish handshake
 //! ```
+//!
+//! The vehicle queues its messages itself ([`VehicleNode::pop_outgoing`]): with the `contact`
+//! interface one per answer (it needs the answer to integrate the interval), with `axle` one
+//! ahead (it integrates the next interval with the body state it was sent, so its message of
+//! T_{k+1} is on its way while the track runs interval k).
 //!
 //! How a run ends, on either side:
 //! * [`CouplingError::Interrupted`] (this side's flag, seen while waiting): the peer is told
@@ -38,14 +45,19 @@ pub enum RunEnd {
     Interrupted,
 }
 
-/// What the track loop's observer sees after each step n: both messages of the step, the
-/// track node after it advanced to n + 1, and the transport (in process: the vehicle node,
-/// also after the step).
+/// What the track loop's observer sees after each solver step n: the interface of the step as
+/// a message pair, the track node after it advanced to n + 1, and the transport (in process:
+/// the vehicle node, after the exchange when `exchange_end`).
 pub struct StepView<'a, P> {
-    /// Vehicle → track message of step n.
+    /// The wheels of solver step n: `step` is n, `time` t_n, positions and body heights as
+    /// the track used them.
     pub wheel: &'a WheelState,
-    /// Track → vehicle message of step n.
+    /// The forces and rail of solver step n.
     pub force: &'a InterfaceForce,
+    /// Exchange the step belongs to.
+    pub exchange: u64,
+    /// True after the last sub-step of the exchange (the vehicle has its answer).
+    pub exchange_end: bool,
     /// Track node after the step.
     pub track: &'a TrackNode,
     /// The transport to the vehicle.
@@ -118,44 +130,62 @@ where
     O: FnMut(&StepView<'_, T>),
     P: FnMut(u64),
 {
-    let n_steps = track.n_steps();
-    for n in 0..n_steps {
-        if n % INTERRUPT_EVERY == 0 && port.interrupted() {
+    let n_exchanges = track.n_exchanges();
+    let m = u64::from(track.substeps());
+    let check_every = (INTERRUPT_EVERY / m).max(1);
+    for k in 0..n_exchanges {
+        if k.is_multiple_of(check_every) && port.interrupted() {
             port.stop(
                 ControlKind::Interrupted,
-                n,
+                k,
                 "the track was interrupted (SIGINT/SIGTERM)",
             );
             return Ok(RunEnd::Interrupted);
         }
-        let ws = port.receive_wheel_state(n)?;
-        let f = track.contact(&ws)?;
-        port.advance_and_deliver(track, &f)?;
-        if !f.finite() || !ws.finite() {
-            return Err(CouplingError::Diverged {
-                step: n,
-                time: ws.time,
-                what: "the contact force",
+        let ws = port.receive_wheel_state(k)?;
+        track.begin_exchange(&ws)?;
+        loop {
+            track.substep_contact()?;
+            let last = track.last_substep();
+            if last {
+                let answer = *track.answer();
+                port.advance_and_deliver(track, &answer)?;
+            } else {
+                track.advance();
+            }
+            let (wheel, force) = track.substep_view();
+            if !force.finite() || !wheel.finite() {
+                return Err(CouplingError::Diverged {
+                    step: wheel.step,
+                    time: wheel.time,
+                    what: "the contact force",
+                });
+            }
+            observe(&StepView {
+                wheel,
+                force,
+                exchange: k,
+                exchange_end: last,
+                track,
+                peer: port,
             });
-        }
-        observe(&StepView {
-            wheel: &ws,
-            force: &f,
-            track,
-            peer: port,
-        });
-        if (n + 1) % PROGRESS_EVERY == 0 {
-            progress(n + 1);
+            let done = track.step();
+            if done.is_multiple_of(PROGRESS_EVERY) {
+                progress(done);
+            }
+            if last {
+                break;
+            }
         }
     }
-    port.finish(n_steps)?;
+    port.finish(n_exchanges)?;
     Ok(RunEnd::Completed)
 }
 
 /// Runs the vehicle's side of the lockstep over `port`: steps `vehicle` (started by the
-/// handshake) to [`VehicleNode::n_steps`], calling `observe(n, t_n, vehicle)` after every step
-/// n (the vehicle then at n + 1; its signals give step n). Checks the interrupt flag every
-/// [`INTERRUPT_EVERY`] steps. Does not say finish: the caller completes its outputs first and
+/// handshake) through [`VehicleNode::n_steps`] exchanges, calling `observe(k, t, vehicle)`
+/// after every exchange k (`t` is [`VehicleNode::record_time`], the time its signals give).
+/// Checks the interrupt flag every [`INTERRUPT_EVERY`] solver steps. Does not say finish: the caller completes its outputs first and
 /// then calls [`finish_vehicle`] if the run completed.
 pub fn run_vehicle<T, O>(
     vehicle: &mut VehicleNode,
@@ -184,29 +214,27 @@ where
     T: VehicleTransport,
     O: FnMut(u64, f64, &VehicleNode),
 {
-    let n_steps = vehicle.n_steps();
-    let mut ws = vehicle.wheel_state();
-    if n_steps > 0 {
+    let n_exchanges = vehicle.n_steps();
+    let check_every = (INTERRUPT_EVERY / u64::from(vehicle.track_substeps())).max(1);
+    while let Some(ws) = vehicle.pop_outgoing() {
         port.send_wheel_state(&ws)?;
     }
-    for n in 0..n_steps {
-        if n % INTERRUPT_EVERY == 0 && port.interrupted() {
+    for k in 0..n_exchanges {
+        if k.is_multiple_of(check_every) && port.interrupted() {
             port.stop(
                 ControlKind::Interrupted,
-                n,
+                k,
                 "the vehicle was interrupted (SIGINT/SIGTERM)",
             );
             return Ok(RunEnd::Interrupted);
         }
-        let f = port.receive_force(n)?;
+        let f = port.receive_force(k)?;
         vehicle.advance(&f)?;
-        // The next state goes out before the bookkeeping: the track waits for it.
-        let time = ws.time;
-        if n + 1 < n_steps {
-            ws = vehicle.wheel_state();
+        // The next message goes out before the bookkeeping: the track waits for it.
+        while let Some(ws) = vehicle.pop_outgoing() {
             port.send_wheel_state(&ws)?;
         }
-        observe(n, time, vehicle);
+        observe(k, vehicle.record_time(), vehicle);
     }
     Ok(RunEnd::Completed)
 }

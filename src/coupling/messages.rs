@@ -6,8 +6,16 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Protocol version; a peer with another version is refused at the handshake.
-pub const PROTOCOL_VERSION: u32 = 2;
+/// Protocol version; a peer with another version is refused at the handshake. The handshake
+/// payloads ([`VehicleHello`], [`TrackWelcome`], [`Control`]) keep their version-2 layout, so
+/// that a peer of another version can still open the handshake services and be told; the
+/// per-exchange payloads travel on services whose names carry the version
+/// ([`STEP_SERVICE_SUFFIX`]).
+pub const PROTOCOL_VERSION: u32 = 3;
+
+/// Suffix of the per-exchange service names (`wheel_state.v3`, `interface_force.v3`): a peer
+/// of another version never opens them with its own layout.
+pub const STEP_SERVICE_SUFFIX: &str = ".v3";
 
 /// Largest number of wheels a message carries (the run's limit, [`crate::config::MAX_WHEELS`]).
 pub use crate::config::MAX_WHEELS;
@@ -18,23 +26,52 @@ pub const TEXT_LEN: usize = 64;
 /// Length of the reason text fields (refusal, abort) [bytes], NUL-padded UTF-8.
 pub const REASON_LEN: usize = 128;
 
-/// What the interface point of a wheel is.
+/// Which side owns each wheel's interface body, and so what crosses the cut at an exchange
+/// (`coupling.interface`). The body is the rigid wheel on the beam track, the axle body on the
+/// plane track (whose deformable wheel disc always lives in the track).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InterfaceKind {
-    /// The wheel's contact point on a beam track (Hertz spring in the track process).
-    ContactPoint = 1,
-    /// The axle centre of a deformable wheel that lives in the track process.
+    /// The vehicle owns the body and sends its state; the track returns the interface force,
+    /// computed at every solver sub-step from a predicted body trajectory.
+    Contact = 1,
+    /// The body lives in the track process (the stiff contact loop inside one solver); the
+    /// vehicle sends the force its suspension and loads put on the body and gets the body's
+    /// state back.
     Axle = 2,
 }
 
-impl From<crate::track::TrackInterface> for InterfaceKind {
-    fn from(i: crate::track::TrackInterface) -> Self {
-        match i {
-            crate::track::TrackInterface::ContactPoint => InterfaceKind::ContactPoint,
-            crate::track::TrackInterface::Axle => InterfaceKind::Axle,
+impl InterfaceKind {
+    /// The kind of a raw `u32`, `None` if unknown.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            1 => Some(Self::Contact),
+            2 => Some(Self::Axle),
+            _ => None,
         }
     }
+
+    /// The config spelling, `"contact"` or `"axle"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Contact => "contact",
+            Self::Axle => "axle",
+        }
+    }
+}
+
+impl From<crate::config::CouplingInterface> for InterfaceKind {
+    fn from(i: crate::config::CouplingInterface) -> Self {
+        match i {
+            crate::config::CouplingInterface::Contact => InterfaceKind::Contact,
+            crate::config::CouplingInterface::Axle => InterfaceKind::Axle,
+        }
+    }
+}
+
+/// Name of a raw interface-kind code for messages (`"contact"`, `"axle"` or `"kind N"`).
+pub fn interface_kind_name(v: u32) -> String {
+    InterfaceKind::from_u32(v).map_or_else(|| format!("kind {v}"), |k| k.name().to_string())
 }
 
 /// How a side waits for the peer's next message. Each side announces its own in the handshake;
@@ -99,8 +136,9 @@ pub struct VehicleHello {
     pub interface_force_size: u32,
     /// Size of [`Control`] on the sender [bytes] (layout check).
     pub control_size: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
+    /// Communication step the vehicle asks for [ns] (`coupling.communication_step`); 0: the
+    /// solver step, one exchange per track step. The track refuses a value other than its own.
+    pub communication_step_ns: u32,
     /// Stable central-difference step of the vehicle alone [s] (`f64::INFINITY` if none).
     pub dt_limit: f64,
     /// Mass of the body that carries each interface point [kg] (for the contact's share of the
@@ -130,11 +168,12 @@ pub struct TrackWelcome {
     pub wait_strategy: u32,
     /// Size of [`InterfaceForce`] on the sender [bytes] (layout check).
     pub interface_force_size: u32,
-    /// Reserved, 0.
-    pub reserved: u32,
-    /// Time step Δt both sides integrate with [s], ≤ the vehicle's `dt_limit`.
+    /// Track solver steps per exchange m ≥ 1: the communication step is H = m·`dt`.
+    pub substeps: u32,
+    /// The track's solver step Δt [s], ≤ the vehicle's `dt_limit`; with one sub-step per
+    /// exchange, the vehicle's step too.
     pub dt: f64,
-    /// Steps to run.
+    /// Exchanges to run (with one sub-step per exchange: the steps).
     pub n_steps: u64,
     /// Static vertical displacement of each interface point [m] (z up) under the static loads.
     pub static_z: [f64; MAX_WHEELS],
@@ -144,25 +183,36 @@ pub struct TrackWelcome {
     pub reason: [u8; REASON_LEN],
 }
 
-/// Vehicle → track, every step n: the interface kinematics at t_n.
+/// Vehicle → track, at every exchange k: the interface at T_k = k·H.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("railvib::WheelState")]
 pub struct WheelState {
-    /// Step index n.
+    /// Exchange index k.
     pub step: u64,
-    /// Simulation time t_n = n·Δt [s].
+    /// Simulation time T_k = k·H [s].
     pub time: f64,
     /// Wheels in use.
     pub n_wheels: u32,
     /// Reserved, 0.
     pub reserved: u32,
-    /// Position of each wheel along the track [m].
+    /// Position of each wheel along the track at T_k [m].
     pub x: [f64; MAX_WHEELS],
-    /// Vertical displacement of each interface point at t_n [m] (z up).
+    /// Vertical displacement of each interface body at T_k [m] (z up). `axle`: the vehicle's
+    /// own prediction, not used by the track.
     pub z: [f64; MAX_WHEELS],
-    /// Vertical velocity of each interface point at t_{n−½} [m/s].
+    /// Vertical velocity of each interface body at T_k − ½Δt [m/s]. `axle`: as `z`.
     pub vz: [f64; MAX_WHEELS],
+    /// Every force on each interface body but the interface force, at T_k [N] (z up):
+    /// suspension forces (with velocities at T_k − ½Δt) and the body's own weight and dead
+    /// loads. `axle`: what the track's body carries over the interval; `contact`: what the
+    /// track's predictor holds.
+    pub applied_force: [f64; MAX_WHEELS],
+    /// Travel speed of the wheels at T_k [m/s] (positions within the interval:
+    /// x + speed·τ + ½·acceleration·τ²).
+    pub speed: f64,
+    /// Travel acceleration of the wheels at T_k [m/s²].
+    pub acceleration: f64,
 }
 
 impl WheelState {
@@ -184,31 +234,44 @@ impl Default for WheelState {
             x: [0.0; MAX_WHEELS],
             z: [0.0; MAX_WHEELS],
             vz: [0.0; MAX_WHEELS],
+            applied_force: [0.0; MAX_WHEELS],
+            speed: 0.0,
+            acceleration: 0.0,
         }
     }
 }
 
-/// Track → vehicle, every step n: the interface force computed from the track state at t_n.
+/// Track → vehicle, answer to the [`WheelState`] of exchange k, after the track's sub-steps
+/// t_j = T_k + j·Δt, j = 0 … m − 1, of the interval [T_k, T_k + H].
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[type_name("railvib::InterfaceForce")]
 pub struct InterfaceForce {
-    /// Step index n (must echo the [`WheelState`]).
+    /// Exchange index k (must echo the [`WheelState`]).
     pub step: u64,
-    /// Simulation time t_n [s].
+    /// Simulation time T_k [s].
     pub time: f64,
     /// Wheels in use.
     pub n_wheels: u32,
     /// Reserved, 0.
     pub reserved: u32,
-    /// Vertical contact force on each wheel [N], compressive ≥ 0 (pushes the wheel up).
+    /// Interface force on each body, impulse-averaged over the interval [N], compressive ≥ 0
+    /// (pushes the body up): (1/m) Σⱼ F(t_j), so that F·H is the impulse the track's
+    /// central-difference sub-steps applied. With one sub-step: the force at T_k.
     pub force: [f64; MAX_WHEELS],
-    /// Rail displacement under each wheel at t_n [m] (z up).
+    /// Rail displacement under each wheel at T_k [m] (z up).
     pub z_rail: [f64; MAX_WHEELS],
-    /// Rail velocity under each wheel at t_{n−½} [m/s].
+    /// Rail velocity under each wheel at T_k − ½Δt [m/s].
     pub vz_rail: [f64; MAX_WHEELS],
-    /// 1 where the wheel touches the rail, 0 where contact is lost.
+    /// 1 where the wheel touches the rail at T_k, 0 where contact is lost.
     pub in_contact: [u32; MAX_WHEELS],
+    /// Interface force of the last sub-step, at T_k + H − Δt [N].
+    pub force_end: [f64; MAX_WHEELS],
+    /// The track's interface body at T_k + H [m]: `axle`, the body itself; `contact`, the
+    /// end of the predicted trajectory.
+    pub z_body: [f64; MAX_WHEELS],
+    /// Velocity of the track's interface body at T_k + H − ½Δt [m/s].
+    pub vz_body: [f64; MAX_WHEELS],
 }
 
 impl InterfaceForce {
@@ -231,6 +294,9 @@ impl Default for InterfaceForce {
             z_rail: [0.0; MAX_WHEELS],
             vz_rail: [0.0; MAX_WHEELS],
             in_contact: [0; MAX_WHEELS],
+            force_end: [0.0; MAX_WHEELS],
+            z_body: [0.0; MAX_WHEELS],
+            vz_body: [0.0; MAX_WHEELS],
         }
     }
 }
@@ -309,8 +375,12 @@ mod tests {
 
     #[test]
     fn layouts_match_msgs_protocol_md() {
-        assert_eq!(size_of::<WheelState>(), 216);
-        assert_eq!(size_of::<InterfaceForce>(), 248);
+        assert_eq!(size_of::<WheelState>(), 296);
+        assert_eq!(offset_of!(WheelState, applied_force), 24 + 3 * 64);
+        assert_eq!(offset_of!(WheelState, speed), 24 + 4 * 64);
+        assert_eq!(size_of::<InterfaceForce>(), 440);
+        assert_eq!(offset_of!(InterfaceForce, force_end), 24 + 3 * 64 + 32);
+        assert_eq!(offset_of!(InterfaceForce, vz_body), 24 + 5 * 64 + 32);
         assert_eq!(align_of::<WheelState>(), 8);
         assert_eq!(offset_of!(WheelState, x), 24);
         assert_eq!(offset_of!(WheelState, vz), 24 + 2 * 64);

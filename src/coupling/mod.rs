@@ -9,6 +9,7 @@
 //! [`InterfaceForce`]: messages::InterfaceForce
 
 pub mod error;
+pub mod exchange;
 pub mod in_process;
 pub mod ipc;
 pub mod lockstep;

@@ -1,10 +1,21 @@
 //! The track side of the step protocol: owns one time-stepping track (any model behind
 //! [`TimeTrack`]), answers the handshake with the static equilibrium, and turns each
-//! [`WheelState`] into an [`InterfaceForce`]. It branches on no model.
+//! [`WheelState`] into an [`InterfaceForce`] over the sub-steps of an exchange. It branches on
+//! no model.
+//!
+//! One exchange k of m sub-steps t_j = T_k + j·Δt:
+//! ```text
+//!   begin_exchange(ws_k)        contact: the track's copy of each interface body ← (z, ż) of ws_k
+//!   for j in 0..m:
+//!     substep_contact()         x_j, z_j predicted; F_j = interface force (applied to the track);
+//!                               body: v += Δt (F_j + applied)/m_b, z += Δt v
+//!     advance (the last: advance_and_deliver with answer())
+//! ```
 
+use super::exchange::{communication_step_ns, ExchangePlan};
 use super::messages::{
-    field_text, text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello,
-    WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION,
+    field_text, interface_kind_name, text_field, Control, InterfaceForce, InterfaceKind,
+    TrackWelcome, VehicleHello, WaitCode, WheelState, MAX_WHEELS, PROTOCOL_VERSION,
 };
 use crate::config::motion::Motion;
 use crate::config::{ConfigError, RunConfig};
@@ -38,17 +49,52 @@ pub struct TrackNode {
     static_load: [f64; MAX_WHEELS],
     /// The vehicle's model identity from the handshake.
     vehicle_model: String,
+    /// `coupling.interface`.
+    kind: InterfaceKind,
+    /// `coupling.communication_step` [ns] (0: the solver step).
+    communication_step_ns: u32,
+    /// The exchange plan (after the handshake).
+    plan: ExchangePlan,
+    /// Exchanges completed.
+    exchange: u64,
+    /// Sub-step within the current exchange.
+    substep: u32,
+    /// The vehicle's message of the current exchange.
+    ws: WheelState,
+    /// The track's interface bodies: mass [kg], z [m], v [m/s] (`contact`: the predictor's
+    /// copy, reset at each exchange; `axle`: the bodies themselves).
+    body_mass: [f64; MAX_WHEELS],
+    body_z: [f64; MAX_WHEELS],
+    body_v: [f64; MAX_WHEELS],
+    /// Σⱼ F(t_j) over the current exchange.
+    force_sum: [f64; MAX_WHEELS],
+    /// The answer of the current exchange (complete after its last sub-step's contact).
+    answer: InterfaceForce,
+    /// The interface of the current sub-step, as a message pair (for observers).
+    sub_ws: WheelState,
+    sub_f: InterfaceForce,
 }
 
 impl TrackNode {
     /// Refuses configurations the time-domain track cannot run (see
-    /// [`crate::track::check_time_config`]).
+    /// [`crate::track::check_time_config`]) and a communication step beyond what the coupling
+    /// resolves for railvib's own vehicle (see
+    /// [`communication_step_limit`](super::exchange::communication_step_limit)).
     pub fn check_model(cfg: &RunConfig) -> Result<(), ConfigError> {
-        crate::track::check_time_config(cfg)
+        crate::track::check_time_config(cfg)?;
+        if cfg.coupling.communication_step > 0.0 {
+            let v = super::vehicle_node::build_vehicle(cfg);
+            let mass: Vec<f64> = (0..v.n_wheels())
+                .map(|i| v.lumped_mass()[v.wheel_dof(i)])
+                .collect();
+            super::exchange::check_communication_step(cfg, &mass, &v.static_wheel_loads())?;
+        }
+        Ok(())
     }
 
     /// Builds the track of a validated configuration.
     pub fn new(cfg: &RunConfig) -> Result<Self, CouplingError> {
+        Self::check_model(cfg)?;
         let track = crate::track::time_track(cfg)?;
         let nan = ContactSample {
             length: f64::NAN,
@@ -72,6 +118,23 @@ impl TrackNode {
             z_wheel: [0.0; MAX_WHEELS],
             static_load: [0.0; MAX_WHEELS],
             vehicle_model: String::new(),
+            kind: InterfaceKind::from(cfg.coupling.interface),
+            communication_step_ns: communication_step_ns(cfg),
+            plan: ExchangePlan {
+                dt: 0.0,
+                substeps: 1,
+                exchanges: 0,
+            },
+            exchange: 0,
+            substep: 0,
+            ws: WheelState::default(),
+            body_mass: [0.0; MAX_WHEELS],
+            body_z: [0.0; MAX_WHEELS],
+            body_v: [0.0; MAX_WHEELS],
+            force_sum: [0.0; MAX_WHEELS],
+            answer: InterfaceForce::default(),
+            sub_ws: WheelState::default(),
+            sub_f: InterfaceForce::default(),
         })
     }
 
@@ -86,9 +149,9 @@ impl TrackNode {
         self.track.model_id()
     }
 
-    /// The interface kind the track model needs, as the protocol names it.
+    /// The interface kind of the run (`coupling.interface`).
     pub fn interface_kind(&self) -> InterfaceKind {
-        InterfaceKind::from(self.track.interface())
+        self.kind
     }
 
     /// Answers the vehicle's handshake: checks compatibility, chooses Δt (the stable limit of
@@ -141,19 +204,31 @@ impl TrackNode {
                 ));
             }
         }
-        let kind = self.interface_kind();
-        let what = match kind {
-            InterfaceKind::ContactPoint => "the beam track needs the contact point",
-            InterfaceKind::Axle => {
-                "the plane track needs the axle: the deformable wheel lives in the track process"
-            }
-        };
+        let kind = self.kind;
         if hello.interface_kind != kind as u32 {
             return Err(refuse(
                 &mut welcome,
                 format!(
-                    "interface kind {} ({what}, kind {})",
-                    hello.interface_kind, kind as u32
+                    "interface: vehicle `{}`, track `{}` (coupling.interface)",
+                    interface_kind_name(hello.interface_kind),
+                    kind.name()
+                ),
+            ));
+        }
+        if hello.communication_step_ns != self.communication_step_ns {
+            let show = |ns: u32| {
+                if ns == 0 {
+                    "0 = solver step".to_string()
+                } else {
+                    format!("{:e} s", f64::from(ns) * 1e-9)
+                }
+            };
+            return Err(refuse(
+                &mut welcome,
+                format!(
+                    "communication step: vehicle {}, track {} (coupling.communication_step)",
+                    show(hello.communication_step_ns),
+                    show(self.communication_step_ns)
                 ),
             ));
         }
@@ -182,12 +257,36 @@ impl TrackNode {
             .track
             .coupled_eigenvalue_bound(&wheels, vehicle_eigenvalue(hello));
         self.dt_limit = critical_step(lambda);
-        self.dt = choose_step(
+        if self.communication_step_ns > 0 {
+            let mass: Vec<f64> = wheels.iter().map(|w| w.interface_mass).collect();
+            let load: Vec<f64> = wheels.iter().map(|w| w.static_load).collect();
+            if let Err(e) = super::exchange::check_communication_step(&self.cfg, &mass, &load) {
+                return Err(refuse(&mut welcome, e.to_string()));
+            }
+        }
+        let dt = choose_step(
             self.dt_limit,
             self.cfg.integration.safety_factor,
             self.cfg.integration.time_step,
         )?;
-        self.n_steps = (self.cfg.motion.end_time / self.dt).round() as u64;
+        self.plan = ExchangePlan::new(self.communication_step_ns, dt, self.cfg.motion.end_time);
+        if self.plan.substeps > 1 || self.kind == InterfaceKind::Axle {
+            if let Some(i) = (0..n).find(|&i| {
+                let m = hello.interface_mass[i];
+                !(m.is_finite() && m > 0.0)
+            }) {
+                return Err(refuse(
+                    &mut welcome,
+                    format!(
+                        "wheel {i}'s interface mass is {} kg: the track integrates the interface \
+                         body, so it must be positive",
+                        hello.interface_mass[i]
+                    ),
+                ));
+            }
+        }
+        self.dt = self.plan.dt;
+        self.n_steps = self.plan.solver_steps();
         let speed = Motion::from_config(&self.cfg.motion, 0.0).velocity(0.0);
         self.track
             .start(&wheels, self.dt, speed, &mut welcome.static_z[..n])?;
@@ -198,9 +297,15 @@ impl TrackNode {
         self.n_wheels = n;
         self.static_load = hello.static_load;
         self.vehicle_model = field_text(&hello.model_id);
+        for i in 0..n {
+            self.body_mass[i] = hello.interface_mass[i];
+            self.body_z[i] = welcome.static_z[i];
+            self.body_v[i] = 0.0;
+        }
         welcome.accepted = 1;
         welcome.dt = self.dt;
-        welcome.n_steps = self.n_steps;
+        welcome.substeps = self.plan.substeps;
+        welcome.n_steps = self.plan.exchanges;
         Ok(welcome)
     }
 
@@ -213,7 +318,7 @@ impl TrackNode {
             n_wheels: hello.n_wheels,
             wait_strategy: WaitCode::Busy as u32,
             interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
-            reserved: 0,
+            substeps: 0,
             dt: 0.0,
             n_steps: 0,
             static_z: [0.0; MAX_WHEELS],
@@ -237,13 +342,14 @@ impl TrackNode {
         &self.vehicle_model
     }
 
-    /// Computes the interface forces of step n from the track state at t_n and applies them to
-    /// the track for the coming advance.
+    /// Starts exchange k with the vehicle's message `ws` of T_k: checks the exchange number
+    /// and, for the `contact` interface, sets the track's copy of each interface body to the
+    /// vehicle's state.
     #[inline]
-    pub fn contact(&mut self, ws: &WheelState) -> Result<InterfaceForce, CouplingError> {
-        if ws.step != self.step {
+    pub fn begin_exchange(&mut self, ws: &WheelState) -> Result<(), CouplingError> {
+        if ws.step != self.exchange {
             return Err(CouplingError::StepMismatch {
-                expected: self.step,
+                expected: self.exchange,
                 found: ws.step,
             });
         }
@@ -251,25 +357,120 @@ impl TrackNode {
             return Err(CouplingError::Handshake("step before handshake".into()));
         }
         let n = self.n_wheels;
-        self.track
-            .contact(&ws.x[..n], &ws.z[..n], &mut self.contacts[..n])
-            .map_err(CouplingError::Track)?;
-        let mut out = InterfaceForce {
+        if self.kind == InterfaceKind::Contact {
+            self.body_z[..n].copy_from_slice(&ws.z[..n]);
+            self.body_v[..n].copy_from_slice(&ws.vz[..n]);
+        }
+        self.ws = *ws;
+        self.substep = 0;
+        self.force_sum = [0.0; MAX_WHEELS];
+        self.answer = InterfaceForce {
             step: ws.step,
             time: ws.time,
             n_wheels: n as u32,
             ..InterfaceForce::default()
         };
+        self.sub_ws = WheelState {
+            n_wheels: n as u32,
+            ..*ws
+        };
+        self.sub_f = InterfaceForce {
+            n_wheels: n as u32,
+            ..InterfaceForce::default()
+        };
+        Ok(())
+    }
+
+    /// The interface of the current sub-step t_j = T_k + j·Δt: the wheels at the predicted
+    /// positions, the bodies at their current heights; applies the forces to the track for the
+    /// coming advance and steps the track's interface bodies (central difference, the
+    /// vehicle's other forces held). After the last sub-step's call, [`answer`](Self::answer)
+    /// is complete.
+    #[inline]
+    pub fn substep_contact(&mut self) -> Result<(), CouplingError> {
+        let n = self.n_wheels;
+        let j = self.substep;
+        let tau = f64::from(j) * self.dt;
+        let ws = &self.ws;
+        let drift = (ws.speed + 0.5 * ws.acceleration * tau) * tau;
+        let mut x = [0.0; MAX_WHEELS];
         for i in 0..n {
-            let c = &self.contacts[i];
-            out.force[i] = c.force;
-            out.z_rail[i] = c.z_rail;
-            out.vz_rail[i] = c.vz_rail;
-            out.in_contact[i] = u32::from(c.in_contact);
-            self.vz_before[i] = c.vz_rail;
-            self.z_wheel[i] = ws.z[i];
+            x[i] = ws.x[i] + drift;
         }
-        Ok(out)
+        self.track
+            .contact(&x[..n], &self.body_z[..n], &mut self.contacts[..n])
+            .map_err(CouplingError::Track)?;
+        let step = self.step;
+        let time = ws.time + tau;
+        let last = j + 1 >= self.plan.substeps;
+        self.sub_ws.step = step;
+        self.sub_ws.time = time;
+        self.sub_f.step = step;
+        self.sub_f.time = time;
+        for i in 0..n {
+            let c = self.contacts[i];
+            self.sub_ws.x[i] = x[i];
+            self.sub_ws.z[i] = self.body_z[i];
+            self.sub_ws.vz[i] = self.body_v[i];
+            self.sub_f.force[i] = c.force;
+            self.sub_f.z_rail[i] = c.z_rail;
+            self.sub_f.vz_rail[i] = c.vz_rail;
+            self.sub_f.in_contact[i] = u32::from(c.in_contact);
+            self.vz_before[i] = c.vz_rail;
+            self.z_wheel[i] = self.body_z[i];
+            if j == 0 {
+                self.answer.z_rail[i] = c.z_rail;
+                self.answer.vz_rail[i] = c.vz_rail;
+                self.answer.in_contact[i] = u32::from(c.in_contact);
+            }
+            self.force_sum[i] += c.force;
+            let a = (c.force + self.ws.applied_force[i]) / self.body_mass[i];
+            self.body_v[i] += self.dt * a;
+            self.body_z[i] += self.dt * self.body_v[i];
+            if last {
+                let m = f64::from(self.plan.substeps);
+                self.answer.force[i] = self.force_sum[i] / m;
+                self.answer.force_end[i] = c.force;
+                self.answer.z_body[i] = self.body_z[i];
+                self.answer.vz_body[i] = self.body_v[i];
+            }
+        }
+        Ok(())
+    }
+
+    /// True when the current sub-step is the last of its exchange.
+    #[inline]
+    pub fn last_substep(&self) -> bool {
+        self.substep + 1 >= self.plan.substeps
+    }
+
+    /// The answer of the current exchange (complete after the last sub-step's
+    /// [`substep_contact`](Self::substep_contact)).
+    #[inline]
+    pub fn answer(&self) -> &InterfaceForce {
+        &self.answer
+    }
+
+    /// The interface of the last sub-step as a message pair: the wheels (solver step number,
+    /// time, positions, body heights and velocities used) and the forces and rail under them.
+    #[inline]
+    pub fn substep_view(&self) -> (&WheelState, &InterfaceForce) {
+        (&self.sub_ws, &self.sub_f)
+    }
+
+    /// Exchange k of the run as one call, for callers without a transport: `ws` → answer,
+    /// with all m sub-steps taken.
+    pub fn exchange(&mut self, ws: &WheelState) -> Result<InterfaceForce, CouplingError> {
+        self.begin_exchange(ws)?;
+        loop {
+            self.substep_contact()?;
+            let last = self.last_substep();
+            let answer = self.answer;
+            self.advance();
+            if last {
+                return Ok(answer);
+            }
+        }
     }
 
     /// Advances the track to step n + 1.
@@ -312,6 +513,11 @@ impl TrackNode {
             self.samples[i] = self.track.sample(i, &self.contacts[i], self.z_wheel[i]);
         }
         self.step += 1;
+        self.substep += 1;
+        if self.substep >= self.plan.substeps {
+            self.substep = 0;
+            self.exchange += 1;
+        }
     }
 
     /// What the track reported of each wheel's contact after the last step (one per wheel of
@@ -335,14 +541,40 @@ impl TrackNode {
         self.dt_limit
     }
 
-    /// Steps in the run (after the handshake).
+    /// Solver steps in the run (after the handshake): exchanges × sub-steps.
     pub fn n_steps(&self) -> u64 {
         self.n_steps
     }
 
-    /// Steps taken.
+    /// Solver steps taken.
     pub fn step(&self) -> u64 {
         self.step
+    }
+
+    /// The exchange plan (after the handshake).
+    pub fn plan(&self) -> ExchangePlan {
+        self.plan
+    }
+
+    /// Exchanges in the run (after the handshake).
+    pub fn n_exchanges(&self) -> u64 {
+        self.plan.exchanges
+    }
+
+    /// Exchanges completed.
+    pub fn exchanges_done(&self) -> u64 {
+        self.exchange
+    }
+
+    /// Track solver steps per exchange.
+    pub fn substeps(&self) -> u32 {
+        self.plan.substeps
+    }
+
+    /// The communication step H [s] (after the handshake; the solver step when it is 0 in
+    /// the config).
+    pub fn communication_step(&self) -> f64 {
+        self.plan.communication_step()
     }
 
     /// The track model.

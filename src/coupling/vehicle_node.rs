@@ -1,6 +1,15 @@
 //! The vehicle side of the step protocol: owns the vehicle model and the prescribed motion,
-//! sends [`WheelState`]s and applies [`InterfaceForce`]s.
+//! sends [`WheelState`]s and applies [`InterfaceForce`]s, one pair per exchange.
+//!
+//! Over an exchange interval [T_k, T_k + H] the vehicle takes s steps of its own Δt_v = H/s
+//! (see [`vehicle_substeps`]):
+//! * `contact`: under the answer's impulse-averaged interface force, held; its message of
+//!   T_{k+1} follows the answer.
+//! * `axle`: with each interface body prescribed on the line z_b + ż_b·τ from the body state
+//!   the track returned (first order in H); its message of T_{k+1} (the suspension forces with
+//!   the body at its predicted place) goes out before the track's answer of T_k arrives.
 
+use super::exchange::{communication_step_ns, vehicle_substeps};
 use super::messages::{
     text_field, Control, InterfaceForce, InterfaceKind, TrackWelcome, VehicleHello, WaitCode,
     WheelState, MAX_WHEELS, PROTOCOL_VERSION,
@@ -41,12 +50,31 @@ pub struct VehicleNode {
     step: u64,
     n_steps: u64,
     last_force: [f64; MAX_WHEELS],
-    /// u_n and v_{n−½} of the step before the last advance (telemetry and `vehicle.csv`).
+    /// u and v at the start of the last interval integrated (telemetry and `vehicle.csv`).
     before: ExplicitState,
-    /// The contact point (beam track) or the axle (plane track).
+    /// Time of `before` [s].
+    before_time: f64,
+    /// `coupling.interface`.
     interface_kind: InterfaceKind,
+    /// `coupling.communication_step` [ns].
+    communication_step_ns: u32,
+    /// `integration.safety_factor`, on the vehicle's own stable step.
+    safety_factor: f64,
     /// `integration.scheme`: the vehicle's integrator.
     scheme_kind: SchemeKind,
+    /// Track sub-steps per exchange (from the welcome).
+    track_substeps: u32,
+    /// Vehicle steps per exchange.
+    substeps: u32,
+    /// The communication step H [s].
+    h: f64,
+    /// Messages to send, oldest first (at most two: `axle` runs one ahead).
+    outgoing: std::collections::VecDeque<WheelState>,
+    /// `axle`: each interface body's state from the track, (z at the interval start, ż).
+    body: [(f64, f64); MAX_WHEELS],
+    /// Scratch: the internal forces and the loads without contact.
+    f_int: Vec<f64>,
+    f_loads: Vec<f64>,
 }
 
 impl VehicleNode {
@@ -78,9 +106,19 @@ impl VehicleNode {
             n_steps: 0,
             last_force: [0.0; MAX_WHEELS],
             before: ExplicitState::zeros(n),
+            before_time: 0.0,
             vehicle,
             scheme_kind: cfg.integration.scheme,
-            interface_kind: InterfaceKind::from(crate::track::interface_of(cfg)),
+            interface_kind: InterfaceKind::from(cfg.coupling.interface),
+            communication_step_ns: communication_step_ns(cfg),
+            safety_factor: cfg.integration.safety_factor,
+            track_substeps: 1,
+            substeps: 1,
+            h: 0.0,
+            outgoing: std::collections::VecDeque::with_capacity(2),
+            body: [(0.0, 0.0); MAX_WHEELS],
+            f_int: vec![0.0; n],
+            f_loads: vec![0.0; n],
         }
     }
 
@@ -105,7 +143,7 @@ impl VehicleNode {
             wheel_state_size: std::mem::size_of::<WheelState>() as u32,
             interface_force_size: std::mem::size_of::<InterfaceForce>() as u32,
             control_size: std::mem::size_of::<Control>() as u32,
-            reserved: 0,
+            communication_step_ns: self.communication_step_ns,
             dt_limit: critical_step(self.vehicle.max_eigenvalue_bound()),
             interface_mass,
             static_load,
@@ -145,8 +183,26 @@ impl VehicleNode {
                 w.n_wheels, self.n_wheels
             )));
         }
+        let m = w.substeps.max(1);
+        let own = critical_step(self.vehicle.max_eigenvalue_bound()) * self.safety_factor;
+        // `contact`: the vehicle's wheel steps with the track's Δt, so that the half-step
+        // velocity it sends is the one the track's predictor starts from (with its own,
+        // longer step it lags by (H − Δt)/2: measured −0.10 % on the 30 Hz line of the
+        // default case at 20 µs, against 4e-7 with the track's step). `axle`: its own step.
+        let s = match self.interface_kind {
+            InterfaceKind::Contact => m,
+            InterfaceKind::Axle => vehicle_substeps(m, w.dt, own),
+        };
+        self.track_substeps = m;
+        self.substeps = s;
+        self.h = f64::from(m) * w.dt;
+        let dt = if s == 1 && m == 1 {
+            w.dt
+        } else {
+            self.h / f64::from(s)
+        };
         self.scheme = match self.scheme_kind {
-            SchemeKind::CentralDifference => CentralDifference { dt: w.dt },
+            SchemeKind::CentralDifference => CentralDifference { dt },
         };
         self.workspace = Some(self.scheme.workspace(self.vehicle.as_ref()));
         let s = self
@@ -160,30 +216,119 @@ impl VehicleNode {
         self.n_steps = w.n_steps;
         let loads = self.vehicle.static_wheel_loads();
         self.last_force[..self.n_wheels].copy_from_slice(&loads[..self.n_wheels]);
+        self.outgoing.clear();
+        self.before_time = 0.0;
+        if self.n_steps == 0 {
+            return Ok(());
+        }
+        let first = self.message(0);
+        self.outgoing.push_back(first);
+        if self.interface_kind == InterfaceKind::Axle {
+            for i in 0..self.n_wheels {
+                self.body[i] = (w.static_z[i], 0.0);
+            }
+            self.integrate_interval(0)?;
+            if self.n_steps > 1 {
+                let next = self.message(1);
+                self.outgoing.push_back(next);
+            }
+        }
         Ok(())
     }
 
-    /// Interface kinematics at the current step.
-    #[inline]
-    pub fn wheel_state(&self) -> WheelState {
-        let t = self.step as f64 * self.scheme.dt;
+    /// The message of exchange k from the current state (at T_k): the interface bodies'
+    /// state, the other forces on them, the wheels' travel.
+    fn message(&mut self, k: u64) -> WheelState {
+        let t = k as f64 * self.h;
         let mut ws = WheelState {
-            step: self.step,
+            step: k,
             time: t,
             n_wheels: self.n_wheels as u32,
+            speed: self.motion.velocity(t),
+            acceleration: self.motion.acceleration(t),
             ..WheelState::default()
         };
         let x = self.motion.position(t);
+        let zeros = [0.0; MAX_WHEELS];
+        self.vehicle
+            .external_forces_into(&zeros[..self.n_wheels], &mut self.f_loads);
+        self.vehicle
+            .internal_force_into(&self.state.u, &self.state.v, &mut self.f_int);
         for i in 0..self.n_wheels {
             let d = self.wheel_dofs[i];
             ws.x[i] = x + self.offsets[i];
             ws.z[i] = self.state.u[d];
             ws.vz[i] = self.state.v[d];
+            ws.applied_force[i] = self.f_loads[d] - self.f_int[d];
         }
         ws
     }
 
-    /// Applies the interface forces of the current step and advances to the next.
+    /// The next message to send, if one is due (after [`start`](Self::start) and after each
+    /// [`advance`](Self::advance)).
+    #[inline]
+    pub fn pop_outgoing(&mut self) -> Option<WheelState> {
+        self.outgoing.pop_front()
+    }
+
+    /// Keeps the state at T_k as the one the signals report; `axle`: with the interface bodies
+    /// at the state the track returned.
+    fn mark_before(&mut self, k: u64) {
+        if self.interface_kind == InterfaceKind::Axle {
+            for i in 0..self.n_wheels {
+                let (z, v) = self.body[i];
+                let d = self.wheel_dofs[i];
+                self.state.u[d] = z;
+                self.state.v[d] = v;
+            }
+        }
+        self.before.u.copy_from_slice(&self.state.u);
+        self.before.v.copy_from_slice(&self.state.v);
+        self.before_time = k as f64 * self.h;
+    }
+
+    /// Integrates exchange interval k: s steps of Δt_v under the last interface force held
+    /// (`contact`), or with the interface bodies prescribed on their predicted line (`axle`).
+    fn integrate_interval(&mut self, k: u64) -> Result<(), CouplingError> {
+        if self.workspace.is_none() {
+            return Err(CouplingError::Handshake("step before handshake".into()));
+        }
+        self.mark_before(k);
+        let Some(ws) = self.workspace.as_mut() else {
+            return Err(CouplingError::Handshake("step before handshake".into()));
+        };
+        let nw = self.n_wheels;
+        let axle = self.interface_kind == InterfaceKind::Axle;
+        let dt = self.scheme.dt;
+        self.vehicle
+            .external_forces_into(&self.last_force[..nw], &mut self.f_ext);
+        for j in 0..self.substeps {
+            if axle {
+                let tau = f64::from(j) * dt;
+                for i in 0..nw {
+                    let (z, v) = self.body[i];
+                    let d = self.wheel_dofs[i];
+                    self.state.u[d] = z + v * tau;
+                    self.state.v[d] = v;
+                }
+            }
+            self.scheme
+                .step(self.vehicle.as_ref(), &mut self.state, &self.f_ext, ws);
+        }
+        if axle {
+            for i in 0..nw {
+                let (z, v) = self.body[i];
+                let d = self.wheel_dofs[i];
+                self.state.u[d] = z + v * self.h;
+                self.state.v[d] = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes the track's answer of the current exchange k and advances: `contact` integrates
+    /// interval k under its force; `axle` adopts the bodies' state at T_{k+1} and integrates
+    /// interval k + 1. Queues the next message when one is due.
     #[inline]
     pub fn advance(&mut self, f: &InterfaceForce) -> Result<(), CouplingError> {
         if f.step != self.step {
@@ -192,20 +337,62 @@ impl VehicleNode {
                 found: f.step,
             });
         }
-        let ws = self
-            .workspace
-            .as_mut()
-            .ok_or_else(|| CouplingError::Handshake("step before handshake".into()))?;
-        self.before.u.copy_from_slice(&self.state.u);
-        self.before.v.copy_from_slice(&self.state.v);
         let nw = self.n_wheels;
-        self.vehicle
-            .external_forces_into(&f.force[..nw], &mut self.f_ext);
-        self.scheme
-            .step(self.vehicle.as_ref(), &mut self.state, &self.f_ext, ws);
         self.last_force[..nw].copy_from_slice(&f.force[..nw]);
-        self.step += 1;
+        match self.interface_kind {
+            InterfaceKind::Contact => {
+                self.integrate_interval(self.step)?;
+                self.step += 1;
+                if self.step < self.n_steps {
+                    let next = self.message(self.step);
+                    self.outgoing.push_back(next);
+                }
+            }
+            InterfaceKind::Axle => {
+                for i in 0..nw {
+                    self.body[i] = (f.z_body[i], f.vz_body[i]);
+                }
+                self.step += 1;
+                if self.step >= self.n_steps {
+                    // The run's end: nothing to integrate, the signals report T_n.
+                    self.mark_before(self.step);
+                } else {
+                    self.integrate_interval(self.step)?;
+                    if self.step + 1 < self.n_steps {
+                        let next = self.message(self.step + 1);
+                        self.outgoing.push_back(next);
+                    }
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// Time of the state that [`signals_into`](Self::signals_into) and
+    /// [`telemetry_sample`](Self::telemetry_sample) report [s]: the start of the last interval
+    /// integrated.
+    pub fn record_time(&self) -> f64 {
+        self.before_time
+    }
+
+    /// Track solver steps per exchange (after the handshake).
+    pub fn track_substeps(&self) -> u32 {
+        self.track_substeps
+    }
+
+    /// Vehicle steps per exchange (after the handshake).
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+
+    /// The communication step H [s] (after the handshake).
+    pub fn communication_step(&self) -> f64 {
+        self.h
+    }
+
+    /// The interface kind.
+    pub fn interface_kind(&self) -> InterfaceKind {
+        self.interface_kind
     }
 
     /// Names of the bodies and suspension elements in [`VehicleNode::telemetry_sample`].
@@ -221,14 +408,18 @@ impl VehicleNode {
         }
     }
 
-    /// The state of the step before the last [`advance`](Self::advance), n = step − 1:
-    /// displacement u_n, velocity (v_{n−½} + v_{n+½})/2, acceleration (v_{n+½} − v_{n−½})/Δt,
-    /// and the suspension forces at n (with v_{n−½}, as the integrator uses them).
+    /// The state at the start of the last interval integrated, T = [`record_time`]:
+    /// displacement u(T), velocity (v(T − ½Δt_v) + v_end)/2, the mean acceleration over the
+    /// interval (v_end − v(T − ½Δt_v))/H, and the suspension forces at T (with v(T − ½Δt_v),
+    /// as the integrator uses them). With one step per exchange: u_n, (v_{n−½} + v_{n+½})/2,
+    /// (v_{n+½} − v_{n−½})/Δt. `step` is the exchange.
+    ///
+    /// [`record_time`]: Self::record_time
     pub fn telemetry_sample(&self) -> VehicleSample {
-        let dt = self.scheme.dt;
+        let dt = self.h;
         let mut s = VehicleSample {
             step: self.step.saturating_sub(1),
-            time: self.step.saturating_sub(1) as f64 * dt,
+            time: self.before_time,
             ..VehicleSample::default()
         };
         let (u, v) = (&self.before.u, &self.before.v);
@@ -274,8 +465,9 @@ impl VehicleNode {
         self.observed.len() + self.n_suspensions + self.n_wheels
     }
 
-    /// The signals of step n = step − 1 (state before the last advance, the contact forces it
-    /// applied), in the order of [`signal_names`](Self::signal_names), into `out`.
+    /// The signals at [`record_time`](Self::record_time) (the state at the start of the last
+    /// interval integrated, the last interface forces received), in the order of
+    /// [`signal_names`](Self::signal_names), into `out`.
     #[inline]
     pub fn signals_into(&self, out: &mut [f64]) {
         let (u, v) = (&self.before.u, &self.before.v);
@@ -315,12 +507,12 @@ impl VehicleNode {
         &self.motion
     }
 
-    /// Steps taken.
+    /// Exchanges completed.
     pub fn step(&self) -> u64 {
         self.step
     }
 
-    /// Steps in the run (after the handshake).
+    /// Exchanges in the run (after the handshake).
     pub fn n_steps(&self) -> u64 {
         self.n_steps
     }

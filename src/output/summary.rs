@@ -220,6 +220,18 @@ pub struct RunFigures {
     pub transport: String,
     /// The vehicle model's identity from the handshake.
     pub vehicle_model: String,
+    /// Communication step H between two exchanges [s] (the solver step when
+    /// `coupling.communication_step` is 0).
+    pub communication_step: f64,
+    /// `coupling.interface`: `"contact"` or `"axle"`.
+    pub interface: String,
+    /// Exchanges between track and vehicle.
+    pub exchanges: u64,
+    /// Track solver steps per exchange.
+    pub substeps_per_exchange: u32,
+    /// Share of the stepping loop's wall time the track spent waiting for the vehicle's
+    /// messages [-] (0 in process, where the vehicle steps inside the track's loop).
+    pub transport_wait_share: f64,
 }
 
 /// The whole `summary.json`.

@@ -141,6 +141,8 @@ pub(crate) struct RunContext {
     pub(crate) wall: f64,
     pub(crate) setup_time: f64,
     pub(crate) transport: String,
+    /// Wall time the track waited for the vehicle's messages [s].
+    pub(crate) transport_wait: f64,
 }
 
 /// Spectrum and summary of a track-side recording.
@@ -197,6 +199,15 @@ pub(crate) fn summarise(
         spectrum_resolution: spectrum.df,
         transport: ctx.transport.clone(),
         vehicle_model: track_node.vehicle_model().to_string(),
+        communication_step: track_node.communication_step(),
+        interface: track_node.interface_kind().name().into(),
+        exchanges: track_node.exchanges_done(),
+        substeps_per_exchange: track_node.substeps(),
+        transport_wait_share: if wall > 0.0 {
+            ctx.transport_wait / wall
+        } else {
+            0.0
+        },
     };
     let n = recs.len();
     let wheels = recs
@@ -297,7 +308,14 @@ impl Prepared {
         let n_steps = self.track.n_steps();
         let rate = cfg.output.timeseries_rate;
         let mut recs = track_recorders(&cfg, &self.track);
-        let mut vrec = VehicleRecorder::new(n_steps, dt, rate, self.vehicle.signal_names());
+        let mut vrec = VehicleRecorder::new(
+            self.track.n_exchanges(),
+            self.track.communication_step(),
+            rate,
+            self.vehicle.signal_names(),
+        );
+        // The vehicle's telemetry in exchanges (it is sampled at the exchanges).
+        let vehicle_every = (tel.every.vehicle / u64::from(self.track.substeps())).max(1);
         progress.start(n_steps);
         let sampler = TrackSampler::new(n_steps, dt);
         let t0 = Instant::now();
@@ -307,13 +325,17 @@ impl Prepared {
             &mut port,
             |s| {
                 let n = s.wheel.step;
-                let vehicle = s.peer.vehicle();
                 sample_track(&sampler, tel, s.wheel, s.force, s.track);
-                if Telemetry::due(n, tel.every.vehicle) {
+                let vehicle = s.peer.vehicle();
+                if s.exchange_end && Telemetry::due(s.exchange, vehicle_every) {
                     tel.send(Record::Vehicle(vehicle.telemetry_sample()));
                 }
                 record_track(&mut recs, n, s.wheel, s.force, s.track);
-                vrec.record(n, s.wheel.time, |row| vehicle.signals_into(row));
+                if s.exchange_end {
+                    vrec.record(s.exchange, vehicle.record_time(), |row| {
+                        vehicle.signals_into(row)
+                    });
+                }
             },
             |done| progress.update(done),
         );
@@ -332,6 +354,7 @@ impl Prepared {
             wall,
             setup_time: self.setup_time,
             transport: "in_process".into(),
+            transport_wait: 0.0,
         };
         let (spectra, summary) = summarise(&cfg, &self.track, &recs, &ctx);
         Ok(Simulated {

@@ -102,6 +102,7 @@ pub fn execute_track(
     progress.start(n_steps);
     let sampler = TrackSampler::new(n_steps, dt);
     let t_loop = Instant::now();
+    let waited_before = port.waited();
     // On an error the loop has told the vehicle (unless the vehicle caused it).
     let stepped = run_track(
         &mut track,
@@ -114,6 +115,7 @@ pub fn execute_track(
         |done| progress.update(done),
     );
     let wall = t_loop.elapsed().as_secs_f64();
+    let transport_wait = port.waited() - waited_before;
     progress.update(track.step());
     progress.finish();
     let state = match &stepped {
@@ -142,6 +144,7 @@ pub fn execute_track(
         setup_time,
         transport: format!("iceoryx2 processes ({:?} wait, {plan})", cfg.coupling.wait)
             .to_lowercase(),
+        transport_wait,
     };
     let (spectra, mut summary) = summarise(cfg, &track, &recs, &ctx);
     summary.telemetry = report;
@@ -207,11 +210,12 @@ pub fn execute_vehicle(
     let welcome = port.handshake(vehicle.hello())?;
     vehicle.start(&welcome)?;
     let n_steps = vehicle.n_steps();
+    let h = vehicle.communication_step();
     let mcap = out.map(|d| d.join(VEHICLE_MCAP));
     let mut tel = match Telemetry::start(
         cfg,
         Role::Vehicle,
-        welcome.dt,
+        h,
         mcap.as_deref(),
         &vehicle.telemetry_layout(),
     ) {
@@ -224,7 +228,7 @@ pub fn execute_vehicle(
     };
     let mut rec = VehicleRecorder::new(
         n_steps,
-        welcome.dt,
+        h,
         cfg.output.timeseries_rate,
         vehicle.signal_names(),
     );

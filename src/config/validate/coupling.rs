@@ -7,6 +7,22 @@ impl CouplingConfig {
     /// when given). Whether `placement = "shared_core"` fits the machine is checked when the
     /// run is placed, by [`CouplingConfig::core_plan`].
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let h = self.communication_step;
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(ConfigError::range(
+                "coupling.communication_step",
+                h,
+                "0 (the solver step) or a positive time in s",
+            ));
+        }
+        let ns = h * 1e9;
+        if ns > f64::from(u32::MAX) || (ns - ns.round()).abs() > 1e-6 * ns.max(1.0) {
+            return Err(ConfigError::range(
+                "coupling.communication_step",
+                h,
+                "a whole number of nanoseconds up to 4.29 s (the handshake carries it in ns)",
+            ));
+        }
         if !(self.spin_time.is_finite() && (0.0..=0.1).contains(&self.spin_time)) {
             return Err(ConfigError::range(
                 "coupling.spin_time",

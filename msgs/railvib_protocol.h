@@ -138,12 +138,21 @@ typedef struct railvib_wheel_state {
     uint32_t reserved;                        /* 0 */
     double x[RAILVIB_MAX_WHEELS];             /* wheel position along the track at T_k [m] */
     double z[RAILVIB_MAX_WHEELS];             /* interface body displacement at T_k [m], z up
-                                                 (axle: the vehicle's prediction, unused) */
+                                                 (axle: the vehicle's prediction; enters only
+                                                 F_s below) */
     double vz[RAILVIB_MAX_WHEELS];            /* interface body velocity at T_k - dt/2 [m/s]
                                                  (axle: as z) */
     double applied_force[RAILVIB_MAX_WHEELS]; /* every force on the body but the interface force
                                                  at T_k [N], z up: suspension (velocities at
                                                  T_k - dt/2), weight, dead loads */
+    double applied_stiffness[RAILVIB_MAX_WHEELS]; /* k_b = -dF/dz_b >= 0 of applied_force in
+                                                 its own body's displacement [N/m] (the
+                                                 primary suspension's diagonal) */
+    double applied_damping[RAILVIB_MAX_WHEELS]; /* c_b = -dF/dvz_b >= 0 of applied_force in its
+                                                 own body's velocity [N*s/m]. The track
+                                                 predicts only the vehicle's share
+                                                 F_s = applied_force + k_b*z + c_b*vz and
+                                                 applies F_s(tau) - k_b*z_b - c_b*vz_b */
     double speed;                             /* travel speed at T_k [m/s] */
     double acceleration;                      /* travel acceleration at T_k [m/s^2]; positions in
                                                  the interval: x + speed*tau + acceleration*tau^2/2 */
@@ -179,7 +188,7 @@ typedef struct railvib_control {
 static_assert(sizeof(double) == 8, "railvib protocol: double must be IEEE-754 binary64");
 static_assert(sizeof(railvib_vehicle_hello) == 296, "railvib_vehicle_hello size");
 static_assert(sizeof(railvib_track_welcome) == 296, "railvib_track_welcome size");
-static_assert(sizeof(railvib_wheel_state) == 296, "railvib_wheel_state size");
+static_assert(sizeof(railvib_wheel_state) == 424, "railvib_wheel_state size");
 static_assert(sizeof(railvib_interface_force) == 440, "railvib_interface_force size");
 static_assert(sizeof(railvib_control) == 144, "railvib_control size");
 static_assert(RAILVIB_ALIGNOF(railvib_vehicle_hello) == 8, "railvib_vehicle_hello alignment");
@@ -204,8 +213,10 @@ static_assert(offsetof(railvib_wheel_state, x) == 24, "WheelState.x");
 static_assert(offsetof(railvib_wheel_state, z) == 88, "WheelState.z");
 static_assert(offsetof(railvib_wheel_state, vz) == 152, "WheelState.vz");
 static_assert(offsetof(railvib_wheel_state, applied_force) == 216, "WheelState.applied_force");
-static_assert(offsetof(railvib_wheel_state, speed) == 280, "WheelState.speed");
-static_assert(offsetof(railvib_wheel_state, acceleration) == 288, "WheelState.acceleration");
+static_assert(offsetof(railvib_wheel_state, applied_stiffness) == 280, "WheelState.applied_stiffness");
+static_assert(offsetof(railvib_wheel_state, applied_damping) == 344, "WheelState.applied_damping");
+static_assert(offsetof(railvib_wheel_state, speed) == 408, "WheelState.speed");
+static_assert(offsetof(railvib_wheel_state, acceleration) == 416, "WheelState.acceleration");
 static_assert(offsetof(railvib_interface_force, force) == 24, "InterfaceForce.force");
 static_assert(offsetof(railvib_interface_force, z_rail) == 88, "InterfaceForce.z_rail");
 static_assert(offsetof(railvib_interface_force, vz_rail) == 152, "InterfaceForce.vz_rail");

@@ -22,8 +22,8 @@ use railvib::output::compare::RunData;
 use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 use cli::{
-    without_ros, CaseArgs, Cli, Command, CompareArgs, ContactArgs, InspectArgs, MeshArgs,
-    ReceptanceArgs, RunArgs, TrackArgs, VehicleArgs, VehicleSource,
+    without_ros, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs, InspectArgs,
+    MeshArgs, ReceptanceArgs, RunArgs, TrackArgs, VehicleArgs, VehicleSource,
 };
 
 /// Parses the command line, runs the command and exits with its status; an error is printed
@@ -55,6 +55,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         Command::Mesh(args) => cmd_mesh(args),
         Command::Contact(args) => cmd_contact(args),
         Command::Config(case) => cmd_config(case),
+        Command::Energy(args) => cmd_energy(args),
         Command::Compare(args) => cmd_compare(args),
         Command::Inspect(args) => cmd_inspect(args),
     }
@@ -360,6 +361,48 @@ fn cmd_mesh(args: MeshArgs) -> Result<i32> {
 }
 
 /// `railvib contact`: the static contact study of the plane model and a summary.
+/// `railvib energy`: the energy audit of the coupling.
+fn cmd_energy(args: EnergyArgs) -> Result<i32> {
+    let EnergyArgs {
+        case,
+        throw,
+        samples,
+        out,
+        quiet,
+    } = args;
+    if !(throw.is_finite() && throw != 0.0 && (-10.0..=10.0).contains(&throw)) {
+        return Err(
+            railvib::config::ConfigError::range("--throw", throw, "[-10, 10] m/s, not 0").into(),
+        );
+    }
+    if !(1..=1_000_000).contains(&samples) {
+        return Err(
+            railvib::config::ConfigError::range("--samples", samples, "1 ..= 1000000").into(),
+        );
+    }
+    let cfg = case.load()?;
+    TrackNode::check_model(&cfg)?;
+    let interrupt = interrupt_flag()?;
+    let a = railvib::run::energy::audit(
+        &cfg,
+        throw,
+        samples,
+        &Bar(progress_bar(quiet, "steps")),
+        &interrupt,
+    )
+    .with_context(|| format!("energy audit of `{}`", cfg.name))?;
+    if let Some(path) = &out {
+        let text = serde_json::to_string_pretty(&a)?;
+        std::fs::write(path, text).with_context(|| format!("write {}", path.display()))?;
+    }
+    let mut brief = serde_json::to_value(&a)?;
+    if let Some(o) = brief.as_object_mut() {
+        o.remove("samples");
+    }
+    println!("{}", serde_json::to_string_pretty(&brief)?);
+    Ok(if a.status == "interrupted" { 130 } else { 0 })
+}
+
 fn cmd_contact(args: ContactArgs) -> Result<i32> {
     let ContactArgs {
         case,

@@ -7,11 +7,13 @@
 //!    the force histories are compared sample by sample and only the coupling's error is
 //!    measured. `contact` (the vehicle owns the wheel and steps it with the track's Δt under
 //!    the impulse-averaged force; the track predicts it with the other forces held) is second
-//!    order in H; `axle` (the wheel in the track, the suspension force held over the interval)
-//!    is first order.
+//!    order in H; `axle` (the wheel in the track; the suspension's share that moves with the
+//!    wheel taken at its place, the rest extrapolated) is at least first order, and far
+//!    smaller.
 //! 2. Two processes give the same bits as one process at a communication step, for both
 //!    kinds.
-//! 3. An undamped coupled run does not grow at the steps declared stable.
+//! 3. An undamped coupled run keeps its energy at the steps declared stable (`railvib
+//!    energy`).
 //! 4. Bad values are refused before stepping, naming `coupling.communication_step`.
 
 mod common;
@@ -86,8 +88,9 @@ fn the_axle_interface_converges_to_the_per_step_lockstep_at_first_order() {
         .iter()
         .map(|&h| coupling_error("axle", h))
         .collect();
-    // Measured: 1.1e-4, 2.3e-4, 4.7e-4 of the dynamic force's RMS.
-    assert!(e[0] < 3e-4, "5 µs: {:e}", e[0]);
+    // Measured: 3.4e-7, 7.8e-7, 1.7e-6 of the dynamic force's RMS (with the vehicle's share
+    // of the force extrapolated and the body's own suspension share taken at its place).
+    assert!(e[0] < 2e-6, "5 µs: {:e}", e[0]);
     for w in e.windows(2) {
         let order = (w[1] / w[0]).log2();
         assert!(order > 0.8, "halving H must halve the error: {e:?}");
@@ -148,40 +151,66 @@ fn two_processes_equal_one_process_at_a_communication_step() {
     }
 }
 
-/// Dynamic contact-force RMS of the last fifth of an undamped run over that of its second
-/// fifth (it grows by itself as the start's transient spreads over the track: the per-step
-/// run gives the reference).
-fn undamped_growth(kind: &str, h: f64) -> f64 {
-    let sim = common::simulate(&short(&[
-        &format!("coupling.interface=\"{kind}\""),
-        &format!("coupling.communication_step={h:e}"),
-        "track.support.pad_damping=0.0",
-        "track.support.ballast_damping=0.0",
-        "vehicle.primary_damping=0.0",
-        "motion.profile=\"constant\"",
-        "motion.end_time=0.1",
-    ]));
-    let f = forces(&sim);
-    let n = f.len();
-    let rms = |x: &[f64]| {
-        let m = x.iter().sum::<f64>() / x.len() as f64;
-        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
-    };
-    let g = rms(&f[4 * n / 5..]) / rms(&f[n / 5..2 * n / 5]);
-    println!("{kind} H = {h:e}: undamped growth {g:.4}");
-    g
+/// Energy drift of an undamped coupled run [-]: the wheel thrown down at 0.1 m/s from the
+/// static equilibrium on a 10-bay track, `railvib energy` over `end` s; returns (largest
+/// deviation, final drift) relative to the energy put in.
+fn energy_drift(kind: &str, h: f64, end: f64) -> (f64, f64) {
+    let out = common::railvib()
+        .args(["energy", "--quiet", "--throw", "-0.1"])
+        .args(
+            [
+                "track.support.bays=10",
+                "track.mesh.element_size=0.00875",
+                "track.support.pad_damping=0.0",
+                "track.support.ballast_damping=0.0",
+                "vehicle.primary_damping=0.0",
+                "motion.profile=\"constant\"",
+                "motion.speed=1e-9",
+                "integration.threads=1",
+                &format!("motion.end_time={end}"),
+                &format!("coupling.interface=\"{kind}\""),
+                &format!("coupling.communication_step={h:e}"),
+            ]
+            .iter()
+            .flat_map(|s| ["--set", s]),
+        )
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "railvib energy failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (dev, drift) = (
+        v["relative_max_deviation"].as_f64().unwrap(),
+        v["relative_drift"].as_f64().unwrap(),
+    );
+    println!(
+        "{kind} H = {h:e}: {} exchanges, max deviation {dev:.3e}, drift {drift:.3e} of {} J",
+        v["exchanges"], v["energy_in"]
+    );
+    (dev, drift)
 }
 
 #[test]
-fn an_undamped_coupled_run_does_not_grow_at_the_declared_steps() {
-    let reference = undamped_growth("contact", 0.0);
-    for (kind, h) in [("contact", 1e-4), ("axle", 1e-4), ("axle", 1e-3)] {
-        let g = undamped_growth(kind, h);
-        assert!(
-            g.is_finite() && (g / reference - 1.0).abs() < 0.01,
-            "{kind} at {h:e} s: growth {g} against {reference} per step"
-        );
+fn an_undamped_coupled_run_keeps_its_energy_at_the_declared_steps() {
+    // Per step, the measure's own wobble (energy at half-step velocities): ~4e-4.
+    let (dev0, _) = energy_drift("contact", 0.0, 0.1);
+    assert!(dev0 < 1e-3, "per step: {dev0:e}");
+    // The axle interface keeps the energy at every step up to 1 ms (measured 1.1e-4 over
+    // 0.4 s at 20 µs, 0.1 ms and 1 ms): the body's own suspension share is taken at its place
+    // and the vehicle's share is extrapolated.
+    for h in [2e-5, 1e-4, 1e-3] {
+        let (dev, drift) = energy_drift("axle", h, 0.1);
+        assert!(dev < 1e-3 && drift.abs() < 1e-3, "axle at {h:e} s");
     }
+    // The contact interface: no growth inside its limit (it dissipates a little: −0.7 % at
+    // 0.1 ms over 0.4 s), growth beyond it (1 ms is refused by the config).
+    let (_, drift) = energy_drift("contact", 2e-5, 0.1);
+    assert!(drift.abs() < 1e-3, "contact at 20 µs: {drift:e}");
+    let (_, drift) = energy_drift("contact", 1e-4, 0.1);
+    assert!(drift < 1e-3, "contact at 0.1 ms grows: {drift:e}");
 }
 
 #[test]
@@ -210,7 +239,7 @@ fn bad_communication_steps_are_refused_naming_the_field() {
         );
     }
     // The axle interface keeps the stiff loop in the track: 10 ms is inside its limit, 0.1 s
-    // is not (the sleeper-passing period at 21 m/s is 28.6 ms).
+    // is not (the sleeper-passing period at 21 m/s is 28.6 ms). Contact's limit is 0.49 ms.
     let ok = common::railvib()
         .args([
             "config",

@@ -435,7 +435,7 @@ fn a_peer_with_another_protocol_version_is_refused_at_the_handshake() {
 fn a_peer_with_another_payload_layout_is_refused_at_the_handshake() {
     let (reason, err) = refused_hello(|h| h.wheel_state_size = 200);
     assert!(
-        reason.contains("WheelState is 200 bytes on the vehicle, 296 on the track"),
+        reason.contains("WheelState is 200 bytes on the vehicle, 424 on the track"),
         "{reason}"
     );
     assert!(err.contains("WheelState is 200 bytes"), "{err}");

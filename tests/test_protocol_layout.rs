@@ -119,6 +119,8 @@ fn rust_layouts() -> Vec<StructLayout> {
                 z,
                 vz,
                 applied_force,
+                applied_stiffness,
+                applied_damping,
                 speed,
                 acceleration
             ]
@@ -324,7 +326,7 @@ fn c_header_matches_the_rust_layouts() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 49, "every field of the five structs is checked");
+    assert_eq!(checked, 51, "every field of the five structs is checked");
     for (name, v) in &constants {
         assert_eq!(consts.get(*name), Some(v), "RAILVIB_{name} in C vs Rust");
     }
@@ -425,7 +427,7 @@ fn python_mirror_matches_the_rust_layouts() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 49, "every field of the five structs is checked");
+    assert_eq!(checked, 51, "every field of the five structs is checked");
 
     let consts = python_json("--constants");
     for (name, v) in rust_constants() {

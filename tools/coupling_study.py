@@ -6,8 +6,7 @@ and as two processes (cost), reads each run's summary.json and reports, against 
 lockstep (communication_step = 0, interface = contact):
   the contact-force mean, its sleeper-passing lines (1st and 2nd), the RMS of its dynamic part
   and the half peak-to-peak above the high-frequency cut-off; the wheel z mean and
-  peak-to-peak; their relative differences; the growth of the dynamic force of an undamped run
-  (an energy proxy); the wall time of the two-process run over the in-process run.
+  peak-to-peak; their relative differences; the wall time of the two-process run over the in-process run.
 
 Prints the table and writes it as CSV. Usage (from the repo, after `cargo build --release`):
   tools/coupling_study.sh [--quick] [--out DIR] [--bin PATH]
@@ -60,33 +59,35 @@ def rel(a, b):
     return (a - b) / b if b not in (0.0, None) else float("nan")
 
 
-def growth(bin_, case, out, sets):
-    """Dynamic force RMS of the last fifth of an undamped run over that of the second fifth."""
-    undamped = sets + [
+def energy(bin_, kind, h, exchanges, out):
+    """`railvib energy` on the undamped wheel thrown down at 0.1 m/s on a 10-bay track over
+    `exchanges` exchanges: (largest deviation, final drift) over the energy put in."""
+    sets = [
+        "track.support.bays=10",
+        "track.mesh.element_size=0.00875",
         "track.support.pad_damping=0.0",
         "track.support.ballast_damping=0.0",
         "vehicle.primary_damping=0.0",
-        "output.timeseries_rate=1e9",
+        'motion.profile="constant"',
+        "motion.speed=1e-9",
+        f'coupling.interface="{kind}"',
+        f"coupling.communication_step={h!r}",
     ]
-    s, err = run(bin_, case, out, undamped)
-    if s is None:
-        return float("nan"), err
-    forces = []
-    with open(os.path.join(out, "timeseries.csv"), encoding="utf-8") as f:
-        r = csv.reader(f)
-        header = next(r)
-        col = next(i for i, h in enumerate(header) if h.startswith("contact_force"))
-        for row in r:
-            forces.append(float(row[col]))
-    n = len(forces)
-
-    def rms_dyn(xs):
-        m = sum(xs) / len(xs)
-        return (sum((x - m) ** 2 for x in xs) / len(xs)) ** 0.5
-
-    a = rms_dyn(forces[n // 5 : 2 * n // 5])
-    b = rms_dyn(forces[4 * n // 5 :])
-    return b / a, None
+    if h == 0.0:
+        # The solver step of this track: ask for it.
+        cmd = [bin_, "config"] + [x for s in sets for x in ("--set", s)]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        dt = float(p.stdout.split("# time step ")[1].split()[0])
+        end = exchanges * dt
+    else:
+        end = exchanges * h
+    cmd = [bin_, "energy", "--quiet", "--out", out, "--set", f"motion.end_time={end!r}"]
+    cmd += [x for s in sets for x in ("--set", s)]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        return None, (p.stderr.strip().splitlines() or ["(no message)"])[-1]
+    d = json.loads(p.stdout)
+    return (d["relative_max_deviation"], d["relative_drift"], d["exchanges"]), None
 
 
 def main(argv=None):
@@ -95,12 +96,14 @@ def main(argv=None):
     p.add_argument("--out", default="runs/coupling_study")
     p.add_argument("--quick", action="store_true", help="the default case, 0/20/100 us only")
     p.add_argument("--no-processes", action="store_true", help="skip the two-process runs")
-    p.add_argument("--no-growth", action="store_true", help="skip the undamped runs")
+    p.add_argument("--no-energy", action="store_true", help="skip the energy audits")
+    p.add_argument("--exchanges", type=int, default=100_000, help="exchanges of each energy audit")
     a = p.parse_args(argv)
     cases = CASES[:1] if a.quick else CASES
     steps = [0.0, 2e-5, 1e-4] if a.quick else STEPS
     os.makedirs(a.out, exist_ok=True)
     rows = []
+    audits = {}
     for case in cases:
         ref = None
         for kind in KINDS:
@@ -135,10 +138,16 @@ def main(argv=None):
                         row["2p_identical"] = same
                     else:
                         row["note"] = err2
-                if not a.no_growth:
-                    g, err3 = growth(a.bin, case, os.path.join(a.out, tag + "_undamped"), ip)
-                    row["undamped_growth"] = g
-                    if err3:
+                if not a.no_energy:
+                    key = (kind, h)
+                    if key not in audits:
+                        audits[key] = energy(
+                            a.bin, kind, h, a.exchanges, os.path.join(a.out, f"energy_{kind}_{h:g}.json")
+                        )
+                    e, err3 = audits[key]
+                    if e is not None:
+                        row["energy_max_dev"], row["energy_drift"], row["energy_exchanges"] = e
+                    else:
                         row["note"] = err3
                 rows.append(row)
                 print(
@@ -146,7 +155,7 @@ def main(argv=None):
                     f"hf {fig['hf_half_pp']:.5e} | d_mean {row.get('d_mean', 0):+.2e} "
                     f"d_line1 {row.get('d_line1', 0):+.2e} d_rms {row.get('d_rms_dyn', 0):+.2e} "
                     f"d_hf {row.get('d_hf_half_pp', 0):+.2e} | 2p/ip {row.get('processes/in_process', float('nan')):.3f} "
-                    f"growth {row.get('undamped_growth', float('nan')):.3f}",
+                    f"energy drift {row.get('energy_drift', float('nan')):+.2e}",
                     flush=True,
                 )
     keys = []

@@ -489,6 +489,9 @@ class VehicleNode:
         ws.z[0] = u0
         ws.vz[0] = v0
         ws.applied_force[0] = (0.0 - veh.m0 * veh.g) - s_int
+        # The diagonal of K and C at the wheel DOF: k_b = -dF/dz_b, c_b = -dF/dvz_b.
+        ws.applied_stiffness[0] = veh.k1
+        ws.applied_damping[0] = veh.c1
         return ws
 
     def mark_before(self, k: int) -> None:
@@ -928,6 +931,8 @@ def run(args, cfg, iox2, stop) -> int:
             cruise_x = sx + 0.5 * speed * ramp
             ws = rp.WheelState()
             ws.n_wheels = 1
+            ws.applied_stiffness[0] = k1  # the diagonal of K and C at the wheel DOF
+            ws.applied_damping[0] = c1
             ws_x, ws_z, ws_vz, ws_af = ws.x, ws.z, ws.vz, ws.applied_force  # views into ws
             ws_addr = ctypes.addressof(ws)
             for n in range(n_steps):

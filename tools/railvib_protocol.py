@@ -129,7 +129,12 @@ class TrackWelcome(ctypes.Structure):
 
 
 class WheelState(ctypes.Structure):
-    """Vehicle -> track, at every exchange k: the interface at T_k = k*H."""
+    """Vehicle -> track, at every exchange k: the interface at T_k = k*H.
+
+    The track predicts only the vehicle's share of the force on each body,
+    F_s = applied_force + applied_stiffness*z + applied_damping*vz (linearly extrapolated from the
+    previous exchange's F_s within the interval), and takes the body's own share at the body's
+    actual place: F = F_s(tau) - k_b*z_b - c_b*vz_b (msgs/PROTOCOL.md)."""
 
     _fields_ = [
         ("step", _u64),  # exchange index k
@@ -137,9 +142,11 @@ class WheelState(ctypes.Structure):
         ("n_wheels", _u32),
         ("reserved", _u32),  # 0
         ("x", _wheels_f64),  # wheel position along the track at T_k [m]
-        ("z", _wheels_f64),  # interface body displacement at T_k [m], z up (axle: the vehicle's prediction, unused)
+        ("z", _wheels_f64),  # interface body displacement at T_k [m], z up (axle: the vehicle's prediction; enters only F_s)
         ("vz", _wheels_f64),  # interface body velocity at T_k - dt/2 [m/s] (axle: as z)
         ("applied_force", _wheels_f64),  # every force on the body but the interface force, at T_k [N], z up
+        ("applied_stiffness", _wheels_f64),  # k_b = -dF/dz_b >= 0 of applied_force in its own body's displacement [N/m]
+        ("applied_damping", _wheels_f64),  # c_b = -dF/dvz_b >= 0 of applied_force in its own body's velocity [N*s/m]
         ("speed", _f64),  # travel speed at T_k [m/s]
         ("acceleration", _f64),  # travel acceleration at T_k [m/s^2]; x(tau) = x + speed*tau + acceleration*tau^2/2
     ]
@@ -191,7 +198,7 @@ class Control(ctypes.Structure):
 STRUCTS = (VehicleHello, TrackWelcome, WheelState, InterfaceForce, Control)
 
 #: Sizes [bytes] fixed by the protocol (checked at import).
-SIZES = {"VehicleHello": 296, "TrackWelcome": 296, "WheelState": 296, "InterfaceForce": 440, "Control": 144}
+SIZES = {"VehicleHello": 296, "TrackWelcome": 296, "WheelState": 424, "InterfaceForce": 440, "Control": 144}
 
 for _s in STRUCTS:
     if ctypes.sizeof(_s) != SIZES[_s.__name__] or ctypes.alignment(_s) != 8:

@@ -124,6 +124,11 @@ pub enum Command {
     Contact(ContactArgs),
     /// Print the resolved config (defaults filled in, overrides applied) and its stable step.
     Config(CaseArgs),
+    /// Energy audit of the coupling: throw the wheels down from the static equilibrium, run
+    /// the case in one process and report how far the mechanical energy of track, contacts
+    /// and vehicle strays from its start (run it undamped: a scheme that makes energy is
+    /// unstable). Prints JSON.
+    Energy(EnergyArgs),
     /// Compare run folders side by side (e.g. the beam and the plane run of one study case):
     /// writes `comparison.md` (also printed), `comparison.json`, and the contact force, its
     /// spectrum and the wheel displacement of every run on common plots.
@@ -210,6 +215,27 @@ pub struct MeshArgs {
 }
 
 /// Arguments of `railvib contact`.
+/// `railvib energy`.
+#[derive(Args)]
+pub struct EnergyArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Vertical velocity the wheels are thrown with at t = 0 [m/s] (negative: down), in
+    /// [-10, 10], not 0.
+    #[arg(long, default_value_t = -0.1, allow_negative_numbers = true)]
+    pub throw: f64,
+    /// Energy samples over the run, 1 ..= 1e6.
+    #[arg(long, default_value_t = 200)]
+    pub samples: u64,
+    /// Also write the samples, `[time [s], E − E₀ [J]]` pairs, with the figures to this JSON
+    /// file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
 #[derive(Args)]
 pub struct ContactArgs {
     #[command(flatten)]

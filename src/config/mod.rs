@@ -157,8 +157,8 @@ pub struct CouplingConfig {
     /// step, never by a partial step). The vehicle steps with the track's Δt under the
     /// `contact` interface and with ⌈H/Δt_v⌉ steps of its own stable step Δt_v under `axle`.
     /// 0 ≤ H ≤ the shortest period the coupling must resolve (`contact`: the wheel on the
-    /// contact stiffness, ≈ 3.9 ms in the default case; `axle`: the wheel on its primary
-    /// suspension or the sleeper-passing period, ≈ 28.6 ms; see
+    /// contact stiffness over 8 exchanges, ≈ 0.49 ms in the default case; `axle`: the wheel
+    /// on its primary suspension or the sleeper-passing period, ≈ 28.6 ms; see
     /// `coupling::exchange::communication_step_limit`), in whole nanoseconds. The run ends at
     /// the exchange nearest `motion.end_time`.
     pub communication_step: f64,

@@ -15,6 +15,13 @@
 use crate::config::{ConfigError, CouplingInterface, RunConfig};
 use crate::contact::Hertz;
 
+/// Exchanges per period of the wheel's bounce on the contact stiffness that the `contact`
+/// interface needs. Measured with `railvib energy` on the undamped default wheel on a 10-bay
+/// track (0.4 s): at T/7.8 (0.5 ms) and finer the coupled energy only decays (−17 % at 0.5 ms,
+/// −0.7 % at 0.1 ms, drift 3e-5 of the energy put in at 20 µs); at T/3.9 (1 ms) it grows
+/// 3.7-fold.
+pub const CONTACT_EXCHANGES_PER_PERIOD: f64 = 8.0;
+
 /// The exchange plan of a run, fixed at the handshake.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExchangePlan {
@@ -78,9 +85,10 @@ pub fn vehicle_substeps(substeps: u32, dt: f64, dt_vehicle: f64) -> u32 {
 /// the shortest period the coupling must resolve.
 ///
 /// * `contact`: the vehicle's interface body bounces on the contact stiffness, and that loop
-///   crosses the cut, so its period T = 2π √(m_b / k_H) must be resolved: m_b is the
-///   interface body's mass, k_H = 3/2 · C_H^{2/3} · F₀^{1/3} the linearised Hertz stiffness at
-///   the static wheel load F₀ (≈ 3.9 ms for the default beam case).
+///   crosses the cut, so its period T = 2π √(m_b / k_H) must be resolved, with
+///   [`CONTACT_EXCHANGES_PER_PERIOD`] exchanges: m_b is the interface body's mass,
+///   k_H = 3/2 · C_H^{2/3} · F₀^{1/3} the linearised Hertz stiffness at the static wheel load
+///   F₀ (T ≈ 3.9 ms for the default beam case, so H ≤ 0.49 ms).
 /// * `axle`: the stiff loop stays inside the track; what crosses the cut is the suspension,
 ///   so the period of the body on its primary spring 2π √(m_b / k₁) and the sleeper-passing
 ///   period d / V at the final speed, whichever is shorter (≈ 28.6 ms at 21 m/s).
@@ -102,12 +110,14 @@ pub fn communication_step_limit(
                 let k = hertz.stiffness(hertz.penetration(f.max(1.0)));
                 t = t.min(tau * (m / k).sqrt());
             }
+            let limit = t / CONTACT_EXCHANGES_PER_PERIOD;
             (
-                t,
+                limit,
                 format!(
                     "the period of the wheel on the linearised contact stiffness, {t:.4e} s, \
-                     which the `contact` interface must resolve (`axle` keeps that loop in the \
-                     track and allows longer steps)"
+                     over {CONTACT_EXCHANGES_PER_PERIOD} exchanges, which the `contact` \
+                     interface needs to stay stable (`axle` keeps that loop in the track and \
+                     allows longer steps)"
                 ),
             )
         }

@@ -199,7 +199,7 @@ pub struct WheelState {
     /// Position of each wheel along the track at T_k [m].
     pub x: [f64; MAX_WHEELS],
     /// Vertical displacement of each interface body at T_k [m] (z up). `axle`: the vehicle's
-    /// own prediction, not used by the track.
+    /// prediction, which enters only the vehicle's share F_s of `applied_force`.
     pub z: [f64; MAX_WHEELS],
     /// Vertical velocity of each interface body at T_k − ½Δt [m/s]. `axle`: as `z`.
     pub vz: [f64; MAX_WHEELS],
@@ -208,6 +208,13 @@ pub struct WheelState {
     /// loads. `axle`: what the track's body carries over the interval; `contact`: what the
     /// track's predictor holds.
     pub applied_force: [f64; MAX_WHEELS],
+    /// Stiffness of `applied_force` in its own body's displacement [N/m], k_b = −∂F/∂z_b ≥ 0
+    /// (the primary suspension's): the track takes the body's own share of the force at the
+    /// body's actual place, F = F_s(τ) − k_b·z_b − c_b·ż_b, and predicts only the vehicle's
+    /// share F_s = `applied_force` + k_b·z + c_b·ż.
+    pub applied_stiffness: [f64; MAX_WHEELS],
+    /// Damping of `applied_force` in its own body's velocity [N·s/m], c_b = −∂F/∂ż_b ≥ 0.
+    pub applied_damping: [f64; MAX_WHEELS],
     /// Travel speed of the wheels at T_k [m/s] (positions within the interval:
     /// x + speed·τ + ½·acceleration·τ²).
     pub speed: f64,
@@ -235,6 +242,8 @@ impl Default for WheelState {
             z: [0.0; MAX_WHEELS],
             vz: [0.0; MAX_WHEELS],
             applied_force: [0.0; MAX_WHEELS],
+            applied_stiffness: [0.0; MAX_WHEELS],
+            applied_damping: [0.0; MAX_WHEELS],
             speed: 0.0,
             acceleration: 0.0,
         }
@@ -375,9 +384,10 @@ mod tests {
 
     #[test]
     fn layouts_match_msgs_protocol_md() {
-        assert_eq!(size_of::<WheelState>(), 296);
+        assert_eq!(size_of::<WheelState>(), 424);
         assert_eq!(offset_of!(WheelState, applied_force), 24 + 3 * 64);
-        assert_eq!(offset_of!(WheelState, speed), 24 + 4 * 64);
+        assert_eq!(offset_of!(WheelState, applied_damping), 24 + 5 * 64);
+        assert_eq!(offset_of!(WheelState, speed), 24 + 6 * 64);
         assert_eq!(size_of::<InterfaceForce>(), 440);
         assert_eq!(offset_of!(InterfaceForce, force_end), 24 + 3 * 64 + 32);
         assert_eq!(offset_of!(InterfaceForce, vz_body), 24 + 5 * 64 + 32);

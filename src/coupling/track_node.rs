@@ -68,6 +68,10 @@ pub struct TrackNode {
     body_v: [f64; MAX_WHEELS],
     /// Σⱼ F(t_j) over the current exchange.
     force_sum: [f64; MAX_WHEELS],
+    /// The vehicle's share of the force on each body, F_s = applied + k_b·z + c_b·ż, of the
+    /// current and the previous exchange [N] (the previous `NaN` before the second exchange).
+    sprung_force: [f64; MAX_WHEELS],
+    sprung_force_before: [f64; MAX_WHEELS],
     /// The answer of the current exchange (complete after its last sub-step's contact).
     answer: InterfaceForce,
     /// The interface of the current sub-step, as a message pair (for observers).
@@ -132,6 +136,8 @@ impl TrackNode {
             body_z: [0.0; MAX_WHEELS],
             body_v: [0.0; MAX_WHEELS],
             force_sum: [0.0; MAX_WHEELS],
+            sprung_force: [0.0; MAX_WHEELS],
+            sprung_force_before: [f64::NAN; MAX_WHEELS],
             answer: InterfaceForce::default(),
             sub_ws: WheelState::default(),
             sub_f: InterfaceForce::default(),
@@ -361,6 +367,16 @@ impl TrackNode {
             self.body_z[..n].copy_from_slice(&ws.z[..n]);
             self.body_v[..n].copy_from_slice(&ws.vz[..n]);
         }
+        for i in 0..n {
+            self.sprung_force_before[i] = if ws.step == 0 {
+                f64::NAN
+            } else {
+                self.sprung_force[i]
+            };
+            self.sprung_force[i] = ws.applied_force[i]
+                + ws.applied_stiffness[i] * ws.z[i]
+                + ws.applied_damping[i] * ws.vz[i];
+        }
         self.ws = *ws;
         self.substep = 0;
         self.force_sum = [0.0; MAX_WHEELS];
@@ -424,7 +440,8 @@ impl TrackNode {
                 self.answer.in_contact[i] = u32::from(c.in_contact);
             }
             self.force_sum[i] += c.force;
-            let a = (c.force + self.ws.applied_force[i]) / self.body_mass[i];
+            let applied = self.applied_force(i, tau);
+            let a = (c.force + applied) / self.body_mass[i];
             self.body_v[i] += self.dt * a;
             self.body_z[i] += self.dt * self.body_v[i];
             if last {
@@ -436,6 +453,25 @@ impl TrackNode {
             }
         }
         Ok(())
+    }
+
+    /// The vehicle's force on body `i` at τ into the interval [N]: its own share at the
+    /// body's place, −k_b·z_b − c_b·ż_b, and the vehicle's share F_s extrapolated linearly
+    /// from the last two exchanges (held at the first): first order in H where F_s is held,
+    /// second where it is extrapolated. Without stiffness and damping in the message (an
+    /// outside vehicle that sends none) this is the message's force, held.
+    #[inline]
+    fn applied_force(&self, i: usize, tau: f64) -> f64 {
+        let (k, c) = (self.ws.applied_stiffness[i], self.ws.applied_damping[i]);
+        let now = self.sprung_force[i];
+        let before = self.sprung_force_before[i];
+        let h = self.communication_step();
+        let sprung = if before.is_nan() {
+            now
+        } else {
+            now + (now - before) * (tau / h)
+        };
+        sprung - k * self.body_z[i] - c * self.body_v[i]
     }
 
     /// True when the current sub-step is the last of its exchange.
@@ -575,6 +611,36 @@ impl TrackNode {
     /// the config).
     pub fn communication_step(&self) -> f64 {
         self.plan.communication_step()
+    }
+
+    /// Mechanical energy of the track, its contacts and, under the `axle` interface, the
+    /// interface bodies it carries [J] (see [`TimeTrack::energy`]; `None` where the model does
+    /// not report it). With the rail after the last advance and the bodies where they were
+    /// used in the last sub-step's contact.
+    pub fn energy(&self) -> Option<f64> {
+        let n = self.n_wheels;
+        let e = self.track.energy(&self.body_z[..n])?;
+        if self.kind != InterfaceKind::Axle {
+            return Some(e);
+        }
+        let bodies: f64 = (0..n)
+            .map(|i| 0.5 * self.body_mass[i] * self.body_v[i] * self.body_v[i])
+            .sum();
+        Some(e + bodies)
+    }
+
+    /// Adds `dv` [m/s] to the vertical velocity of the interface bodies the track carries
+    /// (`axle` interface; after the handshake, before the first exchange): a drop test.
+    /// Returns false under `contact`, where the vehicle carries them
+    /// ([`VehicleNode::kick`](super::VehicleNode::kick)).
+    pub fn kick(&mut self, dv: f64) -> bool {
+        if self.kind != InterfaceKind::Axle {
+            return false;
+        }
+        for v in &mut self.body_v[..self.n_wheels] {
+            *v += dv;
+        }
+        true
     }
 
     /// The track model.

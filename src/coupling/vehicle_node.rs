@@ -75,6 +75,10 @@ pub struct VehicleNode {
     /// Scratch: the internal forces and the loads without contact.
     f_int: Vec<f64>,
     f_loads: Vec<f64>,
+    /// Diagonal stiffness and damping at each wheel's DOF (the suspension's share that moves
+    /// with the wheel) [N/m], [N·s/m].
+    wheel_stiffness: [f64; MAX_WHEELS],
+    wheel_damping: [f64; MAX_WHEELS],
 }
 
 impl VehicleNode {
@@ -91,6 +95,21 @@ impl VehicleNode {
         }
         let observed = vehicle.observed();
         let n_suspensions = vehicle.suspensions().len();
+        let mut wheel_stiffness = [0.0; MAX_WHEELS];
+        let mut wheel_damping = [0.0; MAX_WHEELS];
+        for i in 0..n_wheels {
+            let d = wheel_dofs[i];
+            for (r, c, k) in vehicle.stiffness_triplets() {
+                if r == d && c == d {
+                    wheel_stiffness[i] += k;
+                }
+            }
+            for (r, c, k) in vehicle.damping_triplets() {
+                if r == d && c == d {
+                    wheel_damping[i] += k;
+                }
+            }
+        }
         Self {
             motion: Motion::from_config(&cfg.motion, cfg.start_x()),
             scheme: CentralDifference { dt: 0.0 },
@@ -119,6 +138,8 @@ impl VehicleNode {
             body: [(0.0, 0.0); MAX_WHEELS],
             f_int: vec![0.0; n],
             f_loads: vec![0.0; n],
+            wheel_stiffness,
+            wheel_damping,
         }
     }
 
@@ -260,6 +281,8 @@ impl VehicleNode {
             ws.z[i] = self.state.u[d];
             ws.vz[i] = self.state.v[d];
             ws.applied_force[i] = self.f_loads[d] - self.f_int[d];
+            ws.applied_stiffness[i] = self.wheel_stiffness[i];
+            ws.applied_damping[i] = self.wheel_damping[i];
         }
         ws
     }
@@ -373,6 +396,54 @@ impl VehicleNode {
     /// integrated.
     pub fn record_time(&self) -> f64 {
         self.before_time
+    }
+
+    /// Adds `dv` [m/s] to the vertical velocity of the wheels (`contact` interface; after the
+    /// handshake, before the first exchange): a drop test. Returns false under `axle`, where
+    /// the track carries them ([`TrackNode::kick`](super::TrackNode::kick)).
+    pub fn kick(&mut self, dv: f64) -> bool {
+        if self.interface_kind != InterfaceKind::Contact || self.step > 0 {
+            return false;
+        }
+        for i in 0..self.n_wheels {
+            self.state.v[self.wheel_dofs[i]] += dv;
+        }
+        self.outgoing.clear();
+        if self.n_steps > 0 {
+            let first = self.message(0);
+            self.outgoing.push_back(first);
+        }
+        true
+    }
+
+    /// Mechanical energy of the vehicle [J]: ½ vᵀ M v (half-step velocities) + ½ uᵀ K u −
+    /// f₀ᵀ u (f₀ the constant loads), at the time the track reached with the last answer:
+    /// the current state under `contact`, the state at [`record_time`](Self::record_time)
+    /// under `axle` (whose vehicle runs one interval ahead), with the interface bodies, which
+    /// the track carries, left out.
+    pub fn energy(&self) -> f64 {
+        let axle = self.interface_kind == InterfaceKind::Axle;
+        let s = if axle { &self.before } else { &self.state };
+        let m = self.vehicle.lumped_mass();
+        let n = m.len();
+        let mut ku = vec![0.0; n];
+        for (r, c, k) in self.vehicle.stiffness_triplets() {
+            ku[r] += k * s.u[c];
+        }
+        let mut f0 = vec![0.0; n];
+        self.vehicle
+            .external_forces_into(&[0.0; MAX_WHEELS][..self.n_wheels], &mut f0);
+        let mut e = 0.0;
+        for d in 0..n {
+            if axle && self.wheel_dofs[..self.n_wheels].contains(&d) {
+                // The body's kinetic energy is the track's; its place still strains the
+                // suspension and carries its loads.
+                e += 0.5 * s.u[d] * ku[d] - f0[d] * s.u[d];
+                continue;
+            }
+            e += 0.5 * m[d] * s.v[d] * s.v[d] + 0.5 * s.u[d] * ku[d] - f0[d] * s.u[d];
+        }
+        e
     }
 
     /// Track solver steps per exchange (after the handshake).

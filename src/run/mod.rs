@@ -7,6 +7,7 @@
 //! ```
 
 pub mod contact;
+pub mod energy;
 pub mod mesh;
 pub mod processes;
 pub mod receptance;

@@ -153,4 +153,13 @@ pub trait TimeTrack: Send {
 
     /// Sleeper spacing [m].
     fn sleeper_spacing(&self) -> f64;
+
+    /// Mechanical energy of the track and its contacts after the last advance [J], with the
+    /// interface bodies at `z_body` [m] (one per wheel): kinetic (half-step velocities),
+    /// strain, the contact springs' stored energy, minus the work potential of gravity on
+    /// the track. `None` where the model does not report it. For energy audits (an undamped
+    /// coupled run must not gain energy), not for the hot loop.
+    fn energy(&self, _z_body: &[f64]) -> Option<f64> {
+        None
+    }
 }

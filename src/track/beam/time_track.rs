@@ -31,6 +31,8 @@ pub struct BeamTimeTrack {
     sleeper_spacing: f64,
     /// Contact weights of each wheel at the current step.
     weights: Vec<Vec<(usize, f64)>>,
+    /// Each wheel's position at the current step [m].
+    x: [f64; MAX_WHEELS],
 }
 
 impl BeamTimeTrack {
@@ -50,6 +52,7 @@ impl BeamTimeTrack {
             element_size: cfg.track.mesh.element_size,
             sleeper_spacing: cfg.track.support.sleeper_spacing,
             weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(256)).collect(),
+            x: [0.0; MAX_WHEELS],
         })
     }
 
@@ -136,6 +139,9 @@ impl TimeTrack for BeamTimeTrack {
             track.contact_weights_into(w.x, self.patch, &mut weights);
             let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
             static_z[i] = rail - self.hertz.penetration(w.static_load);
+            // The contact of the start, until the first step's (for the energy audit).
+            self.weights[i].clone_from(&weights);
+            self.x[i] = w.x;
         }
         let mut solver =
             BeamExplicit::with_layout(track, dt, self.threads, self.gravity, self.layout);
@@ -155,6 +161,7 @@ impl TimeTrack for BeamTimeTrack {
                 .track()
                 .contact_weights_into(x[i], self.patch, weights);
             let rail = solver.rail_point_weighted(weights);
+            self.x[i] = x[i];
             let force = self
                 .hertz
                 .force(self.surface.point_penetration(x[i], rail.z, z[i]));
@@ -245,5 +252,30 @@ impl TimeTrack for BeamTimeTrack {
 
     fn sleeper_spacing(&self) -> f64 {
         self.sleeper_spacing
+    }
+
+    /// ½ v_{n+½}ᵀ M v_{n+½} + ½ uᵀ K u − f_gᵀ u + Σ Hertz energy, at the rail state after the
+    /// last advance.
+    fn energy(&self, z_body: &[f64]) -> Option<f64> {
+        let solver = self.solver.as_ref()?;
+        let track = solver.track();
+        let n = track.ndofs();
+        let (mut u, mut v) = (vec![0.0; n], vec![0.0; n]);
+        solver.state_into(&mut u, &mut v);
+        let mut ku = vec![0.0; n];
+        track.internal_force_into(&u, &vec![0.0; n], &mut ku);
+        let fg = track.gravity_load(self.gravity);
+        let strain: f64 = 0.5 * u.iter().zip(&ku).map(|(a, b)| a * b).sum::<f64>();
+        let gravity: f64 = fg.iter().zip(&u).map(|(f, a)| f * a).sum();
+        let contact: f64 = z_body
+            .iter()
+            .enumerate()
+            .map(|(i, &z)| {
+                let rail = solver.rail_point_weighted(&self.weights[i]);
+                self.hertz
+                    .energy(self.surface.point_penetration(self.x[i], rail.z, z))
+            })
+            .sum();
+        Some(solver.kinetic_energy() + strain - gravity + contact)
     }
 }

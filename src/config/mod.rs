@@ -117,8 +117,11 @@ pub enum WaitStrategy {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Placement {
-    /// `shared_core` for the beam track with railvib's own vehicle when the run may use exactly
-    /// two CPUs, `separate_cores` otherwise.
+    /// `shared_core` for the beam track with railvib's own vehicle, exchanging every solver
+    /// step, when the run may use exactly two CPUs; `separate_cores` otherwise (with a
+    /// communication step the vehicle sleeps between exchanges, and pinned to a rail
+    /// thread's CPU it would wake late: 1.65× the in-process wall time at 20 µs, against
+    /// 1.08× unpinned).
     Auto,
     /// Two rail threads, each pinned to one of the first two CPUs the process may use; the
     /// vehicle process is pinned to the second rail thread's CPU, and the two hand that CPU to
@@ -186,7 +189,8 @@ pub struct CouplingConfig {
     /// Track solver threads when the nodes run as separate processes, 1 ≤ track_threads ≤
     /// 64. Default for the beam track: one core is left to the vehicle process, so
     /// min(integration.threads, available cores − 1), at least 1 (1 on a 2-core machine); for
-    /// the plane track, whose element loop dwarfs the vehicle, `integration.threads`. The
+    /// the plane track, whose element loop dwarfs the vehicle, and with a communication step,
+    /// where the vehicle sleeps between its rare exchanges, `integration.threads`. The
     /// in-process transport uses `integration.threads`. Results are bit-identical for every
     /// thread count.
     pub track_threads: Option<usize>,
@@ -235,7 +239,9 @@ impl CouplingConfig {
         let cpus = crate::platform::allowed_cpus();
         match self.placement {
             Placement::SeparateCores => Ok(CorePlan::Separate),
-            Placement::Auto if plane || cpus.len() != 2 => Ok(CorePlan::Separate),
+            Placement::Auto if plane || self.communication_step > 0.0 || cpus.len() != 2 => {
+                Ok(CorePlan::Separate)
+            }
             Placement::Auto | Placement::SharedCore => match cpus[..] {
                 [main, shared, ..] => Ok(CorePlan::Shared { main, shared }),
                 _ => Err(ConfigError::range(
@@ -260,7 +266,7 @@ impl CouplingConfig {
         plan: CorePlan,
     ) -> usize {
         self.track_threads.unwrap_or_else(|| {
-            if plane {
+            if plane || self.communication_step > 0.0 {
                 return integration_threads;
             }
             if let CorePlan::Shared { .. } = plan {

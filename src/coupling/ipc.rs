@@ -918,6 +918,14 @@ impl<S: Flavour> IpcVehicle<S> {
         self.link.send(&self.ws_pub, *ws, "the wheel state")
     }
 
+    /// Sets the hybrid strategy's spin budget (0: sleep on the event at once). The vehicle of
+    /// a run with a communication step waits a whole interval of track steps for each answer:
+    /// spinning through it would take the CPU a rail thread needs.
+    pub fn set_spin(&mut self, spin: Duration) {
+        self.link.spin = spin;
+        self.link.spin_now.set(spin);
+    }
+
     /// Receives the interface force of step `step`.
     #[inline]
     pub fn receive_force(&mut self, step: u64) -> Result<InterfaceForce, CouplingError> {

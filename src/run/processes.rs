@@ -58,6 +58,9 @@ pub fn execute_track(
             .resolved_track_threads(cfg.integration.threads, plane, plan);
     let mut track = TrackNode::new(&node_cfg)?;
     if let CorePlan::Shared { main, shared } = plan {
+        // The rail thread hands its CPU to the vehicle after its (smaller) range, so that a
+        // vehicle woken meanwhile runs at once (measured without the hand-over at a 20 µs
+        // communication step: the track waits 58 % of the time).
         track.set_thread_layout(ThreadLayout {
             main_share: Some(cfg.coupling.shared_core_main_share),
             cpus: Some((main, shared)),
@@ -209,6 +212,11 @@ pub fn execute_vehicle(
     let mut port = IpcVehicle::open(&opts, Arc::clone(&interrupt))?;
     let welcome = port.handshake(vehicle.hello())?;
     vehicle.start(&welcome)?;
+    if vehicle.track_substeps() > 1 && cfg.coupling.wait == crate::config::WaitStrategy::Hybrid {
+        // Each answer is a whole interval of track steps away: sleep instead of spinning
+        // through it on a CPU the rail threads need.
+        port.set_spin(std::time::Duration::ZERO);
+    }
     let n_steps = vehicle.n_steps();
     let h = vehicle.communication_step();
     let mcap = out.map(|d| d.join(VEHICLE_MCAP));

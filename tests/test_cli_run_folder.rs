@@ -92,11 +92,25 @@ fn run_writes_a_complete_run_folder_from_any_directory() {
     }
     let vehicle = std::fs::read_to_string(out.join("vehicle.csv")).unwrap();
     assert!(vehicle.starts_with("time [s],wheel_z [m],sprung_mass_z [m],primary_force [N]"));
-    assert_eq!(
-        vehicle.lines().count(),
-        ts.lines().count(),
-        "vehicle rows = track rows"
-    );
+    // The vehicle is sampled at the exchanges (100 µs, inside the 20 kHz time-series rate):
+    // one row per exchange, each at the time of a track row.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let exchanges = summary["exchanges"].as_u64().unwrap() as usize;
+    assert_eq!(exchanges, 400);
+    assert_eq!(vehicle.lines().count(), exchanges + 1, "a row per exchange");
+    let track_times: std::collections::HashSet<&str> = ts
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    for l in vehicle.lines().skip(1) {
+        let t = l.split(',').next().unwrap();
+        assert!(
+            track_times.contains(t),
+            "vehicle row at {t} s has no track row"
+        );
+    }
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
         .collect();

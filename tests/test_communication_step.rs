@@ -58,7 +58,11 @@ fn coupling_error(kind: &str, h: f64) -> f64 {
     let dt = sim.summary.run.time_step;
     assert!(sim.summary.run.substeps_per_exchange > 1);
     let time_step = format!("integration.time_step={dt:e}");
-    let reference = common::simulate(&short(&[&time_step]));
+    let reference = common::simulate(&short(&[
+        &time_step,
+        "coupling.communication_step=0.0",
+        "coupling.interface=\"contact\"",
+    ]));
     assert_eq!(reference.summary.run.time_step.to_bits(), dt.to_bits());
     let e = relative_error(&forces(&sim), &forces(&reference));
     println!(
@@ -228,6 +232,8 @@ fn bad_communication_steps_are_refused_naming_the_field() {
                 "config",
                 "--set",
                 &format!("coupling.communication_step={value}"),
+                "--set",
+                "coupling.interface=\"contact\"",
             ])
             .output()
             .unwrap();

@@ -116,8 +116,13 @@ fn an_element_size_that_does_not_divide_the_bay_is_an_error() {
 fn a_time_step_above_the_stable_limit_is_rejected_with_the_limit() {
     let m = err(&["integration.time_step=1e-6"]);
     assert_names(&m, &["integration.time_step", "stable limit", "8.44"]);
-    // Just below the limit is accepted.
-    let cfg = RunConfig::default_case(&["integration.time_step=8.4e-7".into()]).unwrap();
+    // Just below the limit is accepted (and kept, with one exchange per step: a
+    // communication step would shorten it to H/m).
+    let cfg = RunConfig::default_case(&[
+        "integration.time_step=8.4e-7".into(),
+        "coupling.communication_step=0.0".into(),
+    ])
+    .unwrap();
     let p = railvib::run::Prepared::new(&cfg).unwrap();
     assert_eq!(p.dt(), 8.4e-7);
     assert!(p.dt_limit() > 8.4e-7 && p.dt_limit() < 8.45e-7);

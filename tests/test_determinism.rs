@@ -16,15 +16,12 @@ fn short(threads: usize) -> railvib::config::RunConfig {
 fn bits(sim: &railvib::run::Simulated) -> Vec<u64> {
     let vehicle = sim.vehicle.as_ref().expect("in-process vehicle");
     let rec = &sim.recorders[0];
-    assert_eq!(vehicle.len(), rec.rows.len());
+    // The vehicle is sampled at the exchanges (one per communication step).
+    assert_eq!(vehicle.len() as u64, sim.summary.run.exchanges);
     rec.rows
         .iter()
-        .zip(vehicle.rows())
-        .flat_map(|(r, v)| {
-            [r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail]
-                .into_iter()
-                .chain(v.iter().copied())
-        })
+        .flat_map(|r| [r.t, r.x, r.force, r.z_wheel, r.z_rail, r.a_rail])
+        .chain(vehicle.rows().flat_map(|v| v.iter().copied()))
         .map(f64::to_bits)
         .collect()
 }

@@ -90,7 +90,8 @@ fn wait_until_stepping(out: &Path) {
         );
         std::thread::sleep(Duration::from_millis(10));
     }
-    std::thread::sleep(Duration::from_millis(400));
+    // Long enough for some hundred steps even while the other tests of this file run.
+    std::thread::sleep(Duration::from_millis(1500));
 }
 
 fn node(role: &str, run_id: &str, out: &Path, extra: &[&str]) -> Child {
@@ -137,14 +138,29 @@ fn two_processes_give_results_bit_identical_to_one_process() {
         let s: serde_json::Value = serde_json::from_slice(&read(d.join("summary.json"))).unwrap();
         s["transport"].as_str().unwrap().to_string()
     };
-    // `auto` placement: the track's two rail threads share the second CPU with the vehicle
-    // where the run may use exactly two CPUs.
+    // `auto` placement with a communication step (the default): separate cores, the vehicle
+    // sleeps between exchanges.
+    assert!(
+        transport(&a).starts_with("iceoryx2 processes (hybrid wait, separate cores)"),
+        "{}",
+        transport(&a)
+    );
+    // Exchanging every step, the track's two rail threads share the second CPU with the
+    // vehicle where the run may use exactly two CPUs.
+    let per_step = dir.join("per_step");
+    let mut args = SHORT.to_vec();
+    args.extend(["--set", "coupling.communication_step=0.0"]);
+    common::run_ok(&args, &per_step);
     let auto = if allowed_cpus().len() == 2 {
         "iceoryx2 processes (hybrid wait, shared core: track on cpus"
     } else {
         "iceoryx2 processes (hybrid wait, separate cores)"
     };
-    assert!(transport(&a).starts_with(auto), "{}", transport(&a));
+    assert!(
+        transport(&per_step).starts_with(auto),
+        "{}",
+        transport(&per_step)
+    );
     assert!(!a.join("INCOMPLETE").exists());
     // Every waiting strategy and placement moves the same bytes.
     for (tag, set) in [
@@ -488,6 +504,10 @@ fn a_million_steps_pass_without_a_lost_or_duplicated_step() {
             "track.mesh.element_size=0.0875",
             "--set",
             "integration.time_step=1e-7",
+            "--set",
+            "coupling.communication_step=0.0",
+            "--set",
+            "coupling.interface=\"contact\"",
             "--set",
             "motion.profile=\"constant\"",
             "--set",

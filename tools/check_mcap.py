@@ -7,6 +7,7 @@ ros2msg schemas stored in the file, so nothing of railvib's own code is used), t
   * message counts against the decimation of the config's telemetry rates;
   * stamps and log times (simulation time, whole nanoseconds of step * time_step);
   * ContactState values against timeseries.csv, VehicleState against vehicle.csv (same step,
+    the vehicle's counted in exchanges,
     to the 10 significant digits of the CSV), RailProfile under the wheel against the contact's
     rail_z, the last RunStatus state. The contact geometry (tangential_force, contact_length,
     peak_pressure) is compared with the plane track's timeseries.csv columns when they are
@@ -70,6 +71,9 @@ def main():
     summary = json.loads((run / "summary.json").read_text())
     dt = summary["time_step"]
     steps = summary["steps"]
+    # The communication step and the exchanges (the solver step and the steps without one).
+    h = summary.get("communication_step", dt)
+    exchanges = summary.get("exchanges", steps)
     tel = cfg["telemetry"]
     ns = tel["ros"]["namespace"]
 
@@ -121,7 +125,8 @@ def main():
         return header.index(name) if name in header else 0
     expect = {
         f"{ns}/contact": n_wheels * samples(steps, every(dt, tel["contact_rate"])),
-        f"{ns}/vehicle_state": samples(steps, every(dt, tel["vehicle_rate"])),
+        # The vehicle is sampled at the exchanges (every solver step when H is the step).
+        f"{ns}/vehicle_state": samples(exchanges, every(h, tel["vehicle_rate"])),
         f"{ns}/rail_profile": steps // every(dt, tel["rail_profile_rate"]),
         f"{ns}/status": steps // every(dt, tel["status_rate"]) + 1,
         "/clock": samples(steps, every(dt, tel["clock_rate"])),
@@ -189,14 +194,20 @@ def main():
                 check(math.isnan(getattr(m, field)),
                       f"contact step {m.step} {field}: {getattr(m, field)!r}, expected NaN on a "
                       f"track without contact geometry")
-    check(matched >= counts.get(f"{ns}/contact", 0) // 2 and matched > 0,
-          f"only {matched} contact messages fall on timeseries.csv rows")
+    # Contact messages every k_c steps, rows every k_t: they share the multiples of lcm(k_c, k_t)
+    # (every other message at the default 10 and 20 kHz; with a communication step the solver
+    # step is H/m and the two decimations need not divide each other).
+    k_c = every(dt, tel["contact_rate"])
+    k_t = every(dt, cfg["output"]["timeseries_rate"])
+    shared = n_wheels * samples(steps, math.lcm(k_c, k_t))
+    check(matched == shared and matched > 0,
+          f"{matched} contact messages fall on timeseries.csv rows, expected {shared}")
 
     # Vehicle against vehicle.csv.
     vmatched = 0
     if (run / "vehicle.csv").exists() and decoded.get(f"{ns}/vehicle_state"):
         vs_header, vs = read_csv(run / "vehicle.csv")
-        vby = {round(r[0] / dt): r for r in vs}
+        vby = {round(r[0] / h): r for r in vs}
         # vehicle.csv: time, one <body>_z per body, one <suspension>_force per suspension, then
         # the contact forces; the single wheel's csv stems differ from its telemetry names.
         n_bodies = len(decoded[f"{ns}/vehicle_state"][0].body_names)

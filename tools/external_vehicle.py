@@ -6,7 +6,7 @@ started with ``--vehicle external --run-id R``, and integrates the same model as
 vehicle (src/vehicle/single_wheel.rs: wheel mass, primary spring and dashpot, sprung mass with a
 dead force) with the same central-difference scheme in the same floating-point operation order,
 so the contact force is bit-identical to a railvib run with its own vehicle. It speaks protocol
-version 3: both interface kinds (``coupling.interface``: "contact", the default, and "axle") and
+version 3: both interface kinds (``coupling.interface``: "axle", the default, and "contact") and
 any communication step (``coupling.communication_step``, default 0: one exchange per solver
 step), mirroring src/coupling/vehicle_node.rs.
 
@@ -133,8 +133,8 @@ DEFAULTS = {
         "peer_timeout": 10.0,
         "connect_timeout": 60.0,
         "track_threads": 1,
-        "communication_step": 0.0,
-        "interface": "contact",
+        "communication_step": 1e-4,
+        "interface": "axle",
     },
 }
 # Sections whose unknown keys are errors here, as in railvib (the vehicle's own); in the others
@@ -409,6 +409,7 @@ class VehicleNode:
         self.before_u = [0.0, 0.0]  # u and v at the start of the last interval integrated
         self.before_v = [0.0, 0.0]
         self.before_time = 0.0
+        self.shown_u, self.shown_v, self.shown_time = [0.0, 0.0], [0.0, 0.0], 0.0  # axle: T_k
         self.last_force = 0.0  # the last interface force received [N]
         self.body = (0.0, 0.0)  # axle: the interface body from the track, (z, vz)
         self.outgoing = []  # messages to send, oldest first (axle: one ahead)
@@ -544,6 +545,8 @@ class VehicleNode:
             if self.step < self.n_steps:
                 self.outgoing.append(self.message(self.step))
         else:
+            # The signals of exchange k report T_k: the state before this answer's interval.
+            self.shown_u, self.shown_v, self.shown_time = list(self.before_u), list(self.before_v), self.before_time
             self.body = (z_body, vz_body)
             self.step += 1
             if self.step >= self.n_steps:
@@ -554,13 +557,16 @@ class VehicleNode:
                     self.outgoing.append(self.message(self.step + 1))
 
     def csv_row(self) -> str:
-        """signals_into() at record_time(): the state at the start of the last interval
-        integrated and the last force received, as a vehicle.csv row."""
+        """signals_into() at record_time(): the state at T_k of the last answer (contact: the
+        start of the last interval integrated; axle: the one before, as the vehicle runs one
+        ahead) and the last force received, as a vehicle.csv row."""
         veh = self.vehicle
-        u0, u1 = self.before_u
-        v0, v1 = self.before_v
+        if self.interface == rp.INTERFACE_CONTACT:
+            (u0, u1), (v0, v1), t = self.before_u, self.before_v, self.before_time
+        else:
+            (u0, u1), (v0, v1), t = self.shown_u, self.shown_v, self.shown_time
         primary = -(veh.k1 * (u1 - u0) + veh.c1 * (v1 - v0))
-        return f"{fmt_e9(self.before_time)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(self.last_force)}\n"
+        return f"{fmt_e9(t)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(self.last_force)}\n"
 
 
 # --------------------------------------------------------------------------------------------

@@ -154,8 +154,10 @@ pub enum CouplingInterface {
 #[serde(deny_unknown_fields, default)]
 pub struct CouplingConfig {
     /// Communication step H [s]: the simulated time between two exchanges of track and
-    /// vehicle. 0 (default): the solver step, one exchange per track step (bit-identical to a
-    /// run without a communication step). Otherwise the track takes m = ⌈H/Δt⌉ steps of
+    /// vehicle (default 1e-4, chosen from `tools/coupling_study.sh`: with `"axle"` the
+    /// default case's force statistics stay within 5e-6 of the per-step lockstep and the two
+    /// processes cost about what one does). 0: the solver step, one exchange per track step;
+    /// with `interface = "contact"` that is the per-step lockstep bit for bit. Otherwise the track takes m = ⌈H/Δt⌉ steps of
     /// H/m per exchange (Δt its stable step; the remainder is absorbed by shortening the
     /// step, never by a partial step). The vehicle steps with the track's Δt under the
     /// `contact` interface and with ⌈H/Δt_v⌉ steps of its own stable step Δt_v under `axle`.
@@ -165,7 +167,7 @@ pub struct CouplingConfig {
     /// `coupling::exchange::communication_step_limit`), in whole nanoseconds. The run ends at
     /// the exchange nearest `motion.end_time`.
     pub communication_step: f64,
-    /// `"contact"` (default) or `"axle"`: which side owns each wheel's interface body (see
+    /// `"axle"` (default) or `"contact"`: which side owns each wheel's interface body (see
     /// [`CouplingInterface`]).
     pub interface: CouplingInterface,
     /// `"processes"` (default: track and vehicle as two child processes over iceoryx2) or
@@ -281,8 +283,8 @@ impl CouplingConfig {
 impl Default for CouplingConfig {
     fn default() -> Self {
         Self {
-            communication_step: 0.0,
-            interface: CouplingInterface::Contact,
+            communication_step: 1e-4,
+            interface: CouplingInterface::Axle,
             transport: TransportKind::Processes,
             wait: WaitStrategy::Hybrid,
             spin_time: 2e-4,

@@ -54,6 +54,10 @@ pub struct VehicleNode {
     before: ExplicitState,
     /// Time of `before` [s].
     before_time: f64,
+    /// `axle`: the state at the start of the interval before (the vehicle runs one ahead),
+    /// which the signals report, and its time [s].
+    shown: ExplicitState,
+    shown_time: f64,
     /// `coupling.interface`.
     interface_kind: InterfaceKind,
     /// `coupling.communication_step` [ns].
@@ -126,6 +130,8 @@ impl VehicleNode {
             last_force: [0.0; MAX_WHEELS],
             before: ExplicitState::zeros(n),
             before_time: 0.0,
+            shown: ExplicitState::zeros(n),
+            shown_time: 0.0,
             vehicle,
             scheme_kind: cfg.integration.scheme,
             interface_kind: InterfaceKind::from(cfg.coupling.interface),
@@ -372,12 +378,17 @@ impl VehicleNode {
                 }
             }
             InterfaceKind::Axle => {
+                // The signals of exchange k report T_k: the state before this answer's interval.
+                self.shown.u.copy_from_slice(&self.before.u);
+                self.shown.v.copy_from_slice(&self.before.v);
+                self.shown_time = self.before_time;
                 for i in 0..nw {
                     self.body[i] = (f.z_body[i], f.vz_body[i]);
                 }
                 self.step += 1;
                 if self.step >= self.n_steps {
-                    // The run's end: nothing to integrate, the signals report T_n.
+                    // The run's end: nothing to integrate; the state at T_n with the bodies
+                    // the track returned.
                     self.mark_before(self.step);
                 } else {
                     self.integrate_interval(self.step)?;
@@ -392,10 +403,18 @@ impl VehicleNode {
     }
 
     /// Time of the state that [`signals_into`](Self::signals_into) and
-    /// [`telemetry_sample`](Self::telemetry_sample) report [s]: the start of the last interval
-    /// integrated.
+    /// [`telemetry_sample`](Self::telemetry_sample) report [s]: after the answer of exchange
+    /// k, T_k (the start of the interval that answer covers).
     pub fn record_time(&self) -> f64 {
-        self.before_time
+        self.reported().2
+    }
+
+    /// The reported state at T_k, the state at T_{k+1}, and T_k.
+    fn reported(&self) -> (&ExplicitState, &ExplicitState, f64) {
+        match self.interface_kind {
+            InterfaceKind::Contact => (&self.before, &self.state, self.before_time),
+            InterfaceKind::Axle => (&self.shown, &self.before, self.shown_time),
+        }
     }
 
     /// Adds `dv` [m/s] to the vertical velocity of the wheels (`contact` interface; after the
@@ -488,14 +507,15 @@ impl VehicleNode {
     /// [`record_time`]: Self::record_time
     pub fn telemetry_sample(&self) -> VehicleSample {
         let dt = self.h;
+        let (start, end, time) = self.reported();
         let mut s = VehicleSample {
             step: self.step.saturating_sub(1),
-            time: self.before_time,
+            time,
             ..VehicleSample::default()
         };
-        let (u, v) = (&self.before.u, &self.before.v);
+        let (u, v) = (&start.u, &start.v);
         for (k, o) in self.observed.iter().take(MAX_BODIES).enumerate() {
-            let (v0, v1) = (o.of(v), o.of(&self.state.v));
+            let (v0, v1) = (o.of(v), o.of(&end.v));
             s.displacement[k] = o.of(u);
             s.velocity[k] = 0.5 * (v0 + v1);
             s.acceleration[k] = (v1 - v0) / dt;
@@ -541,7 +561,8 @@ impl VehicleNode {
     /// [`signal_names`](Self::signal_names), into `out`.
     #[inline]
     pub fn signals_into(&self, out: &mut [f64]) {
-        let (u, v) = (&self.before.u, &self.before.v);
+        let start = self.reported().0;
+        let (u, v) = (&start.u, &start.v);
         let nb = self.observed.len();
         for (k, o) in self.observed.iter().enumerate() {
             out[k] = o.of(u);

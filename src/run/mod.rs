@@ -316,7 +316,8 @@ impl Prepared {
             self.vehicle.signal_names(),
         );
         // The vehicle's telemetry in exchanges (it is sampled at the exchanges).
-        let vehicle_every = (tel.every.vehicle / u64::from(self.track.substeps())).max(1);
+        let vehicle_every =
+            crate::telemetry::Decimation::new(&cfg, self.track.communication_step()).vehicle;
         progress.start(n_steps);
         let sampler = TrackSampler::new(n_steps, dt);
         let t0 = Instant::now();

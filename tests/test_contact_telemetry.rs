@@ -85,6 +85,11 @@ fn run_smoke(name: &str, tag: &str) -> PathBuf {
         "output.plots=false",
         "--set",
         PEER_TIMEOUT,
+        // Contact messages at the time-series rate, so that every one has its row to be
+        // checked against (at other rates the two decimations of the solver step H/m need
+        // not share steps).
+        "--set",
+        "telemetry.contact_rate=20000.0",
     ];
     common::run_ok(&args, &dir);
     dir

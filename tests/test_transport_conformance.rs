@@ -47,6 +47,10 @@ fn case() -> RunConfig {
         "motion.end_time=0.04",
         "integration.threads=1",
         "output.plots=false",
+        // The per-step lockstep: the suite counts steps, interrupt checks every 1024 steps
+        // and stops between them (`tests/test_communication_step.rs` runs the exchanges).
+        "coupling.communication_step=0.0",
+        "coupling.interface=\"contact\"",
     ])
 }
 

@@ -447,7 +447,9 @@ class VehicleNode:
             raise RunError(f"the track sent the time step {w.dt!r}")
         m = max(w.substeps, 1)
         own = self.vehicle.dt_limit() * self.safety_factor
-        s = vehicle_substeps(m, w.dt, own)
+        # contact: the track's own step (the half-step velocity sent is the one the track's
+        # predictor starts from); axle: the vehicle's own stable step (vehicle_node.rs start()).
+        s = m if self.interface == rp.INTERFACE_CONTACT else vehicle_substeps(m, w.dt, own)
         self.dt = w.dt
         self.track_substeps = m
         self.substeps = s

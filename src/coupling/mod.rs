@@ -1,9 +1,11 @@
 //! The step protocol between the track and the vehicle, and its transports.
 //!
 //! Track and vehicle are separate models that exchange only [`messages`]: a handshake that fixes
-//! Δt, step count and the static equilibrium, then per step a [`WheelState`] (vehicle → track)
-//! and an [`InterfaceForce`] (track → vehicle). With central differences the exchange is exact:
-//! both sides apply the force of step n and advance to n+1, which is the monolithic algorithm.
+//! Δt, the communication step, the exchange count and the static equilibrium, then per exchange
+//! a [`WheelState`] (vehicle → track) and an [`InterfaceForce`] (track → vehicle), with the
+//! track's sub-steps between them ([`exchange`]). Exchanging every solver step with the
+//! `contact` interface, central differences make the exchange exact: both sides apply the force
+//! of step n and advance to n+1, which is the monolithic algorithm.
 //!
 //! [`WheelState`]: messages::WheelState
 //! [`InterfaceForce`]: messages::InterfaceForce

@@ -453,6 +453,14 @@ fn cmd_config(case: CaseArgs) -> Result<i32> {
         prepared.dt_limit(),
         prepared.n_steps()
     );
+    let t = prepared.track();
+    println!(
+        "# coupling: `{}` interface, communication step {:.6e} s ({} solver steps per exchange, {} exchanges)",
+        t.interface_kind().name(),
+        t.communication_step(),
+        t.substeps(),
+        t.n_exchanges()
+    );
     let f = prepared.track().figures();
     println!(
         "# track: {} elements, {} DOFs, {} threads, set-up {:.2} s",

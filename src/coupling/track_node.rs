@@ -418,7 +418,7 @@ impl TrackNode {
             .map_err(CouplingError::Track)?;
         let step = self.step;
         let time = ws.time + tau;
-        let last = j + 1 >= self.plan.substeps;
+        let last = self.last_substep();
         self.sub_ws.step = step;
         self.sub_ws.time = time;
         self.sub_f.step = step;
@@ -492,21 +492,6 @@ impl TrackNode {
     #[inline]
     pub fn substep_view(&self) -> (&WheelState, &InterfaceForce) {
         (&self.sub_ws, &self.sub_f)
-    }
-
-    /// Exchange k of the run as one call, for callers without a transport: `ws` → answer,
-    /// with all m sub-steps taken.
-    pub fn exchange(&mut self, ws: &WheelState) -> Result<InterfaceForce, CouplingError> {
-        self.begin_exchange(ws)?;
-        loop {
-            self.substep_contact()?;
-            let last = self.last_substep();
-            let answer = self.answer;
-            self.advance();
-            if last {
-                return Ok(answer);
-            }
-        }
     }
 
     /// Advances the track to step n + 1.

@@ -99,21 +99,21 @@ impl VehicleNode {
         }
         let observed = vehicle.observed();
         let n_suspensions = vehicle.suspensions().len();
-        let mut wheel_stiffness = [0.0; MAX_WHEELS];
-        let mut wheel_damping = [0.0; MAX_WHEELS];
-        for i in 0..n_wheels {
-            let d = wheel_dofs[i];
-            for (r, c, k) in vehicle.stiffness_triplets() {
-                if r == d && c == d {
-                    wheel_stiffness[i] += k;
+        // The diagonal of K and C at each wheel's DOF, from one pass over each triplet list.
+        let at_wheels = |triplets: Vec<(usize, usize, f64)>| {
+            let mut out = [0.0; MAX_WHEELS];
+            for (r, c, v) in triplets {
+                if r != c {
+                    continue;
+                }
+                if let Some(i) = wheel_dofs[..n_wheels].iter().position(|&d| d == r) {
+                    out[i] += v;
                 }
             }
-            for (r, c, k) in vehicle.damping_triplets() {
-                if r == d && c == d {
-                    wheel_damping[i] += k;
-                }
-            }
-        }
+            out
+        };
+        let wheel_stiffness = at_wheels(vehicle.stiffness_triplets());
+        let wheel_damping = at_wheels(vehicle.damping_triplets());
         Self {
             motion: Motion::from_config(&cfg.motion, cfg.start_x()),
             scheme: CentralDifference { dt: 0.0 },

@@ -55,6 +55,7 @@ pub mod config;
 pub mod contact;
 pub mod coupling;
 pub mod error;
+pub mod fmi;
 pub mod integrate;
 pub mod output;
 pub mod platform;

@@ -22,8 +22,8 @@ use railvib::output::compare::RunData;
 use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 use cli::{
-    without_ros, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs, InspectArgs,
-    MeshArgs, ReceptanceArgs, RunArgs, TrackArgs, VehicleArgs, VehicleSource,
+    without_ros, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs, FmiArg, FmuArgs,
+    InspectArgs, MeshArgs, ReceptanceArgs, RunArgs, TrackArgs, VehicleArgs, VehicleSource,
 };
 
 /// Parses the command line, runs the command and exits with its status; an error is printed
@@ -58,6 +58,7 @@ fn real_main(cli: Cli) -> Result<i32> {
         Command::Energy(args) => cmd_energy(args),
         Command::Compare(args) => cmd_compare(args),
         Command::Inspect(args) => cmd_inspect(args),
+        Command::Fmu(args) => cmd_fmu(args),
     }
 }
 
@@ -561,5 +562,63 @@ fn cmd_inspect(args: InspectArgs) -> Result<i32> {
     let info = railvib::telemetry::inspect::inspect(&file)
         .with_context(|| format!("cannot inspect {}", file.display()))?;
     print!("{info}");
+    Ok(0)
+}
+
+/// `railvib fmu`: writes the case's track as `railvib_track.fmu` (the case is validated and
+/// checked as `railvib track` would, so a bad config is refused here, not in a master).
+fn cmd_fmu(args: FmuArgs) -> Result<i32> {
+    use railvib::fmi::{FmiVersion, LIBRARY_FILE};
+    let FmuArgs {
+        case,
+        out,
+        fmi,
+        quiet,
+    } = args;
+    let cfg = case.load()?;
+    TrackNode::check_model(&cfg)?;
+    let exe = std::env::current_exe().context("cannot find the railvib binary to pack")?;
+    let library = match std::env::var_os("RAILVIB_FMU_LIBRARY") {
+        Some(p) => PathBuf::from(p),
+        None => exe
+            .parent()
+            .map(|d| d.join(LIBRARY_FILE))
+            .unwrap_or_else(|| PathBuf::from(LIBRARY_FILE)),
+    };
+    if !library.is_file() {
+        eprintln!(
+            "railvib fmu: error: the FMU library {} is missing; build it with `cargo build --release --workspace` (or point RAILVIB_FMU_LIBRARY at it)",
+            library.display()
+        );
+        return Ok(1);
+    }
+    let version = match fmi {
+        FmiArg::Two => FmiVersion::V2,
+        FmiArg::Three => FmiVersion::V3,
+    };
+    let t0 = std::time::Instant::now();
+    let path = railvib::fmi::package::write_fmu(&cfg, version, &out, &library, &exe)
+        .with_context(|| format!("cannot write the FMU into {}", out.display()))
+        .map_err(|e| {
+            eprintln!("railvib fmu: error: {e:#}");
+            e
+        });
+    let path = match path {
+        Ok(p) => p,
+        Err(_) => return Ok(1),
+    };
+    if !quiet {
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        eprintln!(
+            "railvib fmu: wrote {} (FMI {}, {} wheels, `{}` interface, communication step {} s, {:.1} MB) in {:.2} s",
+            path.display(),
+            version.text(),
+            railvib::vehicle::build(&cfg).n_wheels(),
+            railvib::coupling::messages::InterfaceKind::from(cfg.coupling.interface).name(),
+            cfg.coupling.communication_step,
+            size as f64 / 1e6,
+            t0.elapsed().as_secs_f64()
+        );
+    }
     Ok(0)
 }

@@ -135,6 +135,37 @@ pub enum Command {
     Compare(CompareArgs),
     /// Describe an MCAP log: channels, message counts, time range, the stored config.
     Inspect(InspectArgs),
+    /// Write `railvib_track.fmu`: the track of the case as an FMI co-simulation FMU (3.0, or
+    /// 2.0 with `--fmi 2`) for a vehicle-dynamics tool; inside a master it starts
+    /// `railvib track` as its own process, one communication step per doStep.
+    Fmu(FmuArgs),
+}
+
+/// FMI version of `railvib fmu`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FmiArg {
+    /// FMI 2.0 co-simulation.
+    #[value(name = "2")]
+    Two,
+    /// FMI 3.0 co-simulation (default).
+    #[value(name = "3")]
+    Three,
+}
+
+/// Arguments of `railvib fmu`.
+#[derive(Args)]
+pub struct FmuArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Folder to write railvib_track.fmu into (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// FMI version of the FMU.
+    #[arg(long, value_enum, default_value = "3")]
+    pub fmi: FmiArg,
+    /// No message on success.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `railvib run`.

@@ -881,7 +881,17 @@ impl<S: Flavour> IpcVehicle<S> {
 
     /// Sends the hello (repeated every 100 ms) until the track's welcome arrives, up to the
     /// connect timeout.
-    pub fn handshake(&mut self, mut hello: VehicleHello) -> Result<TrackWelcome, CouplingError> {
+    pub fn handshake(&mut self, hello: VehicleHello) -> Result<TrackWelcome, CouplingError> {
+        self.handshake_with(hello, || Ok(()))
+    }
+
+    /// [`handshake`](Self::handshake), calling `check` whenever the hello is resent: an error
+    /// from it (say, the track's process has exited) ends the wait at once.
+    pub fn handshake_with(
+        &mut self,
+        mut hello: VehicleHello,
+        mut check: impl FnMut() -> Result<(), CouplingError>,
+    ) -> Result<TrackWelcome, CouplingError> {
         hello.wait_strategy = code_of(self.link.wait) as u32;
         self.link.send(&self.hello_pub, hello, "the hello")?;
         let mut last = Instant::now();
@@ -896,6 +906,7 @@ impl<S: Flavour> IpcVehicle<S> {
                 || {
                     if last.elapsed() >= HELLO_INTERVAL {
                         last = Instant::now();
+                        check()?;
                         link.send(hello_pub, hello, "the hello")?;
                     }
                     Ok(())
@@ -1018,4 +1029,16 @@ impl<S: Flavour> VehicleTransport for IpcVehicle<S> {
     fn interrupted(&self) -> bool {
         self.link.interrupt.load(Ordering::Relaxed)
     }
+}
+
+/// Removes the shared memory of every iceoryx2 node on this machine whose process is gone
+/// (best effort): what a side calls after it had to kill its peer.
+pub fn remove_dead_nodes() {
+    let cfg = Config::default();
+    let _ = Node::<ipc::Service>::list(&cfg, |state| {
+        if let NodeState::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
 }

@@ -22,6 +22,9 @@ echo "tools/test.sh: Python for the tests: $RAILVIB_PYTHON" >&2
 # Build (and fetch) with the network; the tests themselves run without it.
 # The physics tests step 10^5..10^6 explicit steps: the test profile is optimised (Cargo.toml).
 cargo test --all-targets --no-run "$@"
+# The FMU library (a cdylib, which cargo test does not link) for tests/test_fmu.rs, beside the
+# test build's railvib binary.
+cargo build --profile test -p railvib-fmu
 netns=(unshare -n)
 if [ "$(id -u)" != 0 ]; then
     netns=(unshare -r -n)

@@ -200,3 +200,31 @@ pub fn write_fmu(
     std::fs::rename(&part, &path).map_err(|e| werr(e.to_string()))?;
     Ok(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::vehicle_matrices;
+    use crate::config::RunConfig;
+
+    /// Every vehicle model is the linear system vehicle.json describes (the check inside
+    /// `vehicle_matrices` compares K u + C v with the model's own internal force), and its
+    /// static wheel loads balance its weight and dead loads.
+    #[test]
+    fn every_vehicle_model_writes_as_matrices() {
+        for model in ["single_wheel", "bogie", "two_single_wheels"] {
+            let cfg = RunConfig::default_case(&[format!("vehicle.model=\"{model}\"")])
+                .expect("valid case");
+            let m = vehicle_matrices(&cfg).unwrap_or_else(|e| panic!("{model}: {e}"));
+            assert_eq!(m.lumped_mass.len(), m.ndofs);
+            assert_eq!(m.wheel_dofs.len(), m.static_wheel_loads.len());
+            let loads: f64 = m.static_wheel_loads.iter().sum();
+            // Translational dofs carry weights; rotations carry no load in these models.
+            let down: f64 = -m.loads.iter().sum::<f64>();
+            assert!(
+                (loads - down).abs() <= 1e-9 * loads,
+                "{model}: wheel loads {loads} N, loads on the vehicle {down} N"
+            );
+            assert!(m.stable_step > 0.0 && m.stable_step.is_finite());
+        }
+    }
+}

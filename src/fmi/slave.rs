@@ -630,6 +630,11 @@ impl Slave {
             .map_err(|e| format!("the track did not take the FMU's vehicle: {e}"))?;
         s.n = node.n_steps();
         s.h = node.communication_step();
+        if node.track_substeps() > 1 && cfg.coupling.wait == crate::config::WaitStrategy::Hybrid {
+            // As railvib's own vehicle: each answer is a whole interval of track steps away, so
+            // sleep on the event rather than spin on a CPU the rail threads need.
+            s.port.set_spin(Duration::ZERO);
+        }
         for i in 0..self.n_wheels {
             s.body[i] = (welcome.static_z[i], 0.0);
             self.static_z[i] = welcome.static_z[i];
@@ -869,5 +874,34 @@ impl Drop for Slave {
     /// `freeInstance`: no child process and no shared memory stay behind.
     fn drop(&mut self) {
         let _ = self.shutdown(false);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resource_dir;
+    use std::path::PathBuf;
+
+    #[test]
+    fn resource_locations_of_both_standards_become_paths() {
+        // FMI 3: a path; FMI 2: a file URI (FMPy's `Path.as_uri()`), percent-encoded.
+        assert_eq!(
+            resource_dir("/tmp/x/resources/").unwrap(),
+            PathBuf::from("/tmp/x/resources/")
+        );
+        assert_eq!(
+            resource_dir("file:///tmp/a%20b/resources").unwrap(),
+            PathBuf::from("/tmp/a b/resources")
+        );
+        assert_eq!(
+            resource_dir("file://localhost/tmp/r").unwrap(),
+            PathBuf::from("/tmp/r")
+        );
+        assert_eq!(
+            resource_dir("file:/tmp/r").unwrap(),
+            PathBuf::from("/tmp/r")
+        );
+        assert!(resource_dir("file:///tmp/%zz").is_err());
+        assert!(resource_dir("").is_err());
     }
 }

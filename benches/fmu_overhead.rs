@@ -6,6 +6,8 @@
 //!
 //! `cargo build --release --workspace && cargo bench --bench fmu_overhead [-- PAIRS [CONFIG]]`
 //! (default 5 pairs of the default case: axle interface at the 100 µs communication step).
+//! Under `cargo test --all-targets` (no `--bench` argument) it runs one pair of a short coarse
+//! case as a check of the bit-identity, with the test build's binary and FMU library.
 
 use std::ffi::{c_char, c_int, c_void, CString};
 use std::path::{Path, PathBuf};
@@ -259,11 +261,12 @@ fn fmu_run(unzipped: &Path, cfg: &RunConfig, folder: &Path) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
-fn own_run(exe: &Path, config: &Path, folder: &Path) -> f64 {
+fn own_run(exe: &Path, config: &Path, sets: &[String], folder: &Path) -> f64 {
     let t0 = Instant::now();
     let st = Command::new(exe)
         .arg("run")
         .arg(config)
+        .args(sets)
         .args(["--no-ros", "--quiet", "--out"])
         .arg(folder)
         .status()
@@ -297,23 +300,45 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with("--"))
         .collect();
-    let pairs: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
+    let bench = std::env::args().any(|a| a == "--bench");
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let config = args
-        .get(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("launch_configs/beam_single_21.toml"));
-    let exe = root.join("target/release/railvib");
-    let so = root.join("target/release/librailvib_fmu.so");
+    let (pairs, config, sets) = if bench {
+        let pairs: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
+        let config = args
+            .get(1)
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root.join("launch_configs/beam_single_21.toml"));
+        (pairs, config, Vec::new())
+    } else {
+        let short = [
+            "track.mesh.element_size=0.00875",
+            "motion.ramp_time=0.02",
+            "motion.end_time=0.04",
+            "integration.threads=1",
+            "output.plots=false",
+        ];
+        let sets = short
+            .iter()
+            .flat_map(|s| ["--set".to_string(), s.to_string()])
+            .collect();
+        (1, root.join("launch_configs/beam_single_21.toml"), sets)
+    };
+    // The binary of this build (release under cargo bench, the test build under cargo test)
+    // and the FMU library beside it.
+    let exe = PathBuf::from(env!("CARGO_BIN_EXE_railvib"));
+    let so = exe.with_file_name(railvib::fmi::LIBRARY_FILE);
     assert!(
-        exe.is_file() && so.is_file(),
-        "build first: cargo build --release --workspace"
+        so.is_file(),
+        "{} is missing: build it with `cargo build --release --workspace` (cargo bench) or \
+         `cargo build --profile test -p railvib-fmu` (cargo test; tools/test.sh does)",
+        so.display()
     );
     let tmp = std::env::temp_dir().join(format!("railvib-fmu-bench-{}", std::process::id()));
     let t0 = Instant::now();
     let st = Command::new(&exe)
         .arg("fmu")
         .arg(&config)
+        .args(&sets)
         .args(["--quiet", "--out"])
         .arg(&tmp)
         .status()
@@ -338,11 +363,11 @@ fn main() {
         let (own_dir, fmu_dir) = (tmp.join(format!("own{p}")), tmp.join(format!("fmu{p}")));
         // Alternate the order, so that a drift of the host's speed favours neither.
         let (own, via) = if p % 2 == 0 {
-            let o = own_run(&exe, &config, &own_dir);
+            let o = own_run(&exe, &config, &sets, &own_dir);
             (o, fmu_run(&unzipped, &cfg, &fmu_dir))
         } else {
             let f = fmu_run(&unzipped, &cfg, &fmu_dir);
-            (own_run(&exe, &config, &own_dir), f)
+            (own_run(&exe, &config, &sets, &own_dir), f)
         };
         assert_eq!(
             force_stats(&own_dir),

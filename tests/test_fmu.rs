@@ -185,6 +185,7 @@ fn fmu_matches(config: &str, interface: &str, fmi: &str) {
     assert!(json["exchanges"].as_u64().unwrap() >= 399);
     let own = own_run(config, &[&kind], &tag);
     same_numbers(&folder, &own);
+    let _ = std::fs::remove_file(&fmu);
 }
 
 #[test]
@@ -230,6 +231,7 @@ print("ok", len(v), "variables")
         // The FMU stays under 50 MB even with the test build's debug information.
         let size = std::fs::metadata(&fmu).unwrap().len();
         println!("FMI {fmi}: {out} {size} bytes");
+        let _ = std::fs::remove_file(&fmu);
     }
 }
 
@@ -323,6 +325,7 @@ fn two_instances_in_one_master_run_side_by_side_and_agree() {
     for p in &pids {
         assert!(ended(*p), "track {p} still runs");
     }
+    let _ = std::fs::remove_file(&fmu);
 }
 
 #[test]
@@ -349,6 +352,7 @@ fn free_without_terminate_leaves_no_process_and_no_shared_memory() {
     assert!(folder.join("INCOMPLETE").is_file());
     let left = iceoryx_leftovers(&format!("railvib/fmu-{master_pid}-"), &[pid, master_pid]);
     assert!(left.is_empty(), "left behind: {left:?}");
+    let _ = std::fs::remove_file(&fmu);
 }
 
 #[test]
@@ -394,6 +398,11 @@ fn a_killed_master_ends_its_track_within_two_seconds() {
     assert!(folder.join("INCOMPLETE").is_file());
     let left = iceoryx_leftovers(&format!("railvib/fmu-{master_pid}-"), &[pid]);
     assert!(left.is_empty(), "left behind: {left:?}");
+    // The killed master could not remove its unpacked FMU.
+    if let Some(d) = json["unzipdir"].as_str() {
+        let _ = std::fs::remove_dir_all(d);
+    }
+    let _ = std::fs::remove_file(&fmu);
 }
 
 #[test]
@@ -435,6 +444,8 @@ from fmpy.fmi3 import FMU3Slave
 fmu, case = sys.argv[1], sys.argv[2]
 md = read_model_description(fmu)
 d = extract(fmu)
+import atexit
+atexit.register(shutil.rmtree, d, True)
 vr = {v.name: v.valueReference for v in md.modelVariables}
 log = []
 def logger(env, status, category, message):
@@ -450,7 +461,9 @@ except Exception as e:
     print(log)
     sys.exit(0 if case == "missing" else 1)
 s.setBoolean([vr["ros"]], [False])
-s.setString([vr["run_folder"]], [tempfile.mkdtemp() + "/run"])
+runs = tempfile.mkdtemp()
+atexit.register(shutil.rmtree, runs, True)
+s.setString([vr["run_folder"]], [runs + "/run"])
 try:
     if case == "bad_parameter":
         s.setFloat64([vr["speed"]], [-5.0])
@@ -506,4 +519,5 @@ fn bad_input_inside_a_master_gives_an_error_status_and_a_logged_reason() {
             "{case}: the log does not say {needle:?}:\n{out}"
         );
     }
+    let _ = std::fs::remove_file(&fmu);
 }

@@ -43,6 +43,7 @@ Exit status: 0 done, 1 an FMU call failed (the FMU's log says why), 2 usage erro
 import argparse
 import json
 import os
+import shutil
 import sys
 import time
 
@@ -259,6 +260,17 @@ class Instance:
 
 
 def main():
+    try:
+        return run()
+    finally:
+        for d in _extracted:
+            shutil.rmtree(d, ignore_errors=True)
+
+
+_extracted = []
+
+
+def run():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("fmu")
     p.add_argument("--interface", choices=["contact", "axle"])
@@ -283,7 +295,8 @@ def main():
     if args.stop is None:
         args.stop = float(md.defaultExperiment.stopTime)
     unzipdir = extract(args.fmu)
-    result = {"fmi": md.fmiVersion, "steps": 0}
+    _extracted.append(unzipdir)
+    result = {"fmi": md.fmiVersion, "steps": 0, "unzipdir": str(unzipdir)}
     insts = []
     try:
         for i in range(args.instances):

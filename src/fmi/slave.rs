@@ -88,6 +88,8 @@ struct Session {
     body: Vec<(f64, f64)>,
     /// Lines the track wrote to stderr, not yet logged.
     stderr: Arc<Mutex<Vec<String>>>,
+    /// The thread reading them (joined once the track has ended).
+    reader: Option<std::thread::JoinHandle<()>>,
     /// The run folder.
     dir: PathBuf,
     /// The protocol's end was said (finish or stop).
@@ -124,6 +126,65 @@ pub struct Slave {
     phase: Phase,
     session: Option<Session>,
     logger: Logger,
+}
+
+/// A request to the keeper thread: a command to spawn and where to send the child.
+type SpawnRequest = (Command, std::sync::mpsc::Sender<std::io::Result<Child>>);
+
+/// Spawns `cmd` from one thread that lives as long as the master's process. The child's
+/// `PR_SET_PDEATHSIG` fires when the *thread* that forked it ends, so a track started from a
+/// master thread that ends (a worker of a thread pool) would die with that thread; from the
+/// keeper it dies only with the process. The first call also pins this library in memory
+/// (`RTLD_NODELETE`): masters unload an FMU's library after `freeInstance`, and the keeper's
+/// code must stay mapped.
+fn spawn_from_keeper(cmd: Command) -> std::io::Result<Child> {
+    use std::sync::mpsc;
+    static KEEPER: std::sync::OnceLock<Option<Mutex<mpsc::Sender<SpawnRequest>>>> =
+        std::sync::OnceLock::new();
+    let keeper = KEEPER.get_or_init(|| {
+        pin_this_library();
+        let (tx, rx) = mpsc::channel::<SpawnRequest>();
+        std::thread::Builder::new()
+            .name("railvib-fmu-keeper".into())
+            .spawn(move || {
+                for (mut cmd, reply) in rx {
+                    let _ = reply.send(cmd.spawn());
+                }
+            })
+            .ok()
+            .map(|_| Mutex::new(tx))
+    });
+    let mut cmd = cmd;
+    let Some(tx) = keeper else {
+        return cmd.spawn();
+    };
+    let (reply, answer) = mpsc::channel();
+    let sent = tx
+        .lock()
+        .map_err(|_| std::io::Error::other("the keeper thread's lock is poisoned"))?
+        .send((cmd, reply));
+    if sent.is_err() {
+        return Err(std::io::Error::other("the keeper thread has gone"));
+    }
+    answer
+        .recv()
+        .map_err(|_| std::io::Error::other("the keeper thread did not answer"))?
+}
+
+/// Keeps the shared object holding this code loaded for the life of the process.
+fn pin_this_library() {
+    // SAFETY: dladdr reads the loader's tables for an address of this object; dlopen with
+    // RTLD_NOLOAD only adds a reference (and the no-delete flag) to an object already loaded.
+    unsafe {
+        let mut info: libc::Dl_info = std::mem::zeroed();
+        let here = pin_this_library as *const () as *const libc::c_void;
+        if libc::dladdr(here, &mut info) != 0 && !info.dli_fname.is_null() {
+            libc::dlopen(
+                info.dli_fname,
+                libc::RTLD_NOW | libc::RTLD_NOLOAD | libc::RTLD_NODELETE,
+            );
+        }
+    }
 }
 
 /// The resources folder of an FMI 2 `fmuResourceLocation` (a `file:` URI) or an FMI 3
@@ -559,8 +620,7 @@ impl Slave {
                 Ok(())
             });
         }
-        let mut child = cmd
-            .spawn()
+        let mut child = spawn_from_keeper(cmd)
             .map_err(|e| format!("cannot start the track program {}: {e}", bin.display()))?;
         if let Some(mut stdin) = child.stdin.take() {
             use std::io::Write as _;
@@ -572,9 +632,10 @@ impl Slave {
             }
         }
         let stderr = Arc::new(Mutex::new(Vec::new()));
+        let mut reader = None;
         if let Some(err) = child.stderr.take() {
             let sink = Arc::clone(&stderr);
-            let _ = std::thread::Builder::new()
+            reader = std::thread::Builder::new()
                 .name("railvib-fmu-stderr".into())
                 .spawn(move || {
                     for line in BufReader::new(err).lines().map_while(Result::ok) {
@@ -582,7 +643,8 @@ impl Slave {
                             l.push(line);
                         }
                     }
-                });
+                })
+                .ok();
         }
         self.track_pid = child.id() as i32;
         let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
@@ -610,6 +672,7 @@ impl Slave {
             h: 0.0,
             body: vec![(0.0, 0.0); self.n_wheels],
             stderr,
+            reader,
             dir,
             closed: false,
         });
@@ -849,7 +912,11 @@ impl Slave {
                 ));
             }
         }
-        // Keep the stderr lines for the log below.
+        // The track has ended, so its stderr is closed: the reader finishes now (and no thread
+        // of this library outlives the instance).
+        if let Some(r) = s.reader.take() {
+            let _ = r.join();
+        }
         let lines: Vec<String> = s
             .stderr
             .lock()

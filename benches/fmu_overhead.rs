@@ -275,6 +275,14 @@ fn own_run(exe: &Path, config: &Path, sets: &[String], folder: &Path) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
+/// The track's stepping-loop wall time of a run folder [s] (summary.json `wall_time`).
+fn loop_wall(folder: &Path) -> f64 {
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
+            .unwrap();
+    s["wall_time"].as_f64().unwrap()
+}
+
 fn force_stats(folder: &Path) -> Vec<u64> {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap())
@@ -359,6 +367,7 @@ fn main() {
         cfg.coupling.communication_step
     );
     let mut ratios = Vec::new();
+    let mut loops = Vec::new();
     for p in 0..pairs {
         let (own_dir, fmu_dir) = (tmp.join(format!("own{p}")), tmp.join(format!("fmu{p}")));
         // Alternate the order, so that a drift of the host's speed favours neither.
@@ -375,11 +384,21 @@ fn main() {
             "the FMU run's contact force differs from railvib's own run"
         );
         ratios.push(via / own);
+        let (lo, lf) = (loop_wall(&own_dir), loop_wall(&fmu_dir));
+        loops.push(lf / lo);
         println!(
-            "pair {p}: railvib run {own:.3} s, FMU {via:.3} s, ratio {:.4}",
-            via / own
+            "pair {p}: railvib run {own:.3} s, FMU {via:.3} s, ratio {:.4}; the track's stepping loop {lo:.3} s / {lf:.3} s, ratio {:.4}",
+            via / own,
+            lf / lo
         );
     }
+    loops.sort_by(|a, b| a.total_cmp(b));
+    println!(
+        "median ratio of the track's stepping loop, FMU / railvib run: {:.4} (min {:.4}, max {:.4})",
+        loops[loops.len() / 2],
+        loops[0],
+        loops[loops.len() - 1]
+    );
     ratios.sort_by(|a, b| a.total_cmp(b));
     println!(
         "median ratio FMU / railvib run: {:.4} (min {:.4}, max {:.4}); contact-force statistics bit-identical",

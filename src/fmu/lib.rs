@@ -77,32 +77,24 @@ fn check_token(dir: &std::path::Path, given: Option<&str>, v: FmiVersion) -> Res
     }
 }
 
+/// A new instance on the resources at `location`, after the token check.
 fn new_instance(
     name: &str,
     location: Option<&str>,
     given_token: Option<&str>,
     v: FmiVersion,
     logger: Logger,
-) -> *mut c_void {
-    let made = (|| {
-        let dir: PathBuf = resource_dir(location.ok_or("no resource location given")?)?;
-        check_token(&dir, given_token, v)?;
-        Slave::new(name, &dir, logger)
-    })();
-    match made {
-        Ok(slave) => Box::into_raw(Box::new(Instance {
-            slave,
-            strings: Vec::new(),
-            start: 0.0,
-            stop: None,
-            last_time: 0.0,
-        })) as *mut c_void,
-        Err(e) => {
-            // The slave (and its logger) do not exist: the error goes out below.
-            let _ = e;
-            std::ptr::null_mut()
-        }
-    }
+) -> Result<*mut c_void, String> {
+    let dir: PathBuf = resource_dir(location.ok_or("no resource location given")?)?;
+    check_token(&dir, given_token, v)?;
+    let slave = Slave::new(name, &dir, logger)?;
+    Ok(Box::into_raw(Box::new(Instance {
+        slave,
+        strings: Vec::new(),
+        start: 0.0,
+        stop: None,
+        last_time: 0.0,
+    })) as *mut c_void)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -154,24 +146,14 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate_update: *mut c_void,
 ) -> *mut c_void {
     let name = text(instance_name).unwrap_or("railvib_track");
-    let location = text(resource_path);
-    let check = (|| {
-        let dir = resource_dir(location.ok_or("no resource path given")?)?;
-        check_token(&dir, text(instantiation_token), FmiVersion::V3)?;
-        Slave::new(
-            name,
-            &dir,
-            logger3(instance_environment, log_message, logging_on),
-        )
-    })();
-    match check {
-        Ok(slave) => Box::into_raw(Box::new(Instance {
-            slave,
-            strings: Vec::new(),
-            start: 0.0,
-            stop: None,
-            last_time: 0.0,
-        })) as *mut c_void,
+    match new_instance(
+        name,
+        text(resource_path),
+        text(instantiation_token),
+        FmiVersion::V3,
+        logger3(instance_environment, log_message, logging_on),
+    ) {
+        Ok(p) => p,
         Err(e) => {
             logger3(instance_environment, log_message, true)(
                 Level::Error,
@@ -677,25 +659,22 @@ pub unsafe extern "C" fn fmi2Instantiate(
         );
         return std::ptr::null_mut();
     }
-    let p = new_instance(
+    match new_instance(
         name,
         text(fmu_resource_location),
         text(fmu_guid),
         FmiVersion::V2,
         logger2(env, log, name, logging_on != 0),
-    );
-    if p.is_null() {
-        let why = (|| {
-            let dir =
-                resource_dir(text(fmu_resource_location).ok_or("no resource location given")?)?;
-            check_token(&dir, text(fmu_guid), FmiVersion::V2)?;
-            Slave::new(name, &dir, Box::new(|_, _| {})).map(|_| ())
-        })()
-        .err()
-        .unwrap_or_else(|| "unknown error".into());
-        logger2(env, log, name, true)(Level::Error, &format!("{name}: cannot instantiate: {why}"));
+    ) {
+        Ok(p) => p,
+        Err(e) => {
+            logger2(env, log, name, true)(
+                Level::Error,
+                &format!("{name}: cannot instantiate: {e}"),
+            );
+            std::ptr::null_mut()
+        }
     }
-    p
 }
 
 /// `fmi2FreeInstance`.

@@ -479,9 +479,15 @@ fn a_stopped_peer_ends_the_run_with_a_timeout_after_the_configured_time() {
     let _ = vehicle.wait();
     let err = stderr_of(&mut track);
     assert!(!status.success());
+    // The track gives up after the 1 s timeout, then waits up to LINGER for the stopped
+    // vehicle to read its abort (it cannot) and writes its outputs: allow 1 s for those on a
+    // loaded 2-CPU host (measured 0.05 s alone, 0.62 s beside the other process tests). Far
+    // below the default 10 s, so the configured timeout is the one that acted.
+    let bound = Duration::from_secs(1) + railvib::coupling::ipc::LINGER + Duration::from_secs(1);
+    println!("the track ended {took:?} after the vehicle stopped");
     assert!(
-        took >= Duration::from_millis(1000) && took < Duration::from_millis(2500),
-        "timed out after {took:?} with peer_timeout = 1 s"
+        took >= Duration::from_millis(1000) && took < bound,
+        "timed out after {took:?} with peer_timeout = 1 s (bound {bound:?})"
     );
     assert!(
         err.contains("timed out after 1 s waiting for the wheel state from the vehicle"),

@@ -597,15 +597,16 @@ fn cmd_fmu(args: FmuArgs) -> Result<i32> {
         FmiArg::Three => FmiVersion::V3,
     };
     let t0 = std::time::Instant::now();
-    let path = railvib::fmi::package::write_fmu(&cfg, version, &out, &library, &exe)
-        .with_context(|| format!("cannot write the FMU into {}", out.display()))
-        .map_err(|e| {
-            eprintln!("railvib fmu: error: {e:#}");
-            e
-        });
-    let path = match path {
+    // A failure to write is a runtime failure (exit 1), not a usage error.
+    let path = match railvib::fmi::package::write_fmu(&cfg, version, &out, &library, &exe) {
         Ok(p) => p,
-        Err(_) => return Ok(1),
+        Err(e) => {
+            eprintln!(
+                "railvib fmu: error: cannot write the FMU into {}: {e}",
+                out.display()
+            );
+            return Ok(1);
+        }
     };
     if !quiet {
         let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);

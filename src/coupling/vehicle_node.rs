@@ -102,14 +102,8 @@ impl VehicleNode {
         // The diagonal of K and C at each wheel's DOF, from one pass over each triplet list.
         let at_wheels = |triplets: Vec<(usize, usize, f64)>| {
             let mut out = [0.0; MAX_WHEELS];
-            for (r, c, v) in triplets {
-                if r != c {
-                    continue;
-                }
-                if let Some(i) = wheel_dofs[..n_wheels].iter().position(|&d| d == r) {
-                    out[i] += v;
-                }
-            }
+            let d = crate::vehicle::wheel_diagonals(vehicle.as_ref(), &triplets);
+            out[..n_wheels].copy_from_slice(&d[..n_wheels]);
             out
         };
         let wheel_stiffness = at_wheels(vehicle.stiffness_triplets());

@@ -1,8 +1,9 @@
 //! One FMU instance: the master's side of a `railvib track` process.
 //!
 //! The instance starts `resources/railvib track --config - --run-id fmu-<pid>-<n>` as a child
-//! process in `enterInitializationMode` (with the parameters applied to the resources' config
-//! as `--set`-style overrides, and the experiment's stop time as `motion.end_time`), plays the
+//! process in initialization mode, at the first read of a calculated value or output or at
+//! `exitInitializationMode` (with the parameters applied to the resources' config as
+//! `--set`-style overrides, and the experiment's stop time as `motion.end_time`), plays the
 //! vehicle side of the step protocol to it, and maps each `doStep` to one exchange: the
 //! inputs become the [`WheelState`] of exchange k, the [`InterfaceForce`] answer becomes the
 //! outputs. The track keeps its own run folder, MCAP log and ROS 2 telemetry.
@@ -49,7 +50,8 @@ pub type Logger = Box<dyn Fn(Level, &str) + Send>;
 pub enum Phase {
     /// After instantiate: parameters may be set.
     Instantiated,
-    /// Between enter and exit initialization: the track runs and has answered the hello.
+    /// Between enter and exit initialization: the case is valid; the track starts when a
+    /// calculated value or output is first read, or at exit.
     Initialization,
     /// Stepping.
     Step,
@@ -92,8 +94,6 @@ struct Session {
     reader: Option<std::thread::JoinHandle<()>>,
     /// The run folder.
     dir: PathBuf,
-    /// The protocol's end was said (finish or stop).
-    closed: bool,
 }
 
 static INSTANCES: AtomicU32 = AtomicU32::new(0);
@@ -341,14 +341,18 @@ impl Slave {
 
     fn drain_stderr(&self, level: Level) {
         if let Some(s) = &self.session {
-            let lines: Vec<String> = s
-                .stderr
-                .lock()
-                .map(|mut l| std::mem::take(&mut *l))
-                .unwrap_or_default();
-            for l in lines {
-                self.log(level, &format!("track: {l}"));
-            }
+            self.log_track_lines(&s.stderr, level);
+        }
+    }
+
+    /// Logs (and forgets) the lines the track wrote to stderr so far.
+    fn log_track_lines(&self, lines: &Mutex<Vec<String>>, level: Level) {
+        let taken = lines
+            .lock()
+            .map(|mut l| std::mem::take(&mut *l))
+            .unwrap_or_default();
+        for l in taken {
+            self.log(level, &format!("track: {l}"));
         }
     }
 
@@ -548,9 +552,10 @@ impl Slave {
         Ok(cfg)
     }
 
-    /// `enterInitializationMode`: starts the track with the parameters and the experiment
-    /// (start time, and the stop time as `motion.end_time` when the master gives one), and
-    /// handshakes; the static loads and displacements are then available.
+    /// `enterInitializationMode`: takes the experiment (start time, and the stop time as
+    /// `motion.end_time` when the master gives one) and refuses a case the parameters make
+    /// invalid. The track starts later ([`ensure_started`](Self::ensure_started)); the static
+    /// loads and displacements are available from then.
     pub fn enter_initialization(&mut self, start: f64, stop: Option<f64>) -> Result<(), String> {
         if self.phase != Phase::Instantiated {
             return Err(self.fail(format!(
@@ -674,7 +679,6 @@ impl Slave {
             stderr,
             reader,
             dir,
-            closed: false,
         });
         let Some(s) = self.session.as_mut() else {
             return Err("no session".into());
@@ -862,27 +866,24 @@ impl Slave {
             return Ok(());
         };
         let mut result = Ok(());
-        if !s.closed {
-            s.closed = true;
-            if s.k == s.n && s.n > 0 && self.phase != Phase::Failed {
-                if let Err(e) = s.port.finish(s.n) {
-                    result = Err(format!("the track did not confirm the finish: {e}"));
-                }
-            } else {
-                let why = format!(
-                    "the FMU instance ended after {} of {} communication steps",
-                    s.k, s.n
+        if s.k == s.n && s.n > 0 && self.phase != Phase::Failed {
+            if let Err(e) = s.port.finish(s.n) {
+                result = Err(format!("the track did not confirm the finish: {e}"));
+            }
+        } else {
+            let why = format!(
+                "the FMU instance ended after {} of {} communication steps",
+                s.k, s.n
+            );
+            s.port.stop(ControlKind::Interrupted, s.k, &why);
+            if s.k < s.n && self.phase == Phase::Step {
+                self.log(
+                    Level::Warning,
+                    &format!(
+                        "{why}: the track marks its run folder {} incomplete",
+                        s.dir.display()
+                    ),
                 );
-                s.port.stop(ControlKind::Interrupted, s.k, &why);
-                if s.k < s.n && self.phase == Phase::Step {
-                    self.log(
-                        Level::Warning,
-                        &format!(
-                            "{why}: the track marks its run folder {} incomplete",
-                            s.dir.display()
-                        ),
-                    );
-                }
             }
         }
         let wait = if patient { EXIT_WAIT } else { FREE_WAIT };
@@ -917,19 +918,12 @@ impl Slave {
         if let Some(r) = s.reader.take() {
             let _ = r.join();
         }
-        let lines: Vec<String> = s
-            .stderr
-            .lock()
-            .map(|mut l| std::mem::take(&mut *l))
-            .unwrap_or_default();
         let level = if result.is_ok() {
             Level::Info
         } else {
             Level::Error
         };
-        for l in lines {
-            self.log(level, &format!("track: {l}"));
-        }
+        self.log_track_lines(&s.stderr, level);
         if let Err(e) = &result {
             self.log(Level::Error, e);
         }

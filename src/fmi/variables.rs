@@ -175,23 +175,8 @@ pub fn variables(cfg: &RunConfig) -> Vec<Variable> {
     let vehicle = crate::vehicle::build(cfg);
     let loads = vehicle.static_wheel_loads();
     let n = vehicle.n_wheels();
-    let mut stiff = vec![0.0; n];
-    let mut damp = vec![0.0; n];
-    let dofs: Vec<usize> = (0..n).map(|i| vehicle.wheel_dof(i)).collect();
-    for (r, c, k) in vehicle.stiffness_triplets() {
-        if r == c {
-            if let Some(i) = dofs.iter().position(|&d| d == r) {
-                stiff[i] += k;
-            }
-        }
-    }
-    for (r, c, k) in vehicle.damping_triplets() {
-        if r == c {
-            if let Some(i) = dofs.iter().position(|&d| d == r) {
-                damp[i] += k;
-            }
-        }
-    }
+    let stiff = crate::vehicle::wheel_diagonals(vehicle.as_ref(), &vehicle.stiffness_triplets());
+    let damp = crate::vehicle::wheel_diagonals(vehicle.as_ref(), &vehicle.damping_triplets());
     let mut v = Vec::new();
     let mut push = |name: String,
                     vr: u32,

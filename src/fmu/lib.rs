@@ -62,6 +62,15 @@ unsafe fn instance<'a>(p: *mut c_void) -> Option<&'a mut Instance> {
     (p as *mut Instance).as_mut()
 }
 
+/// The FMI status and log category of a message of `level`.
+fn status_and_category(level: Level) -> (c_int, &'static CStr) {
+    match level {
+        Level::Info => (OK, c"logAll"),
+        Level::Warning => (WARNING, c"logStatusWarning"),
+        Level::Error => (ERROR, c"logStatusError"),
+    }
+}
+
 /// Reads `resources/config.toml` of `dir` and checks the master's token against it.
 fn check_token(dir: &std::path::Path, given: Option<&str>, v: FmiVersion) -> Result<(), String> {
     let p = dir.join(RESOURCE_CONFIG);
@@ -111,11 +120,7 @@ fn logger3(env: *mut c_void, log: Option<Log3>, logging_on: bool) -> Logger {
             return;
         }
         if let Some(f) = log {
-            let (st, cat) = match level {
-                Level::Info => (OK, c"logAll"),
-                Level::Warning => (WARNING, c"logStatusWarning"),
-                Level::Error => (ERROR, c"logStatusError"),
-            };
+            let (st, cat) = status_and_category(level);
             let m = c_text(msg);
             // SAFETY: the master's callback, with its own environment pointer.
             unsafe { f(env.0, st, cat.as_ptr(), m.as_ptr()) };
@@ -350,6 +355,39 @@ unsafe fn each<T>(
     OK
 }
 
+/// Writes `get` of each value reference into `values`.
+unsafe fn get_into<T>(
+    inst: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *mut T,
+    n_values: usize,
+    mut get: impl FnMut(&mut Instance, u32) -> Result<T, String>,
+) -> c_int {
+    if values.is_null() && nvr > 0 {
+        return ERROR;
+    }
+    each(inst, vr, nvr, n_values, |i, r, k| {
+        *values.add(k) = get(i, r)?;
+        Ok(())
+    })
+}
+
+/// Hands each value of `values` to `set` with its value reference.
+unsafe fn set_from<T: Copy>(
+    inst: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const T,
+    n_values: usize,
+    mut set: impl FnMut(&mut Instance, u32, T) -> Result<(), String>,
+) -> c_int {
+    if values.is_null() && nvr > 0 {
+        return ERROR;
+    }
+    each(inst, vr, nvr, n_values, |i, r, k| set(i, r, *values.add(k)))
+}
+
 /// `fmi3GetFloat64`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFloat64(
@@ -359,14 +397,7 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut f64,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        let x = i.slave.get_real(r)?;
-        *values.add(k) = x;
-        Ok(())
-    })
+    get_into(inst, vr, nvr, values, n_values, |i, r| i.slave.get_real(r))
 }
 
 /// `fmi3SetFloat64`.
@@ -378,11 +409,8 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const f64,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        i.slave.set_real(r, *values.add(k))
+    set_from(inst, vr, nvr, values, n_values, |i, r, x| {
+        i.slave.set_real(r, x)
     })
 }
 
@@ -395,13 +423,8 @@ pub unsafe extern "C" fn fmi3GetInt32(
     values: *mut i32,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        let x = i.slave.get_integer(r)?;
-        *values.add(k) = x;
-        Ok(())
+    get_into(inst, vr, nvr, values, n_values, |i, r| {
+        i.slave.get_integer(r)
     })
 }
 
@@ -414,11 +437,8 @@ pub unsafe extern "C" fn fmi3SetInt32(
     values: *const i32,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        i.slave.set_integer(r, *values.add(k))
+    set_from(inst, vr, nvr, values, n_values, |i, r, x| {
+        i.slave.set_integer(r, x)
     })
 }
 
@@ -431,13 +451,8 @@ pub unsafe extern "C" fn fmi3GetBoolean(
     values: *mut bool,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        let x = i.slave.get_boolean(r)?;
-        *values.add(k) = x;
-        Ok(())
+    get_into(inst, vr, nvr, values, n_values, |i, r| {
+        i.slave.get_boolean(r)
     })
 }
 
@@ -450,13 +465,9 @@ pub unsafe extern "C" fn fmi3SetBoolean(
     values: *const bool,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
     // Read as bytes: a master may pass any non-zero byte for true.
-    let bytes = values as *const u8;
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        i.slave.set_boolean(r, *bytes.add(k) != 0)
+    set_from(inst, vr, nvr, values as *const u8, n_values, |i, r, b| {
+        i.slave.set_boolean(r, b != 0)
     })
 }
 
@@ -469,17 +480,14 @@ pub unsafe extern "C" fn fmi3GetString(
     values: *mut *const c_char,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
     if let Some(i) = instance(inst) {
         i.strings.clear();
     }
-    each(inst, vr, nvr, n_values, |i, r, k| {
+    get_into(inst, vr, nvr, values, n_values, |i, r| {
         let s = c_text(&i.slave.get_string(r)?);
-        *values.add(k) = s.as_ptr();
+        let p = s.as_ptr();
         i.strings.push(s);
-        Ok(())
+        Ok(p)
     })
 }
 
@@ -492,11 +500,8 @@ pub unsafe extern "C" fn fmi3SetString(
     values: *const *const c_char,
     n_values: usize,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(inst, vr, nvr, n_values, |i, r, k| {
-        let s = text(*values.add(k)).ok_or("a string is null or not UTF-8")?;
+    set_from(inst, vr, nvr, values, n_values, |i, r, p| {
+        let s = text(p).ok_or("a string is null or not UTF-8")?;
         i.slave.set_string(r, s)
     })
 }
@@ -603,11 +608,7 @@ fn logger2(env: *mut c_void, log: Option<Log2>, name: &str, logging_on: bool) ->
             return;
         }
         if let Some(f) = log {
-            let (st, cat) = match level {
-                Level::Info => (OK, c"logAll"),
-                Level::Warning => (WARNING, c"logStatusWarning"),
-                Level::Error => (ERROR, c"logStatusError"),
-            };
+            let (st, cat) = status_and_category(level);
             let m = c_text(msg);
             // SAFETY: the master's callback; the message goes through "%s", never as a format.
             unsafe {
@@ -810,13 +811,8 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     values: *mut c_int,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(c, vr, nvr, nvr, |i, r, k| {
-        let x = i.slave.get_boolean(r)?;
-        *values.add(k) = c_int::from(x);
-        Ok(())
+    get_into(c, vr, nvr, values, nvr, |i, r| {
+        i.slave.get_boolean(r).map(c_int::from)
     })
 }
 
@@ -828,11 +824,8 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     values: *const c_int,
 ) -> c_int {
-    if values.is_null() && nvr > 0 {
-        return ERROR;
-    }
-    each(c, vr, nvr, nvr, |i, r, k| {
-        i.slave.set_boolean(r, *values.add(k) != 0)
+    set_from(c, vr, nvr, values, nvr, |i, r, b| {
+        i.slave.set_boolean(r, b != 0)
     })
 }
 

@@ -155,6 +155,25 @@ pub fn static_state<V: VehicleModel + ?Sized>(
     solve_with_wheels_held(model, z_contact).map(|(u, _)| u)
 }
 
+/// The diagonal entries at each wheel's DOF of a triplet list (duplicates add, in list order):
+/// the primary suspension's stiffness or damping in the wheel's own displacement.
+pub fn wheel_diagonals<V: VehicleModel + ?Sized>(
+    model: &V,
+    triplets: &[(usize, usize, f64)],
+) -> Vec<f64> {
+    let dofs: Vec<usize> = (0..model.n_wheels()).map(|i| model.wheel_dof(i)).collect();
+    let mut out = vec![0.0; dofs.len()];
+    for &(r, c, v) in triplets {
+        if r != c {
+            continue;
+        }
+        if let Some(i) = dofs.iter().position(|&d| d == r) {
+            out[i] += v;
+        }
+    }
+    out
+}
+
 /// Gershgorin bound of the largest eigenvalue of `M⁻¹K` from `K`'s triplets [1/s²].
 pub fn gershgorin_bound<S: SecondOrderSystem + ?Sized>(sys: &S) -> f64 {
     let m = sys.lumped_mass();

@@ -1,6 +1,8 @@
 //! Hot-path benchmarks: one explicit step of the default beam track (11 041 rail nodes,
 //! 70 sleepers, one moving point load), for one and two threads; and one explicit step of each
-//! vehicle model (single wheel: 2 DOFs; bogie: 133 DOFs, 64 frame elements).
+//! vehicle model (single wheel: 2 DOFs; bogie: 133 DOFs, 64 frame elements); and the
+//! irregularity look-up of one wheel's contact (ISO 3095 rail roughness plus a wheel flat),
+//! point and patch.
 //!
 //! `cargo bench --bench beam_step`; `RAILVIB_KERNEL=avx2|avx512f|portable` picks the kernel.
 
@@ -25,6 +27,33 @@ fn beam_step(c: &mut Criterion) {
                 x += 1.6e-5;
                 solver.add_vertical_load(x, -1.0e5);
                 solver.advance();
+            })
+        });
+    }
+    group.finish();
+}
+
+fn irregularity(c: &mut Criterion) {
+    let text = format!(
+        "{}\n[[excitation]]\nkind = \"roughness\"\n\n[[excitation]]\nkind = \"wheel_flat\"\n\
+         shape = \"new\"\nlength = 0.05\n",
+        railvib::config::DEFAULT_CONFIG_TOML
+    );
+    let cfg = RunConfig::from_toml_with_overrides(&text, "bench", &[]).expect("valid excitation");
+    let ctx = cfg.excitation_context();
+    let starts: Vec<f64> = ctx.paths.iter().map(|p| p.0).collect();
+    let mut group = c.benchmark_group("irregularity");
+    for (name, patch) in [("point", 0.0), ("patch_12mm", 0.012)] {
+        let (surface, _) = railvib::contact::Surface::build(&cfg.excitation, &ctx, &starts, patch)
+            .expect("surfaces");
+        let mut x = starts[0];
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                x += 1.6e-5;
+                if x > starts[0] + 4.0 {
+                    x = starts[0];
+                }
+                std::hint::black_box(surface.height(0, x))
             })
         });
     }
@@ -62,6 +91,6 @@ fn vehicle_step(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
-    targets = beam_step, vehicle_step
+    targets = beam_step, vehicle_step, irregularity
 }
 criterion_main!(benches);

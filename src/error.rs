@@ -25,6 +25,9 @@ pub enum RunError {
     /// Coupling protocol failure.
     #[error(transparent)]
     Coupling(CouplingError),
+    /// The `[[excitation]]` surfaces could not be built.
+    #[error("the excitation cannot be built: {0}")]
+    Excitation(String),
     /// The solution became non-finite (unstable step or unphysical input).
     #[error("the solution diverged at step {step} (t = {time:.6e} s): {what} is not finite; reduce integration.safety_factor or check the inputs")]
     Diverged {
@@ -61,6 +64,7 @@ impl From<TrackError> for RunError {
             TrackError::Config(e) => RunError::Config(e),
             TrackError::Static(e) => RunError::Static(e),
             TrackError::Plane(e) => RunError::Plane(e),
+            TrackError::Excitation(e) => RunError::Excitation(e),
             TrackError::SweepInterrupted { done, total } => {
                 RunError::SweepInterrupted { done, total }
             }

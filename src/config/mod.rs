@@ -7,6 +7,7 @@
 //! section under `validate/`; `[track.plane]` in `plane.rs`).
 
 mod error;
+pub mod excitation;
 pub mod motion;
 mod plane;
 mod validate;
@@ -70,6 +71,10 @@ pub struct RunConfig {
     pub coupling: CouplingConfig,
     /// Live telemetry (ROS 2) and the run's MCAP log.
     pub telemetry: TelemetryConfig,
+    /// Irregularities of the rail and the wheels (`[[excitation]]`, default none: smooth
+    /// surfaces, the sleepers' passing the only excitation); see [`excitation`].
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub excitation: Vec<excitation::Excitation>,
 }
 
 impl Default for RunConfig {
@@ -87,6 +92,7 @@ impl Default for RunConfig {
             receptance: ReceptanceConfig::default(),
             coupling: CouplingConfig::default(),
             telemetry: TelemetryConfig::default(),
+            excitation: Vec::new(),
         }
     }
 }
@@ -986,6 +992,17 @@ impl RunConfig {
         origin: &str,
         overrides: &[String],
     ) -> Result<Self, ConfigError> {
+        Self::from_toml_in(text, origin, overrides, None)
+    }
+
+    /// [`RunConfig::from_toml_with_overrides`] with relative file names (the excitation's
+    /// CSV files) taken from `base` rather than the working directory.
+    pub fn from_toml_in(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+        base: Option<&Path>,
+    ) -> Result<Self, ConfigError> {
         let parse_err = |origin: String| {
             move |e: toml::de::Error| ConfigError::Parse {
                 origin,
@@ -1006,6 +1023,11 @@ impl RunConfig {
                 .map_err(parse_err(format!("{origin} with --set overrides")))?
         };
         cfg.vehicle.resolve_defaults();
+        if let Some(base) = base {
+            for e in &mut cfg.excitation {
+                e.resolve_paths(base);
+            }
+        }
         cfg.validate()?;
         Ok(cfg)
     }
@@ -1019,7 +1041,20 @@ impl RunConfig {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_toml_with_overrides(&text, &path.display().to_string(), overrides)
+        let base = path.parent().map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        });
+        let base = base.and_then(|b| b.canonicalize().ok());
+        Self::from_toml_in(
+            &text,
+            &path.display().to_string(),
+            overrides,
+            base.as_deref(),
+        )
     }
 
     /// The embedded default case with overrides applied.

@@ -21,6 +21,7 @@
 //! | `[analysis]` | [`AnalysisConfig::validate`](crate::config::AnalysisConfig::validate), `validate/analysis.rs` | `[motion]` (window defaults, end time) |
 //! | `[receptance]` | [`ReceptanceConfig::validate`](crate::config::ReceptanceConfig::validate), `validate/receptance.rs` | track length, overhang |
 //! | `[output]` | [`OutputConfig::validate`](crate::config::OutputConfig::validate), `validate/output.rs` | — |
+//! | `[[excitation]]` | [`validate_excitations`](crate::config::excitation::validate_excitations), `excitation.rs` | contact mesh, track span, wheel paths and radius ([`RunConfig::excitation_context`]) |
 //!
 //! Unknown keys are refused earlier, when the TOML is deserialised (`deny_unknown_fields`).
 
@@ -35,8 +36,13 @@ mod telemetry;
 mod track;
 mod vehicle;
 
-use super::RunConfig;
+use super::excitation::{validate_excitations, ExcitationContext};
+use super::{RunConfig, TrackModelKind};
 use crate::config::ConfigError;
+
+/// Wheel radius of the beam track's wheel entries without their own [m]: the wheel of the
+/// default Hertz constant.
+pub const DEFAULT_WHEEL_RADIUS: f64 = 0.46;
 
 fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
@@ -89,7 +95,47 @@ impl RunConfig {
         self.analysis.validate(&self.motion)?;
         self.receptance
             .validate(support.supported_length(), support.overhang)?;
-        self.output.validate()
+        self.output.validate()?;
+        self.validate_excitation()
+    }
+
+    /// `[[excitation]]`, against the contact mesh, the track and the wheels' paths.
+    fn validate_excitation(&self) -> Result<(), ConfigError> {
+        if self.excitation.is_empty() {
+            return Ok(());
+        }
+        validate_excitations(&self.excitation, &self.excitation_context())
+    }
+
+    /// What the `[[excitation]]` entries are checked and built against.
+    pub fn excitation_context(&self) -> ExcitationContext {
+        let support = &self.track.support;
+        let plane = self.track.model == TrackModelKind::Plane;
+        let x0 = self.start_x();
+        let path = self.path_length();
+        ExcitationContext {
+            element_size: if plane {
+                self.track.plane.contact_element_size
+            } else {
+                self.track.mesh.element_size
+            },
+            track: (
+                -support.overhang,
+                support.supported_length() + support.overhang,
+            ),
+            paths: self
+                .vehicle
+                .wheel_offsets()
+                .iter()
+                .map(|o| (x0 + o, x0 + o + path))
+                .collect(),
+            wheel_radius: if plane {
+                self.track.plane.wheel.radius
+            } else {
+                DEFAULT_WHEEL_RADIUS
+            },
+            plane,
+        }
     }
 
     /// `name`: non-empty, letters, digits, `_`, `-`, `.` (it names the run folder).

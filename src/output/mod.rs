@@ -3,6 +3,7 @@
 
 pub mod compare;
 pub mod error;
+pub mod excitation;
 pub mod mesh_plot;
 pub mod plot;
 pub mod receptance;

@@ -173,3 +173,138 @@ pub fn line_plot_log_y(
     };
     plot_png!(path, spec, &positive[..], x0, x1, (y0..y1).log_scale())
 }
+
+/// Colour of series `i` in the multi-panel plots.
+fn colour(i: usize) -> RGBColor {
+    [
+        BLUE,
+        RED,
+        GREEN,
+        MAGENTA,
+        BLACK,
+        RGBColor(230, 140, 0),
+        RGBColor(0, 160, 170),
+        RGBColor(140, 90, 40),
+    ][i % 8]
+}
+
+/// Two panels on one x axis in a 1200×900 PNG at `path`: `top` above `bottom`, each given as
+/// (y label, series).
+pub fn stacked_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    top: (&str, &[Series<'_>]),
+    bottom: (&str, &[Series<'_>]),
+) -> Result<(), OutputError> {
+    ensure_font();
+    let err = |e: String| OutputError::Plot {
+        path: path.to_path_buf(),
+        message: e,
+    };
+    let (x0, x1) = {
+        let (a0, a1) = range_of(top.1, |p| p.0);
+        let (b0, b1) = range_of(bottom.1, |p| p.0);
+        (a0.min(b0), a1.max(b1))
+    };
+    let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| err(e.to_string()))?;
+    let (upper, lower) = root.split_vertically(420);
+    for (area, (y_label, series), last) in [(&upper, top, false), (&lower, bottom, true)] {
+        let (y0, y1) = range_of(series, |p| p.1);
+        let mut chart = ChartBuilder::on(area)
+            .margin(15)
+            .x_label_area_size(if last { 50 } else { 20 })
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| err(e.to_string()))?;
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(y_label)
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 18));
+        if last {
+            mesh.x_desc(x_label);
+        }
+        mesh.draw().map_err(|e| err(e.to_string()))?;
+        for (i, s) in series.iter().enumerate() {
+            let c = colour(i);
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(1)))
+                .map_err(|e| err(e.to_string()))?
+                .label(s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        if series.len() > 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 16))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+        }
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Band levels against a logarithmic frequency axis, lines with a dot per band, in a 1200×700
+/// PNG at `path`.
+pub fn band_plot(
+    path: &Path,
+    spec: &PlotSpec<'_>,
+    series: &[Series<'_>],
+) -> Result<(), OutputError> {
+    ensure_font();
+    let err = |e: String| OutputError::Plot {
+        path: path.to_path_buf(),
+        message: e,
+    };
+    let (x0, x1) = range_of(series, |p| p.0);
+    let (x0, x1) = (x0.max(1.0) / 1.12, x1.max(2.0) * 1.12);
+    let (y0, y1) = range_of(series, |p| p.1);
+    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(spec.title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(90)
+        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc(spec.x_label)
+        .y_desc(spec.y_label)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for (i, s) in series.iter().enumerate() {
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label(s.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart
+            .draw_series(s.points.iter().map(|&p| Circle::new(p, 4, c.filled())))
+            .map_err(|e| err(e.to_string()))?;
+    }
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}

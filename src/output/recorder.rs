@@ -25,6 +25,8 @@ pub struct TimeRow {
     pub peak_pressure: f64,
     /// Tangential contact force on the rail along +x [N] (plane track; NaN on the beam track).
     pub tangential_force: f64,
+    /// Irregularity under the wheel [m] (`[[excitation]]`; 0 on smooth surfaces).
+    pub irregularity: f64,
 }
 
 /// Decimated vehicle signals (same sampling as [`Recorder::rows`]): the time and a fixed set
@@ -136,6 +138,18 @@ pub struct Recorder {
     /// Peak contact pressure at every step of the window [Pa] (empty without contact
     /// geometry).
     pub window_peak_pressure: Vec<f64>,
+    /// Whether the run has irregularities: then the window keeps the wheel position, the
+    /// irregularity and the contact state of every step too.
+    pub excitation: bool,
+    /// Time of the window's first step [s] (NaN before it).
+    pub window_t0: f64,
+    /// Wheel position at every step of the window [m] (empty without excitation).
+    pub window_position: Vec<f64>,
+    /// Irregularity under the wheel at every step of the window [m] (empty without
+    /// excitation).
+    pub window_irregularity: Vec<f64>,
+    /// Contact state at every step of the window, 1 in contact (empty without excitation).
+    pub window_in_contact: Vec<u8>,
 }
 
 impl Recorder {
@@ -157,7 +171,23 @@ impl Recorder {
             contact_geometry: false,
             window_contact_length: Vec::new(),
             window_peak_pressure: Vec::new(),
+            excitation: false,
+            window_t0: f64::NAN,
+            window_position: Vec::new(),
+            window_irregularity: Vec::new(),
+            window_in_contact: Vec::new(),
         }
+    }
+
+    /// The same recorder keeping the wheel position, irregularity and contact state of every
+    /// step of the window as well (a run with `[[excitation]]`); reserves their buffers.
+    pub fn with_excitation(mut self) -> Self {
+        let n_win = self.window_force.capacity();
+        self.excitation = true;
+        self.window_position = Vec::with_capacity(n_win);
+        self.window_irregularity = Vec::with_capacity(n_win);
+        self.window_in_contact = Vec::with_capacity(n_win);
+        self
     }
 
     /// The same recorder keeping the contact length and peak pressure of every step of the
@@ -179,6 +209,7 @@ impl Recorder {
         if row.t >= self.window.0 && row.t < self.window.1 {
             if self.window_force.is_empty() {
                 self.window_x.0 = row.x;
+                self.window_t0 = row.t;
             }
             self.window_x.1 = row.x;
             self.window_force.push(row.force);
@@ -187,6 +218,11 @@ impl Recorder {
             if self.contact_geometry {
                 self.window_contact_length.push(row.contact_length);
                 self.window_peak_pressure.push(row.peak_pressure);
+            }
+            if self.excitation {
+                self.window_position.push(row.x);
+                self.window_irregularity.push(row.irregularity);
+                self.window_in_contact.push(row.in_contact);
             }
             if row.in_contact == 0 {
                 self.lost_contact_steps += 1;

@@ -2,7 +2,10 @@
 //! `vehicle.csv`, `spectrum.csv`, the plots and `summary.json`.
 
 use crate::config::{wheel_label, RunConfig};
+use crate::contact::irregularity::RoughnessReport;
 use crate::output::column;
+use crate::output::excitation::write_roughness_csv;
+use crate::output::plot::{band_plot, stacked_plot};
 use crate::output::plot::{line_plot, PlotSpec, Series};
 use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
 use crate::output::run_folder::RunFolder;
@@ -45,6 +48,8 @@ pub struct RunFiles<'a> {
     pub summary: &'a Summary,
     /// Why the run is incomplete (`None`: it completed).
     pub incomplete: Option<String>,
+    /// What each roughness entry synthesised (empty without roughness).
+    pub roughness: &'a [RoughnessReport],
 }
 
 /// Writes `timeseries.csv`, `vehicle.csv` (if recorded here), `spectrum.csv`, the plots and
@@ -56,6 +61,8 @@ pub fn write_run(folder: &RunFolder, run: &RunFiles<'_>) -> Result<(), OutputErr
     // The plane track appends its contact geometry, per wheel, after every wheel's common
     // columns (so those keep their positions); beam runs keep exactly their columns.
     let geometry = run.recorders.iter().any(|r| r.contact_geometry);
+    // With `[[excitation]]`, the irregularity under each wheel comes last.
+    let excitation = !run.cfg.excitation.is_empty();
     folder.write_with("timeseries.csv", |w| {
         write!(w, "time [s]")?;
         for l in &labels {
@@ -68,6 +75,11 @@ pub fn write_run(folder: &RunFolder, run: &RunFiles<'_>) -> Result<(), OutputErr
                 for stem in CONTACT_GEOMETRY_COLUMNS {
                     write!(w, ",{}", column(l, stem))?;
                 }
+            }
+        }
+        if excitation {
+            for l in &labels {
+                write!(w, ",{}", column(l, "irregularity [m]"))?;
             }
         }
         writeln!(w)?;
@@ -90,6 +102,11 @@ pub fn write_run(folder: &RunFolder, run: &RunFiles<'_>) -> Result<(), OutputErr
                         ",{:.9e},{:.9e},{:.9e}",
                         r.contact_length, r.peak_pressure, r.tangential_force
                     )?;
+                }
+            }
+            if excitation {
+                for rec in run.recorders {
+                    write!(w, ",{:.9e}", rec.rows[k].irregularity)?;
                 }
             }
             writeln!(w)?;
@@ -122,8 +139,14 @@ pub fn write_run(folder: &RunFolder, run: &RunFiles<'_>) -> Result<(), OutputErr
         }
         Ok(())
     })?;
+    if !run.roughness.is_empty() {
+        folder.write_with("roughness.csv", |w| write_roughness_csv(w, run.roughness))?;
+    }
     if run.cfg.output.plots {
         plots(run, folder)?;
+        if excitation {
+            excitation_plots(run, folder, &labels)?;
+        }
     }
     let json = serde_json::to_string_pretty(&run.summary).map_err(|e| OutputError::Serialise {
         path: folder.path("summary.json"),
@@ -224,4 +247,79 @@ fn plots(run: &RunFiles<'_>, folder: &RunFolder) -> Result<(), OutputError> {
         &disp,
     )?;
     Ok(())
+}
+
+/// `excitation.png` (the irregularity under each wheel above the contact force, on one time
+/// axis) and `band_levels.png` (the one-third-octave levels of the contact force).
+fn excitation_plots(
+    run: &RunFiles<'_>,
+    folder: &RunFolder,
+    labels: &[String],
+) -> Result<(), OutputError> {
+    let (w0, w1) = run.cfg.analysis_window();
+    let name = |l: &String| {
+        if l.is_empty() {
+            "wheel".to_string()
+        } else {
+            l.clone()
+        }
+    };
+    let names: Vec<String> = labels.iter().map(name).collect();
+    let series = |f: &dyn Fn(&TimeRow) -> f64| -> Vec<Series<'_>> {
+        run.recorders
+            .iter()
+            .zip(&names)
+            .map(|(rec, l)| Series {
+                label: l,
+                points: rec
+                    .rows
+                    .iter()
+                    .filter(|r| r.t >= w0 && r.t < w1)
+                    .map(|r| (r.t, f(r)))
+                    .collect(),
+            })
+            .collect()
+    };
+    let top = series(&|r| r.irregularity * 1e6);
+    let bottom = series(&|r| r.force * 1e-3);
+    let title = format!(
+        "{} — irregularity under the wheel and contact force",
+        run.cfg.name
+    );
+    stacked_plot(
+        &folder.path("excitation.png"),
+        &title,
+        "time [s]",
+        ("irregularity [µm]", &top),
+        ("contact force [kN]", &bottom),
+    )?;
+    let bands: Vec<Series<'_>> = run
+        .summary
+        .wheels
+        .iter()
+        .zip(&names)
+        .map(|(w, l)| Series {
+            label: l,
+            points: w
+                .band_levels
+                .contact_force
+                .iter()
+                .filter(|b| b.level.is_finite())
+                .map(|b| (b.frequency, b.level))
+                .collect(),
+        })
+        .collect();
+    let title = format!(
+        "{} — contact force, one-third-octave bands (window {:.3}–{:.3} s)",
+        run.cfg.name, w0, w1
+    );
+    band_plot(
+        &folder.path("band_levels.png"),
+        &PlotSpec {
+            title: &title,
+            x_label: "band centre frequency [Hz]",
+            y_label: "contact force level [dB re 1 N]",
+        },
+        &bands,
+    )
 }

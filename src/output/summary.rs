@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use super::excitation::{band_levels, BandLevels, ImpactSummary};
 use super::recorder::Recorder;
 use super::spectrum::{high_pass, AmplitudeSpectrum};
 use crate::config::AnalysisConfig;
@@ -177,6 +178,12 @@ pub struct WheelSummary {
     /// point contact has no geometry.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_patch: Option<ContactPatchSummary>,
+    /// One-third-octave band levels of the contact force and the rail acceleration.
+    pub band_levels: BandLevels,
+    /// Peaks, losses of contact and the passage of each discrete irregularity (runs with
+    /// `[[excitation]]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub impacts: Option<ImpactSummary>,
 }
 
 /// Numbers of the run itself.
@@ -304,5 +311,7 @@ pub fn wheel_summary(
             contact_length: SignalStats::of(&rec.window_contact_length),
             peak_pressure: SignalStats::of(&rec.window_peak_pressure),
         }),
+        band_levels: band_levels(rec, dt),
+        impacts: None,
     }
 }

@@ -95,6 +95,7 @@ pub(crate) fn record_track(
                 contact_length: s.length,
                 peak_pressure: s.peak_pressure,
                 tangential_force: s.tangential_force,
+                irregularity: s.irregularity,
             },
         );
     }
@@ -127,10 +128,15 @@ pub(crate) fn track_recorders(cfg: &RunConfig, track: &TrackNode) -> Vec<Recorde
                 cfg.output.timeseries_rate,
                 cfg.analysis_window(),
             );
-            if track.has_contact_geometry() {
+            let r = if track.has_contact_geometry() {
                 r.with_contact_geometry()
             } else {
                 r
+            };
+            if cfg.excitation.is_empty() {
+                r
+            } else {
+                r.with_excitation()
             }
         })
         .collect()
@@ -211,7 +217,7 @@ pub(crate) fn summarise(
         },
     };
     let n = recs.len();
-    let wheels = recs
+    let mut wheels: Vec<_> = recs
         .iter()
         .zip(&spectra)
         .enumerate()
@@ -229,6 +235,17 @@ pub(crate) fn summarise(
             )
         })
         .collect();
+    if !cfg.excitation.is_empty() {
+        let ectx = cfg.excitation_context();
+        let radius = |e: &crate::config::excitation::Excitation| {
+            e.wheel_radius().unwrap_or(ectx.wheel_radius)
+        };
+        for (i, (w, r)) in wheels.iter_mut().zip(recs).enumerate() {
+            let start = ectx.paths.get(i).map_or(f64::NAN, |p| p.0);
+            w.impacts =
+                crate::output::excitation::impacts(r, dt, &cfg.excitation, i, n, start, &radius);
+        }
+    }
     (
         spectra,
         Summary {
@@ -383,9 +400,16 @@ impl Simulated {
                 self.summary.run.simulated_time
             )),
         };
+        // The surfaces are rebuilt from the config; a CSV changed since the run costs
+        // `roughness.csv` only, never the run's other files.
+        let roughness = roughness_reports(&self.cfg).unwrap_or_else(|e| {
+            eprintln!("railvib: roughness.csv not written: {e}");
+            Vec::new()
+        });
         write_run(
             folder,
             &RunFiles {
+                roughness: &roughness,
                 cfg: &self.cfg,
                 recorders: &self.recorders,
                 vehicle: self.vehicle.as_ref(),
@@ -395,6 +419,27 @@ impl Simulated {
             },
         )
     }
+}
+
+/// What the roughness entries of `cfg` synthesise (the track builds the same surfaces, bit
+/// for bit, from the same entries and wheel starts), for `roughness.csv`.
+pub fn roughness_reports(
+    cfg: &RunConfig,
+) -> Result<Vec<crate::contact::irregularity::RoughnessReport>, String> {
+    if !cfg
+        .excitation
+        .iter()
+        .any(|e| matches!(e, crate::config::excitation::Excitation::Roughness(_)))
+    {
+        return Ok(Vec::new());
+    }
+    let ctx = cfg.excitation_context();
+    let starts: Vec<f64> = ctx.paths.iter().map(|p| p.0).collect();
+    let patch = match cfg.track.model {
+        crate::config::TrackModelKind::Beam => cfg.contact.patch_length,
+        crate::config::TrackModelKind::Plane => 0.0,
+    };
+    crate::contact::Surface::build(&cfg.excitation, &ctx, &starts, patch).map(|(_, r)| r)
 }
 
 /// `runs/<name>-<UTC date-time>` (with a numeric suffix if taken).

@@ -32,6 +32,9 @@ pub enum TrackError {
     /// The plane model could not be built or solved.
     #[error(transparent)]
     Plane(#[from] PlaneError),
+    /// The `[[excitation]]` surfaces could not be built (e.g. a CSV changed since the check).
+    #[error("the excitation cannot be built: {0}")]
+    Excitation(String),
     /// A frequency sweep was interrupted.
     #[error("interrupted after {done} of {total} frequencies; nothing was written")]
     SweepInterrupted {

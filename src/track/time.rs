@@ -72,6 +72,9 @@ pub struct ContactSample {
     /// Tangential force the wheel exerts on the rail along +x [N] (NaN for a frictionless,
     /// vertical-only contact).
     pub tangential_force: f64,
+    /// Irregularity under the wheel [m]: the rail's and the wheel's height from
+    /// `[[excitation]]` that the contact sees (0 on smooth surfaces).
+    pub irregularity: f64,
 }
 
 /// A track model in the time domain, driven one explicit step at a time by the track node.

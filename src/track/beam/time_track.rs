@@ -24,7 +24,10 @@ pub struct BeamTimeTrack {
     threads: usize,
     gravity: f64,
     hertz: Hertz,
+    /// The irregularity term (built at the start, when the wheels' positions are known).
     surface: Surface,
+    excitation: Vec<crate::config::excitation::Excitation>,
+    excitation_context: crate::config::excitation::ExcitationContext,
     /// Contact patch length [m] (0: point contact).
     patch: f64,
     element_size: f64,
@@ -47,7 +50,9 @@ impl BeamTimeTrack {
             hertz: Hertz {
                 constant: cfg.contact.hertz_constant,
             },
-            surface: Surface::Smooth,
+            surface: Surface::smooth(),
+            excitation: cfg.excitation.clone(),
+            excitation_context: cfg.excitation_context(),
             patch: cfg.contact.patch_length,
             element_size: cfg.track.mesh.element_size,
             sleeper_spacing: cfg.track.support.sleeper_spacing,
@@ -135,10 +140,26 @@ impl TimeTrack for BeamTimeTrack {
         }
         let u = track.static_solve(&f)?;
         let v = vec![0.0; u.len()];
+        if !self.excitation.is_empty() {
+            let starts: Vec<f64> = wheels.iter().map(|w| w.x).collect();
+            self.surface = Surface::build(
+                &self.excitation,
+                &self.excitation_context,
+                &starts,
+                self.patch,
+            )
+            .map_err(TrackError::Excitation)?
+            .0;
+        }
         for (i, w) in wheels.iter().enumerate() {
             track.contact_weights_into(w.x, self.patch, &mut weights);
             let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
-            static_z[i] = rail - self.hertz.penetration(w.static_load);
+            // The wheel sits on the irregular surface: δ_static = rail − z + r.
+            static_z[i] = if self.surface.is_smooth() {
+                rail - self.hertz.penetration(w.static_load)
+            } else {
+                rail + self.surface.height(i, w.x) - self.hertz.penetration(w.static_load)
+            };
             // The contact of the start, until the first step's (for the energy audit).
             self.weights[i].clone_from(&weights);
             self.x[i] = w.x;
@@ -164,7 +185,7 @@ impl TimeTrack for BeamTimeTrack {
             self.x[i] = x[i];
             let force = self
                 .hertz
-                .force(self.surface.point_penetration(x[i], rail.z, z[i]));
+                .force(self.surface.point_penetration(i, x[i], rail.z, z[i]));
             solver.add_weighted_load(weights, -force);
             out[i] = WheelContact {
                 force,
@@ -207,10 +228,12 @@ impl TimeTrack for BeamTimeTrack {
     /// The interface force is the Hertz force; the penetration the spring's compression. The
     /// point spring (F = C_H δ^{3/2}) has no contact geometry and no friction: NaN.
     #[inline]
-    fn sample(&self, _i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
+    fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
+        let irregularity = self.surface.height(i, self.x[i]);
         ContactSample {
             force: c.force,
-            penetration: c.z_rail - z_wheel,
+            penetration: c.z_rail - z_wheel + irregularity,
+            irregularity,
             in_contact: c.in_contact,
             length: f64::NAN,
             peak_pressure: f64::NAN,
@@ -273,7 +296,7 @@ impl TimeTrack for BeamTimeTrack {
             .map(|(i, &z)| {
                 let rail = solver.rail_point_weighted(&self.weights[i]);
                 self.hertz
-                    .energy(self.surface.point_penetration(self.x[i], rail.z, z))
+                    .energy(self.surface.point_penetration(i, self.x[i], rail.z, z))
             })
             .sum();
         Some(solver.kinetic_energy() + strain - gravity + contact)

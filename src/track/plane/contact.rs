@@ -275,11 +275,12 @@ pub fn solve_static(
     let czx = wheel_block(1, 0) + rail_block(1, 0);
     let czz = wheel_block(1, 1) + rail_block(1, 1);
     // Initial gaps: the wheel nodes above the undeformed (flat, z = 0) running surface.
+    let smooth = Surface::smooth();
     let g0: Vec<f64> = cand
         .iter()
         .map(|&(w, n)| {
             let [x, z] = wheels[w].mesh.nodes[n];
-            Surface::Smooth.node_gap(x, z)
+            smooth.node_gap(w, x, 0.0, z)
         })
         .collect();
 

@@ -42,6 +42,7 @@ use super::contact::solve_static;
 use super::kernel::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
+use crate::config::excitation::ExcitationContext;
 use crate::config::{Rolling, RunConfig};
 use crate::contact::friction::{coulomb, sticks};
 use crate::contact::gap::{segment_gap, segment_parameter};
@@ -176,7 +177,7 @@ struct Wheel {
 
 /// The rolling plane model: track and wheels.
 pub struct PlaneRolling {
-    /// The surface term in the node-to-segment gap (smooth today).
+    /// The irregularity term in the node-to-segment gap (`[[excitation]]`).
     irregularity: RailSurface,
     track: PlaneTrack,
     nt: usize,
@@ -458,7 +459,7 @@ impl PlaneRolling {
         s[..nt].copy_from_slice(&stat.track_displacement);
         let pool = ForcePool::new(Arc::clone(&table), threads);
         let mut solver = Self {
-            irregularity: RailSurface::Smooth,
+            irregularity: RailSurface::smooth(),
             track,
             nt,
             n,
@@ -840,9 +841,14 @@ impl PlaneRolling {
                 ));
             }
             let t = segment_parameter(p[0], s0[0], s1[0]);
-            let gap = self
-                .irregularity
-                .node_gap(p[0], segment_gap(p[1], s0[1], s1[1], t));
+            // The node's place on the circumference: the arc in contact (−θR, the rolled
+            // distance when rolling without slip) plus its offset from the centre.
+            let gap = self.irregularity.node_gap(
+                k,
+                p[0],
+                -w.theta * w.radius + (p[0] - w.centre0[0] - w.a[0]),
+                segment_gap(p[1], s0[1], s1[1], t),
+            );
             if gap >= 0.0 {
                 continue;
             }
@@ -1006,9 +1012,12 @@ impl PlaneRolling {
             let px = w.centre0[0] + w.xref[cd.node][0] + w.d[2 * cd.node];
             let pz = w.centre0[1] + w.xref[cd.node][1] + w.d[2 * cd.node + 1];
             let (s0, s1) = (self.surface_at(cd.seg), self.surface_at(cd.seg + 1));
-            let gap = self
-                .irregularity
-                .node_gap(px, segment_gap(pz, s0[1], s1[1], cd.t));
+            let gap = self.irregularity.node_gap(
+                k,
+                px,
+                -w.theta * w.radius + (px - w.centre0[0] - w.a[0]),
+                segment_gap(pz, s0[1], s1[1], cd.t),
+            );
             out.penetration = out.penetration.max(-gap);
         }
         if out.nodes > 0 {
@@ -1027,6 +1036,26 @@ impl PlaneRolling {
     /// Static approach of wheel `i`'s axle [m]: its static vertical displacement is −approach.
     pub fn static_approach(&self, i: usize) -> f64 {
         self.wheels[i].static_approach
+    }
+
+    /// Builds the irregularity of `cfg`'s `[[excitation]]` for wheels starting at `starts` [m]
+    /// (a point contact: the plane's nodes see the heights at their own place).
+    pub fn set_excitation(
+        &mut self,
+        cfg: &crate::config::RunConfig,
+        ctx: &ExcitationContext,
+        starts: &[f64],
+    ) -> Result<Vec<crate::contact::irregularity::RoughnessReport>, String> {
+        let (surface, reports) = RailSurface::build(&cfg.excitation, ctx, starts, 0.0)?;
+        self.irregularity = surface;
+        Ok(reports)
+    }
+
+    /// The irregularity under wheel `i` at its centre [m] (at the arc in contact, −θR).
+    pub fn irregularity_under(&self, i: usize) -> f64 {
+        let w = &self.wheels[i];
+        self.irregularity
+            .point_height(i, self.axle_x(i), -w.theta * w.radius)
     }
 
     /// Rail running surface under x [m]: vertical displacement [m] and velocity v_{n−½} [m/s],

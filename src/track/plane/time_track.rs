@@ -92,12 +92,13 @@ impl TimeTrack for PlaneTimeTrack {
     fn prepare(&mut self, wheels: &[WheelStart]) -> Result<(), TrackError> {
         let x: Vec<f64> = wheels.iter().map(|w| w.x).collect();
         let loads: Vec<f64> = wheels.iter().map(|w| w.static_load).collect();
-        self.plane = Some(PlaneRolling::new(
-            &self.cfg,
-            &x,
-            &loads,
-            self.cfg.integration.threads,
-        )?);
+        let mut plane = PlaneRolling::new(&self.cfg, &x, &loads, self.cfg.integration.threads)?;
+        if !self.cfg.excitation.is_empty() {
+            plane
+                .set_excitation(&self.cfg, &self.cfg.excitation_context(), &x)
+                .map_err(TrackError::Excitation)?;
+        }
+        self.plane = Some(plane);
         Ok(())
     }
 
@@ -190,6 +191,7 @@ impl TimeTrack for PlaneTimeTrack {
                     length: s.length,
                     peak_pressure: s.peak_pressure,
                     tangential_force: -s.tangential,
+                    irregularity: p.irregularity_under(i),
                 }
             }
             None => ContactSample::default(),

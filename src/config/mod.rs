@@ -454,6 +454,65 @@ pub struct ContactConfig {
     /// ≈ 12 mm long at 100 kN) smooths the mesh-passing ripple at V/h; the interpolation of the
     /// rail displacement uses the same weights, so the coupling stays work-consistent.
     pub patch_length: f64,
+    /// How the contact force loads the beam track, `"moving"` (default: the force moves along
+    /// the rail with the wheel, the study's model) or `"stationary"` (the comparison model of
+    /// the study's §2 and Fig. 5, after Wu and Thompson: the track's response at
+    /// `stationary_points` fixed points of one sleeper span, interpolated at the wheel's place
+    /// in the span, without the moving load's convection; see [`ContactLoad`]). `"stationary"`
+    /// needs the beam track (`track.model = "beam"`) and one wheel (`vehicle.model =
+    /// "single_wheel"`), and costs `stationary_points` times the moving model's stepping.
+    /// Written to the resolved config only when it is not the default.
+    #[serde(skip_serializing_if = "ContactLoad::is_moving")]
+    pub load: ContactLoad,
+    /// Number n of fixed load points in one sleeper span of the `"stationary"` load [-],
+    /// 2 ≤ n ≤ 48 (default 12, the study's "e.g., n = 12"): the points x_k = x_s + k·d/n,
+    /// k = 0 … n − 1, from the sleeper x_s the wheel stands over at the start. Ignored by the
+    /// `"moving"` load. Written to the resolved config only when it is not the default.
+    #[serde(skip_serializing_if = "ContactConfig::is_default_points")]
+    pub stationary_points: usize,
+}
+
+/// Default of [`ContactConfig::stationary_points`].
+pub const DEFAULT_STATIONARY_POINTS: usize = 12;
+
+/// Range of [`ContactConfig::stationary_points`].
+pub const STATIONARY_POINTS_RANGE: std::ops::RangeInclusive<usize> = 2..=48;
+
+impl ContactConfig {
+    fn is_default_points(n: &usize) -> bool {
+        *n == DEFAULT_STATIONARY_POINTS
+    }
+}
+
+/// How the wheel's contact force loads the beam track (`contact.load`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactLoad {
+    /// The force moves along the rail with the wheel, distributed with the element's shape
+    /// functions at the wheel's position (the study's beam model).
+    #[default]
+    Moving,
+    /// Wu and Thompson's model as the study compares it (§2, Fig. 5): n copies of the track,
+    /// copy k loaded by the whole contact force at the fixed point x_k of one sleeper span;
+    /// the wheel sees the copies' rail displacement interpolated linearly at its place in the
+    /// span (the track taken as periodic from span to span). Exactly "point receptances at n
+    /// positions in a span, interpolated", in the time domain, on the same finite track; no
+    /// moving-load (convection, Doppler) effect.
+    Stationary,
+}
+
+impl ContactLoad {
+    fn is_moving(&self) -> bool {
+        *self == ContactLoad::Moving
+    }
+
+    /// The config spelling, `"moving"` or `"stationary"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactLoad::Moving => "moving",
+            ContactLoad::Stationary => "stationary",
+        }
+    }
 }
 
 impl Default for ContactConfig {
@@ -461,6 +520,8 @@ impl Default for ContactConfig {
         Self {
             hertz_constant: 9.37e10,
             patch_length: 0.0,
+            load: ContactLoad::Moving,
+            stationary_points: DEFAULT_STATIONARY_POINTS,
         }
     }
 }

@@ -15,7 +15,7 @@ pub use time::{ContactSample, TimeTrack, TrackInterface, WheelContact, WheelStar
 
 use serde::Serialize;
 
-use crate::config::{ConfigError, RunConfig, SchemeKind, TrackModelKind};
+use crate::config::{ConfigError, ContactLoad, RunConfig, SchemeKind, TrackModelKind};
 use crate::integrate::StaticSolveError;
 use plane::track::PlaneError;
 
@@ -80,16 +80,22 @@ pub struct TrackFigures {
     pub threads: usize,
     /// Instruction set of the rail kernel.
     pub kernel: String,
+    /// Copies of the track stepped together: one per load point of the stationary load
+    /// (`contact.load = "stationary"`), absent for the moving load. `nodes`, `elements` and
+    /// `sleepers` are then one copy's, `dofs` all copies' together.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copies: Option<usize>,
 }
 
 /// The time-domain track of a validated configuration: the one place that picks the model
-/// (`track.model`) and its integrator (`integration.scheme`). A new integrator of a track is a
-/// new arm here.
+/// (`track.model`, and for the beam `contact.load`) and its integrator (`integration.scheme`).
+/// A new integrator of a track is a new arm here.
 pub fn time_track(cfg: &RunConfig) -> Result<Box<dyn TimeTrack>, TrackError> {
     Ok(match (cfg.track.model, cfg.integration.scheme) {
-        (TrackModelKind::Beam, SchemeKind::CentralDifference) => {
-            Box::new(beam::time_track::BeamTimeTrack::new(cfg)?)
-        }
+        (TrackModelKind::Beam, SchemeKind::CentralDifference) => match cfg.contact.load {
+            ContactLoad::Moving => Box::new(beam::time_track::BeamTimeTrack::new(cfg)?),
+            ContactLoad::Stationary => Box::new(beam::stationary::StationaryTimeTrack::new(cfg)?),
+        },
         (TrackModelKind::Plane, SchemeKind::CentralDifference) => {
             Box::new(plane::time_track::PlaneTimeTrack::new(cfg)?)
         }

@@ -1,7 +1,10 @@
 //! `[contact]`.
 
 use super::positive;
-use crate::config::{ConfigError, ContactConfig};
+use crate::config::{
+    ConfigError, ContactConfig, ContactLoad, TrackModelKind, VehicleModelKind,
+    STATIONARY_POINTS_RANGE,
+};
 
 impl ContactConfig {
     /// Checks every `contact` field against its documented range.
@@ -15,6 +18,60 @@ impl ContactConfig {
                 "[0, 0.1] m",
             ));
         }
+        let n = self.stationary_points;
+        if !STATIONARY_POINTS_RANGE.contains(&n) {
+            return Err(ConfigError::range(
+                "contact.stationary_points",
+                n,
+                format!(
+                    "{} ..= {} load points per sleeper span",
+                    STATIONARY_POINTS_RANGE.start(),
+                    STATIONARY_POINTS_RANGE.end()
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// `contact.load` against the track and the vehicle it needs: the `"stationary"` load is
+    /// a model of the beam track under one wheel.
+    pub fn validate_load(
+        &self,
+        track: TrackModelKind,
+        vehicle: VehicleModelKind,
+    ) -> Result<(), ConfigError> {
+        if self.load != ContactLoad::Stationary {
+            return Ok(());
+        }
+        let value = "\"stationary\"";
+        if track != TrackModelKind::Beam {
+            return Err(ConfigError::range(
+                "contact.load",
+                value,
+                "\"moving\" with track.model = \"plane\" (the stationary load is a model of the \
+                 beam track's point contact; the plane track's wheel rolls in its mesh)",
+            ));
+        }
+        if vehicle != VehicleModelKind::SingleWheel {
+            return Err(ConfigError::range(
+                "contact.load",
+                value,
+                format!(
+                    "\"moving\" with vehicle.model = {:?}: the stationary load carries one wheel \
+                     (vehicle.model = \"single_wheel\"); two wheels would each load the other's \
+                     copies at points that do not follow them",
+                    vehicle_name(vehicle)
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn vehicle_name(v: VehicleModelKind) -> &'static str {
+    match v {
+        VehicleModelKind::SingleWheel => "single_wheel",
+        VehicleModelKind::Bogie => "bogie",
+        VehicleModelKind::TwoSingleWheels => "two_single_wheels",
     }
 }

@@ -5,13 +5,17 @@
 //! - [`mesh`]: the mesh and its assembly ([`BeamTrack`]);
 //! - [`explicit`]: the threaded explicit solver, with its rail kernel in `kernel`;
 //! - [`harmonic`]: the frequency-domain solve (`railvib receptance`);
-//! - [`time_track`]: the beam behind the time-stepping seam [`crate::track::TimeTrack`].
+//! - [`time_track`]: the beam behind the time-stepping seam [`crate::track::TimeTrack`];
+//! - [`stationary`]: the same seam under the stationary load of the study's comparison model
+//!   (`contact.load = "stationary"`: n copies of the track, each loaded at a fixed point of one
+//!   span, interpolated at the wheel).
 
 pub mod element;
 pub mod explicit;
 pub mod harmonic;
 mod kernel;
 pub mod mesh;
+pub mod stationary;
 pub mod time_track;
 
 pub use element::TimoshenkoSection;

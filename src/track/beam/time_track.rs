@@ -257,6 +257,7 @@ impl TimeTrack for BeamTimeTrack {
                     element_size: t.element_size(),
                     threads: s.threads(),
                     kernel: s.kernel_isa().into(),
+                    copies: None,
                 }
             }
             None => TrackFigures::default(),

@@ -214,6 +214,7 @@ impl TimeTrack for PlaneTimeTrack {
                     element_size: t.contact_element_size,
                     threads: p.threads(),
                     kernel: "plane Q4 element table".into(),
+                    copies: None,
                 }
             }
             None => TrackFigures::default(),

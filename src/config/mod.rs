@@ -465,9 +465,12 @@ pub struct ContactConfig {
     #[serde(skip_serializing_if = "ContactLoad::is_moving")]
     pub load: ContactLoad,
     /// Number n of fixed load points in one sleeper span of the `"stationary"` load [-],
-    /// 2 ≤ n ≤ 48 (default 12, the study's "e.g., n = 12"): the points x_k = x_s + k·d/n,
-    /// k = 0 … n − 1, from the sleeper x_s the wheel stands over at the start. Ignored by the
-    /// `"moving"` load. Written to the resolved config only when it is not the default.
+    /// 2 ≤ n ≤ 48 (default 12, the study's "e.g., n = 12") and at most the rail elements of a
+    /// span: the points x_k = x_s + k·d/n, k = 0 … n − 1, from the sleeper x_s the wheel
+    /// stands over at the start, each on its nearest rail node (exactly k·d/n where n divides
+    /// the span's elements, e.g. n = 4, 8, 16, 32 on the default mesh; within half an element
+    /// otherwise), so that every copy sees the mesh alike. Ignored by the `"moving"` load.
+    /// Written to the resolved config only when it is not the default.
     #[serde(skip_serializing_if = "ContactConfig::is_default_points")]
     pub stationary_points: usize,
 }

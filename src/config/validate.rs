@@ -12,7 +12,7 @@
 //! | `[track.support]` | [`SupportConfig::validate`](crate::config::SupportConfig::validate), `validate/track.rs` | — |
 //! | `[track.plane]` | [`PlaneConfig::validate`](crate::config::PlaneConfig::validate), `plane.rs` | track length, sleeper spacing |
 //! | `[track.mesh]` | [`MeshConfig::validate`](crate::config::MeshConfig::validate), `validate/track.rs` | `[track.support]` |
-//! | `[contact]` | [`ContactConfig::validate`](crate::config::ContactConfig::validate), [`ContactConfig::validate_load`](crate::config::ContactConfig::validate_load), `validate/contact.rs` | `track.model`, `vehicle.model` (`contact.load`) |
+//! | `[contact]` | [`ContactConfig::validate`](crate::config::ContactConfig::validate), [`ContactConfig::validate_load`](crate::config::ContactConfig::validate_load), `validate/contact.rs` | `track.model`, the mesh, `vehicle.model` (`contact.load`) |
 //! | `[vehicle]`, `[vehicle.bogie]` | [`VehicleConfig::validate`](crate::config::VehicleConfig::validate), [`BogieConfig::validate`](crate::config::BogieConfig::validate), `validate/vehicle.rs` | — |
 //! | `[motion]` | [`MotionConfig::validate`](crate::config::MotionConfig::validate), [`MotionConfig::validate_start`](crate::config::MotionConfig::validate_start), `validate/motion.rs` | start position, track length, wheel offsets |
 //! | `[integration]` | [`IntegrationConfig::validate`](crate::config::IntegrationConfig::validate), `validate/integration.rs` | — |
@@ -76,7 +76,8 @@ impl RunConfig {
     ///
     /// The order of the sections is part of the behaviour (a config with several bad values
     /// reports the first one in this order), and some checks rely on earlier ones:
-    /// - `contact.load` (`validate_load`) comes after `[vehicle]`, whose model it needs;
+    /// - `contact.load` (`validate_load`) comes after `[track]` and `[vehicle]`, whose model
+    ///   and mesh it needs;
     /// - the start position (`validate_start_position`) comes after `[track]`,
     ///   `[vehicle]` and `[motion]`, from which it is computed;
     /// - `[telemetry]` runs between `[coupling]` and `[analysis]`, not in the order of the
@@ -89,7 +90,7 @@ impl RunConfig {
         self.contact.validate()?;
         self.vehicle.validate()?;
         self.contact
-            .validate_load(self.track.model, self.vehicle.model)?;
+            .validate_load(&self.track, self.vehicle.model)?;
         self.motion.validate()?;
         self.validate_start_position()?;
         self.integration.validate()?;

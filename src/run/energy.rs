@@ -65,7 +65,8 @@ pub fn audit(
     connect(&mut track, &mut vehicle)?;
     if track.energy().is_none() {
         return Err(RunError::from(CouplingError::Handshake(format!(
-            "the track `{}` does not report its energy; the audit needs the beam track",
+            "the track `{}` does not report its energy; the audit needs the beam track under \
+             the moving load (contact.load = \"moving\")",
             track.model_id()
         ))));
     }

@@ -1,8 +1,8 @@
 //! `[contact]`.
 
-use super::positive;
+use super::{positive, whole_divisions};
 use crate::config::{
-    ConfigError, ContactConfig, ContactLoad, TrackModelKind, VehicleModelKind,
+    ConfigError, ContactConfig, ContactLoad, TrackConfig, TrackModelKind, VehicleModelKind,
     STATIONARY_POINTS_RANGE,
 };
 
@@ -33,18 +33,20 @@ impl ContactConfig {
         Ok(())
     }
 
-    /// `contact.load` against the track and the vehicle it needs: the `"stationary"` load is
-    /// a model of the beam track under one wheel.
+    /// `contact.load` against the track and the vehicle it needs (after both are checked):
+    /// the `"stationary"` load is a model of the beam track under one wheel, and its load
+    /// points sit on distinct rail nodes, so a span needs at least `stationary_points`
+    /// elements.
     pub fn validate_load(
         &self,
-        track: TrackModelKind,
+        track: &TrackConfig,
         vehicle: VehicleModelKind,
     ) -> Result<(), ConfigError> {
         if self.load != ContactLoad::Stationary {
             return Ok(());
         }
         let value = "\"stationary\"";
-        if track != TrackModelKind::Beam {
+        if track.model != TrackModelKind::Beam {
             return Err(ConfigError::range(
                 "contact.load",
                 value,
@@ -61,6 +63,20 @@ impl ContactConfig {
                      (vehicle.model = \"single_wheel\"); two wheels would each load the other's \
                      copies at points that do not follow them",
                     vehicle_name(vehicle)
+                ),
+            ));
+        }
+        let n = self.stationary_points;
+        let per_span =
+            whole_divisions(track.support.sleeper_spacing, track.mesh.element_size).unwrap_or(0);
+        if n > per_span {
+            return Err(ConfigError::range(
+                "contact.stationary_points",
+                n,
+                format!(
+                    "at most the {per_span} rail elements of a sleeper span \
+                     (track.support.sleeper_spacing / track.mesh.element_size) with \
+                     contact.load = \"stationary\": the load points sit on distinct rail nodes"
                 ),
             ));
         }

@@ -8,10 +8,11 @@
 //!
 //! ```text
 //!   n copies of the beam track (the same config), copy k loaded by the whole contact force F
-//!   at the FIXED rail point x_k = x_s + k·d/n   (k = 0 … n−1, x_s the start sleeper, d spacing)
+//!   at the FIXED rail point x_k = x_s + s_k,  s_k = k·d/n on its nearest node
+//!   (k = 0 … n−1, x_s the start sleeper, d spacing)
 //!
-//!   wheel at x(t):  s = (x − x_s) mod d,  j = s·n/d,  k = ⌊j⌋,  β = j − k
-//!                   z_rail = (1 − β)·w_k(x_k) + β·w_{k+1}(x_{k+1})      (copy n ≡ copy 0)
+//!   wheel at x(t):  s = (x − x_s) mod d,  s_k ≤ s < s_{k+1},  β = (s − s_k)/(s_{k+1} − s_k)
+//!                   z_rail = (1 − β)·w_k(x_k) + β·w_{k+1}(x_{k+1})   (copy n ≡ copy 0, s_n = d)
 //!                   δ = z_rail − z_wheel (+ irregularity at x),  F = C_H δ^{3/2}
 //!                   F → every copy at its own x_k; all copies step together
 //! ```
@@ -28,12 +29,33 @@
 //!   interpolation uses copy 0 in the place of a copy at x_s + d. On the finite 69-bay track
 //!   with the wheel in its central part the spans differ only by the distance to the rail
 //!   ends (tens of metres away); the moving model has those differences, this one not.
+//! - **Load points on rail nodes.** x_k is k·d/n rounded to the nearest rail node (exact
+//!   where n divides the elements of a span, e.g. n = 4, 8, 16, 32 on the default 160; within
+//!   h/2 otherwise), and the interpolation uses the points where they are. The FE rail's point
+//!   flexibility is not smooth within an element (a load between two nodes is carried by
+//!   both: the moving load's mesh-passing ripple at V/h comes from that). Points at different
+//!   places in their elements would each see a different local flexibility, a pattern that
+//!   repeats every few points and excites the wheel at V over its length: with k·d/n taken
+//!   exactly, n = 12 on the default mesh puts the points at thirds of elements in a pattern
+//!   of 0.175 m, a 120 Hz line at 21 m/s on the 4th sleeper-passing harmonic (measured: that
+//!   harmonic of the contact force 25 % low against the moving load, and n = 24, 48 with
+//!   their own lines at 240, 480 Hz). On nodes, every copy sees the mesh alike.
 //! - **Linear interpolation** between the two copies that bracket the wheel, of the
 //!   displacement and with the same weights of the velocity (and so of the acceleration): the
 //!   rail motion under the wheel is that of the rail material at the load point, as in the
 //!   moving model (no dβ/dt term). The interpolated displacement is continuous in x but its
 //!   slope jumps at each x_k, so at speed the wheel gets a small kick at every load point, at
 //!   the frequency n·V/d: an artefact of the interpolation that shrinks as n grows.
+//! - **The rail acceleration under the wheel** (`rail_acceleration` in the outputs) is that
+//!   of the rail at the fixed load points, interpolated with the wheel's weights: copy k's
+//!   point under its own, never-moving load (Wu and Thompson's quantity). The moving load
+//!   reports the acceleration of the rail material at the moving contact, which adds the
+//!   convective term V²·∂²G/∂ξ²·F (G the influence of a load at ξ); on the Timoshenko rail
+//!   the slope jump F/(κGA) under the load makes that term's mean ≈ V²·F/(κGA·h) over an
+//!   element h (41 m/s² at 21 m/s and 4.375 mm, 200 m/s² at 0.875 mm), the bulk of the
+//!   moving load's rms, at the mesh-passing frequency and above. Below 200 Hz the two agree
+//!   in rms within 4 % (beam_single_21), with different sleeper-passing harmonics (the
+//!   moving load's 30 Hz line is larger, the stationary load's 90–270 Hz lines are).
 //! - **The whole force on every copy.** Each copy carries the full contact force at its own
 //!   point (not a share): each is the track's response to the force at one position. The
 //!   interpolation is in the response, not in the load.
@@ -55,9 +77,12 @@
 //! - **No energy audit.** The interpolated read-out is not the work-conjugate of the loads
 //!   (every copy carries F, the wheel sees a mean), so the copies have no energy the coupled
 //!   system conserves; [`TimeTrack::energy`] is `None`.
-//! - **The rail profile** ([`TimeTrack::rail_z`], for telemetry): the interpolated copies'
-//!   deflection shifted by the whole spans the wheel has travelled, the field "under a force
-//!   at the wheel's place" by periodicity; it moves with the wheel in steps of d.
+//! - **The rail profile** ([`TimeTrack::rail_z`], for the telemetry's rail view): the
+//!   deflection of the two copies that bracket the wheel, each moved along the rail so that
+//!   its load point is under the wheel, interpolated with the wheel's weights: the field of
+//!   "a force at the wheel's place" in the same approximation, equal under the wheel to the
+//!   rail displacement the wheel sees, and moving with it (the sleepers' marks in it move by
+//!   up to d/n about their places).
 //!
 //! # Cost and threads
 //!
@@ -292,6 +317,8 @@ pub struct StationaryTimeTrack {
     sleeper_spacing: f64,
     /// x_s [m], the sleeper the load points start from (after the start).
     origin: f64,
+    /// s_k = x_k − x_s [m], one per copy, increasing from 0, on rail nodes (after the start).
+    offsets: Vec<f64>,
     /// x_k [m], one per copy (after the start).
     points: Vec<f64>,
     /// Contact weights of each copy at its x_k (after the start).
@@ -325,6 +352,7 @@ impl StationaryTimeTrack {
             element_size: cfg.track.mesh.element_size,
             sleeper_spacing: cfg.track.support.sleeper_spacing,
             origin: f64::NAN,
+            offsets: Vec::with_capacity(n),
             points: Vec::with_capacity(n),
             weights: Vec::with_capacity(n),
             bracket: Bracket::default(),
@@ -366,13 +394,24 @@ impl StationaryTimeTrack {
         let n = self.n;
         let d = self.sleeper_spacing;
         let s = (x - self.origin).rem_euclid(d);
-        let j = s * n as f64 / d;
-        let k = (j.floor().max(0.0) as usize).min(n - 1);
+        let k = self.offsets.partition_point(|&o| o <= s).clamp(1, n) - 1;
+        let (lo, hi) = (
+            self.offsets[k],
+            self.offsets.get(k + 1).copied().unwrap_or(d),
+        );
         Bracket {
             k,
             k1: (k + 1) % n,
-            beta: (j - k as f64).clamp(0.0, 1.0),
+            beta: ((s - lo) / (hi - lo)).clamp(0.0, 1.0),
         }
+    }
+
+    /// s_k [m] for `n` load points in a span of `per_span` elements of length `h`: k·d/n
+    /// rounded to the nearest node (halves up), distinct for n ≤ `per_span`.
+    fn node_offsets(n: usize, per_span: usize, h: f64) -> Vec<f64> {
+        (0..n)
+            .map(|k| ((2 * k * per_span + n) / (2 * n)) as f64 * h)
+            .collect()
     }
 
     /// Rail point under the wheel with bracket `b`: the two copies at their load points,
@@ -498,9 +537,18 @@ impl TimeTrack for StationaryTimeTrack {
         let n = self.n;
         let d = self.sleeper_spacing;
         self.origin = Self::origin_for(&track, wheel.x);
-        self.points = (0..n)
-            .map(|k| self.origin + k as f64 * d / n as f64)
-            .collect();
+        let h = track.element_size();
+        let per_span = (d / h).round() as usize;
+        if n > per_span {
+            self.track = Some(track);
+            return Err(TrackError::Config(crate::config::ConfigError::range(
+                "contact.stationary_points",
+                n,
+                format!("at most the {per_span} rail elements of a sleeper span"),
+            )));
+        }
+        self.offsets = Self::node_offsets(n, per_span, h);
+        self.points = self.offsets.iter().map(|&o| self.origin + o).collect();
         let gravity = track.gravity_load(self.gravity);
         let mut states = Vec::with_capacity(n);
         self.weights.clear();
@@ -651,24 +699,111 @@ impl TimeTrack for StationaryTimeTrack {
             .unwrap_or((0.0, 0.0))
     }
 
-    /// The interpolated copies' deflection at `x` shifted by the whole spans the wheel has
-    /// travelled from x_s (see the module docs).
+    /// The two bracketing copies' deflection, each moved along the rail so that its load
+    /// point is under the wheel, interpolated (see the module docs): at the wheel, the rail
+    /// displacement the wheel sees.
     fn rail_z(&self, x: f64) -> f64 {
         let Some(pool) = &self.pool else {
             return 0.0;
         };
-        let d = self.sleeper_spacing;
-        let spans = ((self.x - self.origin) / d).floor();
-        let xs = x - spans * d;
         let b = self.bracket;
-        // Past the last load point copy 0 stands for a copy at x_s + d.
-        let shift = if b.k1 == 0 { d } else { 0.0 };
-        let p = pool.with_copy(b.k, |c| c.rail_point(xs).z);
-        let q = pool.with_copy(b.k1, |c| c.rail_point(xs - shift).z);
+        let at = |k: usize| x - self.x + self.points[k];
+        let p = pool.with_copy(b.k, |c| c.rail_point(at(b.k)).z);
+        let q = pool.with_copy(b.k1, |c| c.rail_point(at(b.k1)).z);
         (1.0 - b.beta) * p + b.beta * q
     }
 
     fn sleeper_spacing(&self) -> f64 {
         self.sleeper_spacing
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn load_points_are_the_nearest_nodes_to_equal_spacing() {
+        let h = 0.7 / 160.0;
+        let nodes = |n| -> Vec<usize> {
+            StationaryTimeTrack::node_offsets(n, 160, h)
+                .iter()
+                .map(|o| (o / h).round() as usize)
+                .collect()
+        };
+        assert_eq!(nodes(4), [0, 40, 80, 120]);
+        assert_eq!(nodes(12)[..5], [0, 13, 27, 40, 53]);
+        for n in 2..=48 {
+            let s = nodes(n);
+            assert!(s.windows(2).all(|w| w[1] > w[0]), "n = {n}: {s:?}");
+            for (k, &m) in s.iter().enumerate() {
+                assert!((m as f64 - (k * 160) as f64 / n as f64).abs() <= 0.5);
+            }
+        }
+        // As many points as elements: every node.
+        assert_eq!(nodes(160).iter().sum::<usize>(), (0..160).sum::<usize>());
+    }
+
+    /// A started stationary track of 20 bays under 100 kN at the default start.
+    fn started(n: usize) -> (StationaryTimeTrack, f64, f64) {
+        let o = [
+            "contact.load=\"stationary\"".to_string(),
+            format!("contact.stationary_points={n}"),
+            "track.support.bays=20".to_string(),
+        ];
+        let cfg = RunConfig::default_case(&o).unwrap();
+        let mut t = StationaryTimeTrack::new(&cfg).unwrap();
+        let x0 = cfg.start_x();
+        let wheels = [WheelStart {
+            x: x0,
+            static_load: 1e5,
+            interface_mass: 561.0,
+        }];
+        t.prepare(&wheels).unwrap();
+        let mut z = [0.0];
+        t.start(&wheels, 5e-7, 0.0, &mut z).unwrap();
+        (t, x0, z[0])
+    }
+
+    #[test]
+    fn the_interpolated_rail_is_continuous_and_periodic_over_the_span() {
+        let (t, x0, _) = started(12);
+        assert_eq!(t.origin(), x0, "the default start is over a sleeper");
+        let pool = t.pool.as_ref().unwrap();
+        let z = |x: f64| t.interpolated(pool, t.bracket_at(x)).z;
+        let d = 0.7;
+        // On each load point the copy's own static deflection; across it, no jump.
+        for (k, &xk) in t.load_points().iter().enumerate() {
+            let own = t.copy_rail_point(k).unwrap().z;
+            assert!((z(xk) - own).abs() <= 1e-15, "copy {k}");
+            assert!((z(xk - 1e-9) - own).abs() < 1e-12 && (z(xk + 1e-9) - own).abs() < 1e-12);
+        }
+        // Span to span: the next sleeper is copy 0 again.
+        assert_eq!(z(x0 + d).to_bits(), z(x0).to_bits());
+        assert!((z(x0 + 2.5 * d) - z(x0 + 0.5 * d)).abs() < 1e-15);
+        // Mid-span deflects more than over the sleeper.
+        assert!(z(x0 + 0.5 * d) < z(x0) - 1e-6);
+    }
+
+    #[test]
+    fn the_rail_profile_under_the_wheel_is_the_rail_the_wheel_sees() {
+        let (mut t, x0, z0) = started(12);
+        let mut out = [WheelContact::default()];
+        // The wheel at its static height, moved through two spans in 7 mm steps.
+        for i in 0..200 {
+            let x = x0 + 0.007 * i as f64;
+            t.contact(&[x], &[z0], &mut out).unwrap();
+            let c = out[0];
+            assert!(c.in_contact && c.force > 0.0);
+            let profile = t.rail_z(x);
+            assert!(
+                (profile - c.z_rail).abs() <= 1e-15,
+                "x = {x}: {profile} vs {}",
+                c.z_rail
+            );
+            // Next to the wheel the profile is the rail near it, not a jump.
+            assert!((t.rail_z(x + 0.01) - c.z_rail).abs() < 2e-5);
+            t.advance_with(&mut || {});
+        }
     }
 }

@@ -47,6 +47,9 @@ pub enum RunError {
     /// The plane model could not be built or solved.
     #[error(transparent)]
     Plane(#[from] crate::track::plane::track::PlaneError),
+    /// The cantilever check of `railvib cantilever` could not be built or solved.
+    #[error("{0}")]
+    Cantilever(String),
     /// A frequency sweep was interrupted.
     #[error("interrupted after {done} of {total} frequencies; nothing was written")]
     SweepInterrupted {

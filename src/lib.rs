@@ -60,6 +60,7 @@ pub mod integrate;
 pub mod output;
 pub mod platform;
 pub mod run;
+pub mod study;
 pub mod telemetry;
 pub mod track;
 pub mod vehicle;

@@ -22,8 +22,9 @@ use railvib::output::compare::RunData;
 use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 use cli::{
-    without_ros, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs, FmiArg, FmuArgs,
-    InspectArgs, MeshArgs, ReceptanceArgs, RunArgs, TrackArgs, VehicleArgs, VehicleSource,
+    without_ros, CantileverArgs, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs,
+    FmiArg, FmuArgs, InspectArgs, MeshArgs, ReceptanceArgs, RunArgs, StudyArgs, TrackArgs,
+    VehicleArgs, VehicleSource,
 };
 
 /// Parses the command line, runs the command and exits with its status; an error is printed
@@ -59,6 +60,8 @@ fn real_main(cli: Cli) -> Result<i32> {
         Command::Compare(args) => cmd_compare(args),
         Command::Inspect(args) => cmd_inspect(args),
         Command::Fmu(args) => cmd_fmu(args),
+        Command::Cantilever(args) => cmd_cantilever(args),
+        Command::Study(args) => cmd_study(args),
     }
 }
 
@@ -622,4 +625,199 @@ fn cmd_fmu(args: FmuArgs) -> Result<i32> {
         );
     }
     Ok(0)
+}
+
+/// `railvib cantilever`: the transition-scheme check of the study's Table 4.
+fn cmd_cantilever(args: CantileverArgs) -> Result<i32> {
+    let CantileverArgs { out, quiet } = args;
+    let dir = out.unwrap_or_else(|| railvib::run::default_dir("cantilever"));
+    let cfg = RunConfig::default_case(&[])?;
+    let s = railvib::run::cantilever::write(&cfg, &dir)
+        .with_context(|| format!("cannot write the cantilever study to {}", dir.display()))?;
+    if !quiet {
+        println!(
+            "railvib: cantilever → {} (exact end deflection {}; {:.2} s)",
+            dir.display(),
+            s.exact,
+            s.wall_time
+        );
+        println!("  family  scheme   refine  elements (tri)  nodes  corner     error %   mean       error %");
+        for (fam, rows) in [("study", &s.study_family), ("rail", &s.rail_family)] {
+            for r in rows {
+                println!(
+                    "  {fam:<6}  {:<7}  {:>6}  {:>8} ({:>3})  {:>5}  {:>9.3}  {:>7.2}  {:>9.3}  {:>7.2}",
+                    r.scheme,
+                    r.refine,
+                    r.elements,
+                    r.triangles,
+                    r.nodes,
+                    r.tip.corner,
+                    100.0 * r.corner_error,
+                    r.tip.mean,
+                    100.0 * r.mean_error
+                );
+            }
+        }
+    }
+    Ok(0)
+}
+
+/// Progress of `railvib study`: one line per part and a bar of its steps or frequencies.
+struct StudyLines {
+    quiet: bool,
+    bar: std::sync::Mutex<ProgressBar>,
+}
+
+impl railvib::run::Progress for StudyLines {
+    fn start(&self, total: u64) {
+        self.bar
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .set_length(total);
+    }
+    fn update(&self, done: u64) {
+        self.bar
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .set_position(done);
+    }
+    fn finish(&self) {
+        self.bar
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .finish_and_clear();
+    }
+}
+
+impl railvib::study::StudyObserver for StudyLines {
+    fn planned(&self, to_run: usize, reused: usize, estimate: f64) {
+        if !self.quiet {
+            eprintln!(
+                "railvib study: {to_run} parts to run, {reused} reused or not planned; estimated {}",
+                railvib::study::human_time(estimate)
+            );
+        }
+    }
+    fn part_start(
+        &self,
+        index: usize,
+        count: usize,
+        part: &railvib::study::Part,
+        size: &str,
+        estimate: f64,
+    ) {
+        if self.quiet {
+            return;
+        }
+        eprintln!(
+            "[{index}/{count}] {} ({}; {}) — estimated {}",
+            part.id,
+            part.feeds,
+            size,
+            railvib::study::human_time(estimate)
+        );
+        let unit = match part.kind {
+            railvib::study::PartKind::Run => "steps",
+            railvib::study::PartKind::Receptance => "frequencies",
+            _ => "",
+        };
+        *self.bar.lock().unwrap_or_else(|e| e.into_inner()) = progress_bar(false, unit);
+    }
+    fn progress(&self) -> &(dyn railvib::run::Progress + Sync) {
+        self
+    }
+    fn rejected(&self, part: &railvib::study::Part, folder: &std::path::Path, why: &str) {
+        if !self.quiet {
+            eprintln!(
+                "railvib study: not reusing {} for part {}: {why}",
+                folder.display(),
+                part.id
+            );
+        }
+    }
+    fn part_end(
+        &self,
+        part: &railvib::study::Part,
+        state: &railvib::study::PartState,
+        remaining: f64,
+    ) {
+        self.bar
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .finish_and_clear();
+        if self.quiet {
+            return;
+        }
+        use railvib::study::PartState;
+        let what = match state {
+            PartState::Ran { wall_time, .. } => {
+                format!("done in {}", railvib::study::human_time(*wall_time))
+            }
+            PartState::Reused { .. } => "reused".to_string(),
+            PartState::Missing { reason } => reason.clone(),
+        };
+        eprintln!(
+            "      {}: {what}; about {} left",
+            part.id,
+            railvib::study::human_time(remaining)
+        );
+    }
+}
+
+/// `railvib study`: runs or reuses every part, then writes the report.
+fn cmd_study(args: StudyArgs) -> Result<i32> {
+    let StudyArgs {
+        out,
+        plane,
+        runs,
+        resume,
+        quick,
+        quiet,
+    } = args;
+    let study = railvib::study::Study::new(railvib::study::StudyOptions {
+        out: out.clone(),
+        plane,
+        runs,
+        resume,
+        quick,
+    })?;
+    let interrupt = interrupt_flag()?;
+    let lines = StudyLines {
+        quiet,
+        bar: std::sync::Mutex::new(ProgressBar::hidden()),
+    };
+    let (record, interrupted) = match study.run(&lines, &interrupt) {
+        Ok(r) => r,
+        Err(e @ railvib::study::StudyError::Folder { .. }) => return Err(e.into()),
+        Err(e) => {
+            eprintln!("railvib study: error: {e}");
+            return Ok(1);
+        }
+    };
+    let missing: Vec<&str> = record
+        .parts
+        .iter()
+        .filter(|r| r.folder().is_none())
+        .map(|r| r.id.as_str())
+        .collect();
+    if !quiet {
+        eprintln!(
+            "railvib study: report → {} ({} of {} parts{})",
+            out.join("report.html").display(),
+            record.parts.len() - missing.len(),
+            record.parts.len(),
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!("; missing: {}", missing.join(", "))
+            }
+        );
+    }
+    if interrupted {
+        return Ok(130);
+    }
+    let failed = record.parts.iter().any(|r| {
+        matches!(&r.state, railvib::study::PartState::Missing { reason } if reason.starts_with("failed"))
+    });
+    Ok(if failed { 1 } else { 0 })
 }

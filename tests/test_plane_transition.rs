@@ -6,8 +6,9 @@
 //! default track and wheel built with each scheme.
 
 use railvib::config::RunConfig;
+use railvib::run::cantilever;
 use railvib::track::plane::element::{Integration, Material, Q4};
-use railvib::track::plane::mesh::{GradedPlan, Layer, PlaneElement, PlaneMesh, TransitionScheme};
+use railvib::track::plane::mesh::{PlaneElement, PlaneMesh, TransitionScheme};
 use railvib::track::plane::track::{Part, PlaneTrack};
 use railvib::track::plane::wheel::PlaneWheel;
 
@@ -262,8 +263,14 @@ fn every_graded_mesh_passes_the_patch_test() {
         let (mesh, _, _) = graded(scheme);
         for (what, m) in [
             ("graded block", &mesh),
-            ("study cantilever mesh", &study_mesh(scheme, 1)),
-            ("rail-like cantilever mesh", &rail_like_mesh(scheme, 1)),
+            (
+                "study cantilever mesh",
+                &cantilever::study_mesh(scheme, 1).unwrap(),
+            ),
+            (
+                "rail-like cantilever mesh",
+                &cantilever::rail_like_mesh(scheme, 1).unwrap(),
+            ),
         ] {
             let e = patch_test_error(m);
             eprintln!("{scheme:?} {what}: patch test error {e:.1e}");
@@ -272,143 +279,18 @@ fn every_graded_mesh_passes_the_patch_test() {
     }
 }
 
-/// End deflections of the Pian–Sumihara cantilever: mean over the end nodes and at the bottom
-/// corner (exactly 102.625 all along the end).
-#[derive(Debug, Clone, Copy)]
-struct Tip {
-    mean: f64,
-    corner: f64,
-}
-
-/// The Pian–Sumihara cantilever (0 ≤ x ≤ 10, −1 ≤ z ≤ 1) on `mesh`: root nodes at the exact
-/// displacements, parabolic shear P = 300 on x = 10.
-fn cantilever(mesh: &PlaneMesh) -> Tip {
-    let (p, l, d, e, nu): (f64, f64, f64, f64, f64) = (300.0, 10.0, 2.0, 1500.0, 0.25);
-    let i2 = d.powi(3) / 12.0;
-    let exact = |x: f64, z: f64| {
-        let u = -p * z / (6.0 * e * i2)
-            * ((6.0 * l - 3.0 * x) * x + (2.0 + nu) * (z * z - d * d / 4.0));
-        let v = p / (6.0 * e * i2)
-            * (3.0 * nu * z * z * (l - x)
-                + (4.0 + 5.0 * nu) * d * d * x / 4.0
-                + (3.0 * l - x) * x * x);
-        [u, v]
-    };
-    let tau = |z: f64| p / (2.0 * i2) * (d * d / 4.0 - z * z);
-    let mut end: Vec<usize> = (0..mesh.nodes.len())
-        .filter(|&i| (mesh.nodes[i][0] - l).abs() < 1e-9)
-        .collect();
-    end.sort_by(|&a, &b| mesh.nodes[a][1].total_cmp(&mesh.nodes[b][1]));
-    let mut f = vec![0.0; mesh.ndofs()];
-    for w in end.windows(2) {
-        let (za, zb) = (mesh.nodes[w[0]][1], mesh.nodes[w[1]][1]);
-        let h = zb - za;
-        let zm = 0.5 * (za + zb);
-        f[2 * w[0] + 1] += h / 6.0 * (tau(za) + 2.0 * tau(zm));
-        f[2 * w[1] + 1] += h / 6.0 * (2.0 * tau(zm) + tau(zb));
-    }
-    let prescribed: Vec<(usize, f64)> = (0..mesh.nodes.len())
-        .filter(|&i| mesh.nodes[i][0].abs() < 1e-9)
-        .flat_map(|i| {
-            let [u, v] = exact(0.0, mesh.nodes[i][1]);
-            [(2 * i, u), (2 * i + 1, v)]
-        })
-        .collect();
-    let u = mesh
-        .solve_static(Integration::IncompatibleModes, &f, &prescribed)
-        .unwrap();
-    Tip {
-        mean: end.iter().map(|&i| u[2 * i + 1]).sum::<f64>() / end.len() as f64,
-        corner: u[2 * end[0] + 1],
-    }
-}
-
-/// A cantilever mesh (0 ≤ x ≤ 10, −1 ≤ z ≤ 1) with one transition of `scheme`: `fine` layers
-/// (heights [m]) of `columns` fine elements along the fine edge, the transition layer `t` [m]
-/// high, then `coarse` layers of `columns / ratio` elements. With `fine_bottom` the fine edge is
-/// the bottom one (the block is built fine edge first and turned by 180°: s runs from x = 10
-/// to x = 0 and depth upwards from z = −1, which keeps the elements counter-clockwise);
-/// otherwise the top one, as in the rail.
-fn one_transition(
-    scheme: TransitionScheme,
-    columns: usize,
-    fine: &[f64],
-    t: f64,
-    coarse: &[f64],
-    fine_bottom: bool,
-) -> PlaneMesh {
-    let layer = |height: f64| Layer {
-        height,
-        thickness: 1.0,
-        material: 0,
-    };
-    let plan = GradedPlan {
-        levels: vec![
-            fine.iter().map(|&h| layer(h)).collect(),
-            coarse.iter().map(|&h| layer(h)).collect(),
-        ],
-        transitions: vec![layer(t)],
-    };
-    let depth = fine.iter().chain(coarse).sum::<f64>() + t;
-    assert!((depth - 2.0).abs() < 1e-12, "{depth}");
-    let map = move |s: f64, d: f64| {
-        if fine_bottom {
-            [10.0 * (1.0 - s), -1.0 + d]
-        } else {
-            [10.0 * s, 1.0 - d]
-        }
-    };
-    PlaneMesh::graded(columns, &plan, scheme, vec![M], false, map).unwrap()
-}
-
-/// The study's kind of cantilever mesh (study §3.1, Fig. 10, Table 4): six elements along the
-/// bottom edge, one transition, about equal node counts. The study's counts (14 / 18 / 15
-/// elements, 21 / 22 / 23 nodes) are matched best with the fine edge at the bottom: one layer
-/// of 6 fine elements, the transition, one layer of 6 / ratio coarse elements, all three
-/// layers 2/3 high (14 / 18 / 16 elements, 20 / 22 / 24 nodes). `refine` = r halves, quarters
-/// … the elements: 6r fine columns, r fine layers, the transition and r coarse layers, all
-/// 2 / (2r + 1) high.
-fn study_mesh(scheme: TransitionScheme, refine: usize) -> PlaneMesh {
-    let h = 2.0 / (2 * refine + 1) as f64;
-    one_transition(
-        scheme,
-        6 * refine,
-        &vec![h; refine],
-        h,
-        &vec![h; refine],
-        true,
-    )
-}
-
-/// The rail's orientation: the fine edge on top, six coarse elements along the bottom (6 ·
-/// ratio fine ones on top), the transition at the scheme's natural height
-/// ([`TransitionScheme::transition_height`] of the fine width) and the rest shared by one fine
-/// and one coarse layer; `refine` = r as in [`study_mesh`].
-fn rail_like_mesh(scheme: TransitionScheme, refine: usize) -> PlaneMesh {
-    let columns = 6 * refine * scheme.ratio();
-    let t = scheme.transition_height(10.0 / columns as f64);
-    let h = (2.0 - t) / (2 * refine) as f64;
-    one_transition(
-        scheme,
-        columns,
-        &vec![h; refine],
-        t,
-        &vec![h; refine],
-        false,
-    )
-}
-
 /// Tip errors (bottom corner, relative) of the three schemes at refinements 1, 2, 4 on the
-/// meshes of `mesh`, printed as a table (with the study's Table 4 beside the unrefined rows
-/// if `with_study`). Checks that every error is negative (too stiff), under 50 % and falls
-/// with refinement.
+/// meshes of `mesh` (the solves of `railvib cantilever`, `railvib::run::cantilever`), printed
+/// as a table (with the study's Table 4 beside the unrefined rows if `with_study`). Checks
+/// that no mesh is inverted, every error is negative (too stiff), under 50 % and falls with
+/// refinement.
 fn scheme_table(
     title: &str,
-    mesh: impl Fn(TransitionScheme, usize) -> PlaneMesh,
+    mesh: impl Fn(TransitionScheme, usize) -> Result<PlaneMesh, railvib::error::RunError> + Copy,
     with_study: bool,
 ) -> [[f64; 3]; 3] {
     use std::fmt::Write;
-    let exact = 102.625;
+    let exact = cantilever::EXACT_TIP;
     // The study (its own cantilever, analytical 10.23): Mesh 1 14 elements / 21 nodes,
     // 38.2 %; Mesh 2 18 / 22, 15.5 %; Mesh 3 15 / 23, 7.1 % (all too stiff).
     let study = [(14, 21, 38.2), (18, 22, 15.5), (15, 23, 7.1)];
@@ -421,41 +303,39 @@ fn scheme_table(
             ""
         }
     );
-    let mut errors = [[0.0; 3]; 3];
-    for (s, scheme) in SCHEMES.into_iter().enumerate() {
-        for (k, refine) in [1, 2, 4].into_iter().enumerate() {
-            let m = mesh(scheme, refine);
-            let q = m.quality();
-            assert_eq!(q.inverted, 0, "{scheme:?}");
-            let bottom = m
-                .nodes
-                .iter()
-                .filter(|p| (p[1] + 1.0).abs() < 1e-12)
-                .count()
-                - 1;
-            let tip = cantilever(&m);
-            let (ec, em) = (tip.corner / exact - 1.0, tip.mean / exact - 1.0);
-            errors[s][k] = ec;
-            let st = if with_study && refine == 1 {
-                format!("  [{}, {}, −{}]", study[s].0, study[s].1, study[s].2)
-            } else {
-                String::new()
-            };
-            let _ = writeln!(
-                table,
-                "  {:<8} {:>6}  {:>6}  {:>8} ({:>3})  {:>5}  {:>8.3}  {:>7.2}  {:>7.3}  {:>7.2}{st}",
-                format!("{scheme:?}"),
-                refine,
-                bottom,
-                q.elements,
-                q.triangles,
-                q.nodes,
-                tip.corner,
-                100.0 * ec,
-                tip.mean,
-                100.0 * em,
+    for scheme in SCHEMES {
+        for refine in [1, 2, 4] {
+            assert_eq!(
+                mesh(scheme, refine).unwrap().quality().inverted,
+                0,
+                "{scheme:?}"
             );
         }
+    }
+    let rows = cantilever::family(mesh).unwrap();
+    let mut errors = [[0.0; 3]; 3];
+    for (i, r) in rows.iter().enumerate() {
+        let (s, k) = (i / 3, i % 3);
+        errors[s][k] = r.corner_error;
+        let st = if with_study && r.refine == 1 {
+            format!("  [{}, {}, −{}]", study[s].0, study[s].1, study[s].2)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            table,
+            "  {:<8} {:>6}  {:>6}  {:>8} ({:>3})  {:>5}  {:>8.3}  {:>7.2}  {:>7.3}  {:>7.2}{st}",
+            r.scheme,
+            r.refine,
+            r.bottom_elements,
+            r.elements,
+            r.triangles,
+            r.nodes,
+            r.tip.corner,
+            100.0 * r.corner_error,
+            r.tip.mean,
+            100.0 * r.mean_error,
+        );
     }
     eprint!("{table}");
     for (s, e) in errors.iter().enumerate() {
@@ -474,7 +354,7 @@ fn scheme_table(
 fn on_the_studys_cantilever_meshes_all_schemes_are_too_stiff_scheme_1_most_and_all_converge() {
     let e = scheme_table(
         "the study's meshes (six fine elements along the bottom, one transition)",
-        study_mesh,
+        cantilever::study_mesh,
         true,
     );
     // Scheme 1 (trapezoids of aspect ratio 3, the study's 38 %) is the stiffest at every
@@ -493,7 +373,7 @@ fn on_the_studys_cantilever_meshes_all_schemes_are_too_stiff_scheme_1_most_and_a
 fn in_the_rails_orientation_scheme_3_is_the_most_accurate_and_scheme_2_the_least() {
     let e = scheme_table(
         "fine edge on top as in the rail (six coarse elements along the bottom)",
-        rail_like_mesh,
+        cantilever::rail_like_mesh,
         false,
     );
     for k in 0..3 {
@@ -514,7 +394,7 @@ fn the_cantilever_on_a_transition_mesh_converges_and_beats_the_studys_scheme_3_e
     let finer =
         PlaneMesh::graded_block(0.0, 1.0, 10.0, 36, &[(4, 0.2), (2, 0.3)], &[0.6], 1.0, M).unwrap();
     let regular = PlaneMesh::grid(0.0, -1.0, 10.0, 20, &[(2.0 / 3.0, 1.0); 3], M);
-    let err = |m: &PlaneMesh| cantilever(m).mean / exact - 1.0;
+    let err = |m: &PlaneMesh| cantilever::tip(m).unwrap().mean / exact - 1.0;
     let (eg, ef, er) = (err(&graded), err(&finer), err(&regular));
     let (qg, qf, qr) = (graded.quality(), finer.quality(), regular.quality());
     eprintln!(

@@ -139,6 +139,14 @@ pub enum Command {
     /// 2.0 with `--fmi 2`) for a vehicle-dynamics tool; inside a master it starts
     /// `railvib track` as its own process, one communication step per doStep.
     Fmu(FmuArgs),
+    /// The Pian–Sumihara cantilever on meshes with one transition of each scheme (the
+    /// study's Table 4 and Figs. 8, 10): `cantilever.json`, `cantilever.csv`, mesh pictures.
+    Cantilever(CantileverArgs),
+    /// The source study reproduced: runs or reuses every case its comparison needs and writes
+    /// `report.html` and `report.md` with railvib's version of each figure and table beside
+    /// the study's values (`docs/study_values.toml`). The plane time-domain cases (40–60 min
+    /// each) run only with `--plane`.
+    Study(StudyArgs),
 }
 
 /// FMI version of `railvib fmu`.
@@ -279,6 +287,44 @@ pub struct ContactArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// No summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `railvib cantilever`.
+#[derive(Args)]
+pub struct CantileverArgs {
+    /// Output folder (default runs/cantilever-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No table on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `railvib study`.
+#[derive(Args)]
+pub struct StudyArgs {
+    /// The study's folder: `report.html`, `report.md`, `figures/`, `runs/<part>/`,
+    /// `study.json`. Rerunning the same command resumes an interrupted study.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also run the plane time-domain cases (about 40–60 min each on two cores).
+    #[arg(long)]
+    pub plane: bool,
+    /// Reuse run folders made earlier (by `railvib run`, `receptance`, … or another study)
+    /// whose resolved config matches a part's; repeatable. A folder of the same case with
+    /// another config is reported, not used.
+    #[arg(long = "runs", value_name = "DIR")]
+    pub runs: Vec<PathBuf>,
+    /// Work in an `--out` that holds another study's runs or other files: parts whose config
+    /// differs are run again.
+    #[arg(long)]
+    pub resume: bool,
+    /// The quick study: short runs, coarse sweeps and meshes (minutes; not the study's cases).
+    #[arg(long)]
+    pub quick: bool,
+    /// No progress lines.
     #[arg(long)]
     pub quiet: bool,
 }

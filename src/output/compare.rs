@@ -145,7 +145,7 @@ fn bad(path: &Path, message: impl Into<String>) -> OutputError {
 }
 
 /// A CSV file of floats with a header row: the column names and the columns.
-fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), OutputError> {
+pub fn read_csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), OutputError> {
     let text = read_text(path)?;
     let mut lines = text.lines();
     let header: Vec<String> = lines
@@ -266,7 +266,8 @@ impl RunData {
         })
     }
 
-    fn window(&self) -> [f64; 2] {
+    /// The run's analysis window [s] from its summary.
+    pub fn window(&self) -> [f64; 2] {
         let w = &self.summary["analysis_window"];
         [num(&w[0]), num(&w[1])]
     }

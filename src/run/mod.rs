@@ -6,6 +6,7 @@
 //!   (errors here leave no folder)      (folder marked INCOMPLETE while stepping)
 //! ```
 
+pub mod cantilever;
 pub mod contact;
 pub mod energy;
 pub mod mesh;

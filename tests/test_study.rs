@@ -149,6 +149,20 @@ fn quick_study_report_has_every_figure_and_every_table_row() {
     );
     assert_eq!(r["images"], r["md_images"], "{r}");
     assert_eq!(r["missing_shown"], serde_json::json!([]), "{r}");
+    // With every part present, every value of the file resolves, but one: the quick runs'
+    // 10 ms window has no one-third-octave band at or below 160 Hz (its spectrum's resolution
+    // is 100 Hz). The full study resolves it (0.1 s window, bands from 20 Hz).
+    let unresolved: Vec<&str> = r["unresolved"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(unresolved.len(), 1, "{r}");
+    assert!(
+        unresolved[0].starts_with("fig5 row 3: — (no bands at or below 160 Hz"),
+        "{r}"
+    );
     for (id, state) in states(dir) {
         assert_eq!(state, "ran", "part {id}");
         assert!(dir.join("runs").join(&id).is_dir(), "runs/{id}");

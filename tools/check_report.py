@@ -10,6 +10,8 @@ Checks:
   folder that is a PNG with a non-empty image (signature and IHDR read here);
 - every item with values has one <table class="values"> whose rows (<tr> with <td>) number
   exactly the item's values, five cells each, and whose data-rows says the same;
+- railvib's value cells that start with "—" (a value railvib could not read from a part that is
+  present) are listed as `unresolved`;
 - the parts table has one row per part of study.json, and every part that study.json calls
   missing and an item needs is shown as missing (a .missing paragraph or a "missing" cell).
 
@@ -73,6 +75,7 @@ def main():
 
     images = []
     no_images = []
+    unresolved = []
     rows_total = 0
     for it in items:
         sec = by_id.get(it["id"])
@@ -110,8 +113,12 @@ def main():
                 q = " ".join(cells[0].text_content().split())
                 if not q.startswith(" ".join(values[k]["quantity"].split())):
                     problems.append(f"{it['id']} row {k}: quantity {q!r}")
-                if not cells[1].text_content().strip():
+                got = cells[1].text_content().strip()
+                if not got:
                     problems.append(f"{it['id']} row {k}: empty railvib value")
+                elif got.startswith("—"):
+                    # railvib's value could not be read from a part that is present.
+                    unresolved.append(f"{it['id']} row {k}: {got}")
         rows_total += len(rows)
 
     # Parts table against study.json.
@@ -145,6 +152,7 @@ def main():
         "sections_without_images": no_images,
         "md_images": len(md_images),
         "value_rows": rows_total,
+        "unresolved": unresolved,
         "parts": len(names),
         "missing_shown": sorted(x for x in shown if x),
     }

@@ -243,6 +243,11 @@ impl<'a> Ctx<'a> {
                 "/wheels/0/contact_force/peak_to_peak",
                 &|a, b| a - b,
             ),
+            // A default the resolved config does not write out.
+            "stationary_points" => match self.config("beam_single_21_stationary") {
+                Some(c) => Got::Number(c.contact.stationary_points as f64),
+                None => self.missing("beam_single_21_stationary"),
+            },
             "stationary_wheel_mean_difference" => two(
                 "beam_single_21_stationary",
                 "beam_single_21",
@@ -381,9 +386,10 @@ impl<'a> Ctx<'a> {
 }
 
 /// The names a `metric:<name>` source of docs/study_values.toml may use.
-pub const METRICS: [&str; 12] = [
+pub const METRICS: [&str; 13] = [
     "beam_mesh_mean_difference",
     "beam_mesh_p2p_difference",
+    "stationary_points",
     "stationary_force_p2p_difference",
     "stationary_wheel_mean_difference",
     "stationary_rail_acceleration_difference",

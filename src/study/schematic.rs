@@ -63,6 +63,14 @@ impl Pen<'_, '_> {
             .map_err(|e| self.err(e))
     }
 
+    /// Lines of 15 px text, 18 px apart, the first at `at`.
+    fn lines(&self, lines: &[String], at: (i32, i32)) -> Result<(), OutputError> {
+        for (k, line) in lines.iter().enumerate() {
+            self.text(line, (at.0, at.1 + 18 * k as i32), 15)?;
+        }
+        Ok(())
+    }
+
     /// A vertical zig-zag spring from `top` down to `bottom` at x.
     fn spring(&self, x: i32, top: i32, bottom: i32) -> Result<(), OutputError> {
         let len = bottom - top;
@@ -180,31 +188,27 @@ pub fn draw(path: &Path, model: Model, cfg: &RunConfig) -> Result<(), OutputErro
     )?;
     // Element values in the first bay, between its two supports.
     let lx = x0 + 32;
-    for (k, line) in [
-        "pad".to_string(),
-        format!("{:.3e} N/m", s.pad_stiffness),
-        format!("{:.3e} N·s/m", s.pad_damping),
-    ]
-    .iter()
-    .enumerate()
-    {
-        pen.text(line, (lx, RAIL_Y + 24 + 18 * k as i32), 15)?;
-    }
+    pen.lines(
+        &[
+            "pad".to_string(),
+            format!("{:.3e} N/m", s.pad_stiffness),
+            format!("{:.3e} N·s/m", s.pad_damping),
+        ],
+        (lx, RAIL_Y + 24),
+    )?;
     pen.text(
         &format!("sleeper {} kg", s.sleeper_mass),
         (lx + 8, SLEEPER_Y - 8),
         15,
     )?;
-    for (k, line) in [
-        "ballast".to_string(),
-        format!("{:.3e} N/m", s.ballast_stiffness),
-        format!("{:.3e} N·s/m", s.ballast_damping),
-    ]
-    .iter()
-    .enumerate()
-    {
-        pen.text(line, (lx, SLEEPER_Y + 34 + 18 * k as i32), 15)?;
-    }
+    pen.lines(
+        &[
+            "ballast".to_string(),
+            format!("{:.3e} N/m", s.ballast_stiffness),
+            format!("{:.3e} N·s/m", s.ballast_damping),
+        ],
+        (lx, SLEEPER_Y + 34),
+    )?;
     pen.text(
         &format!("sleeper spacing d = {} m", s.sleeper_spacing),
         (x1 - 250, GROUND_Y + 30),

@@ -22,13 +22,65 @@ use railvib::output::compare::RunData;
 use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 use cli::{
-    without_ros, CantileverArgs, CaseArgs, Cli, Command, CompareArgs, ContactArgs, EnergyArgs,
-    FmiArg, FmuArgs, InspectArgs, MeshArgs, ReceptanceArgs, RunArgs, StudyArgs, TrackArgs,
-    VehicleArgs, VehicleSource,
+    without_ros, CantileverArgs, CaseArgs, CasesArgs, Cli, Command, CompareArgs, ContactArgs,
+    EnergyArgs, FmiArg, FmuArgs, InspectArgs, ManArgs, MeshArgs, ReceptanceArgs, RunArgs,
+    StudyArgs, TrackArgs, VehicleArgs, VehicleSource,
 };
 
+/// A command-line argument that is out of range or inconsistent: exit status 2, like a clap
+/// usage error or a config error.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Usage(String);
+
+/// `return Err(Usage(format!(…)).into())`.
+macro_rules! usage {
+    ($($t:tt)*) => {
+        return Err(Usage(format!($($t)*)).into())
+    };
+}
+
+/// The exit status of a failed command: 2 for a usage or config error (the command line or
+/// the config must change), 1 for a runtime failure (the same command may work on another
+/// machine, folder or day). An interruption returns 130 as an `Ok` status, not as an error.
+fn exit_code(e: &anyhow::Error) -> i32 {
+    use railvib::error::TrackError;
+    let config = |c: &(dyn std::error::Error + 'static)| {
+        c.is::<Usage>()
+            || c.is::<railvib::config::ConfigError>()
+            || matches!(c.downcast_ref::<RunError>(), Some(RunError::Config(_)))
+            || matches!(c.downcast_ref::<TrackError>(), Some(TrackError::Config(_)))
+            || matches!(
+                c.downcast_ref::<CouplingError>(),
+                Some(CouplingError::Model(TrackError::Config(_)))
+            )
+    };
+    if e.chain().any(config) {
+        2
+    } else {
+        1
+    }
+}
+
+/// The error and its causes on one line, each cause once: a message that already quotes its
+/// cause (`cannot write x: Read-only file system (os error 30)`) is not followed by it again.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
 /// Parses the command line, runs the command and exits with its status; an error is printed
-/// on one line and exits 2.
+/// on one line and exits with [`exit_code`] (2 usage or config, 1 runtime).
 fn main() {
     let cli = Cli::parse();
     let who = match cli.command {
@@ -39,9 +91,8 @@ fn main() {
     match real_main(cli) {
         Ok(code) => std::process::exit(code),
         Err(e) => {
-            // `{:#}` prints the whole cause chain on one line, without a backtrace.
-            eprintln!("{who}: error: {e:#}");
-            std::process::exit(2);
+            eprintln!("{who}: error: {}", error_line(&e));
+            std::process::exit(exit_code(&e));
         }
     }
 }
@@ -62,7 +113,45 @@ fn real_main(cli: Cli) -> Result<i32> {
         Command::Fmu(args) => cmd_fmu(args),
         Command::Cantilever(args) => cmd_cantilever(args),
         Command::Study(args) => cmd_study(args),
+        Command::Cases(args) => cmd_cases(args),
+        Command::Completions(args) => {
+            let mut cmd = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(args.shell, &mut cmd, "railvib", &mut std::io::stdout());
+            Ok(0)
+        }
+        Command::Man(args) => cmd_man(args),
     }
+}
+
+/// `railvib cases`: the embedded launch configs, or one's TOML.
+fn cmd_cases(args: CasesArgs) -> Result<i32> {
+    use railvib::config::cases;
+    if let Some(name) = args.name {
+        match cases::text(&name) {
+            Some(t) => print!("{t}"),
+            None => usage!(
+                "no case `{name}`; `railvib cases` lists them ({} cases)",
+                cases::CASES.len()
+            ),
+        }
+        return Ok(0);
+    }
+    let width = cases::CASES.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
+    for (name, text) in cases::CASES {
+        println!("{name:<width$}  {}", cases::description(text));
+    }
+    Ok(0)
+}
+
+/// `railvib man`: a roff page per command, from the same definitions as `--help`.
+fn cmd_man(args: ManArgs) -> Result<i32> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let cmd = <Cli as clap::CommandFactory>::command();
+    clap_mangen::generate_to(cmd, &args.out)
+        .with_context(|| format!("cannot write the man pages into {}", args.out.display()))?;
+    eprintln!("railvib man: pages written to {}", args.out.display());
+    Ok(0)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -415,7 +504,7 @@ fn cmd_contact(args: ContactArgs) -> Result<i32> {
         quiet,
     } = args;
     if !(0.0..=1.0).contains(&friction) {
-        anyhow::bail!("--friction {friction} is out of range: use a value in [0, 1]");
+        usage!("--friction {friction} is out of range: use a value in [0, 1]");
     }
     let cfg = case.load()?;
     let dir = out.unwrap_or_else(|| tagged_run_dir(&cfg, "contact"));
@@ -449,7 +538,22 @@ fn cmd_contact(args: ContactArgs) -> Result<i32> {
 /// `railvib config`: prints the resolved config, its time step and the track's size.
 fn cmd_config(case: CaseArgs) -> Result<i32> {
     let cfg = case.load()?;
-    let prepared = railvib::run::Prepared::new(&cfg)?;
+    let prepared = match railvib::run::Prepared::new(&cfg) {
+        Ok(p) => p,
+        // A valid config that the time-domain set-up refuses (a plane mesh whose fine part
+        // does not cover a wheel path: a case for `mesh`, `contact` and `receptance`) is
+        // still a config: print it and say what `run` would answer.
+        Err(RunError::Config(e)) if cfg.track.model == TrackModelKind::Plane => {
+            print!("{}", cfg.to_toml());
+            println!("# run: refused: {e}");
+            println!(
+                "# this config is for `railvib mesh`, `contact` and `receptance` (plane track, \
+                 frequency domain and statics)"
+            );
+            return Ok(0);
+        }
+        Err(e) => return Err(e.into()),
+    };
     print!("{}", cfg.to_toml());
     println!(
         "# time step {:.6e} s, stable limit {:.6e} s, {} steps",
@@ -499,14 +603,14 @@ fn cmd_compare(args: CompareArgs) -> Result<i32> {
     } = args;
     let window = compare_window(window.as_deref())?;
     if !labels.is_empty() && labels.len() != runs.len() {
-        anyhow::bail!(
+        usage!(
             "--labels has {} labels for {} runs: give one per run, comma-separated",
             labels.len(),
             runs.len()
         );
     }
     if !(max_frequency.is_finite() && max_frequency > 0.0) {
-        anyhow::bail!("--max-frequency = {max_frequency}: allowed (0, ∞) Hz");
+        usage!("--max-frequency = {max_frequency}: allowed (0, ∞) Hz");
     }
     let mut data = Vec::with_capacity(runs.len());
     for (i, dir) in runs.iter().enumerate() {
@@ -528,7 +632,7 @@ fn compare_window(window: Option<&[f64]>) -> Result<Option<[f64; 2]>> {
     Ok(match window {
         None => None,
         Some(&[a, b]) if a.is_finite() && b.is_finite() && 0.0 <= a && a < b => Some([a, b]),
-        Some(w) => anyhow::bail!(
+        Some(w) => usage!(
             "--window = {}: give START,END in seconds with 0 ≤ START < END",
             w.iter()
                 .map(|v| v.to_string())

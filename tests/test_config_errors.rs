@@ -38,10 +38,18 @@ fn bad_bogie_values_are_errors_naming_field_value_and_range() {
         ),
         ("vehicle.bogie.frame_poisson_ratio", "0.5", "(-1, 0.5)"),
         ("vehicle.bogie.frame_elements", "1", "2 ..= 1024"),
-        ("vehicle.bogie.frame_radius", "1.5", "(0, 1]"),
-        ("vehicle.bogie.secondary_stiffness", "0.0", "> 0"),
-        ("vehicle.bogie.frame_youngs_modulus", "-2e11", "> 0"),
-        ("vehicle.bogie.secondary_damping", "-1.0", ">= 0"),
+        ("vehicle.bogie.frame_radius", "1.5", "[0.001, 1] m"),
+        (
+            "vehicle.bogie.secondary_stiffness",
+            "0.0",
+            "[1000, 1e10] N/m",
+        ),
+        (
+            "vehicle.bogie.frame_youngs_modulus",
+            "-2e11",
+            "[1e9, 1e13] Pa",
+        ),
+        ("vehicle.bogie.secondary_damping", "-1.0", "[0, 1e7] N·s/m"),
     ] {
         let m = err(&[bogie, &format!("{key}={val}")]);
         assert_names(&m, &[key, range]);
@@ -63,24 +71,24 @@ fn unknown_keys_are_errors() {
 
 #[test]
 fn non_positive_masses_stiffnesses_and_lengths_are_errors() {
-    for (key, val) in [
-        ("vehicle.wheel_mass", "0.0"),
-        ("vehicle.sprung_mass", "-1.0"),
-        ("track.support.sleeper_mass", "0.0"),
-        ("track.support.pad_stiffness", "-2e8"),
-        ("track.support.ballast_stiffness", "0.0"),
-        ("vehicle.primary_stiffness", "0.0"),
-        ("contact.hertz_constant", "-1.0"),
-        ("track.rail.area", "0.0"),
-        ("track.mesh.element_size", "-0.001"),
-        ("track.support.sleeper_spacing", "0.0"),
-        ("track.rail.youngs_modulus", "nan"),
+    for (key, val, range) in [
+        ("vehicle.wheel_mass", "0.0", "[1, 10000] kg"),
+        ("vehicle.sprung_mass", "-1.0", "[1, 1e6] kg"),
+        ("track.support.sleeper_mass", "0.0", "[1, 10000] kg"),
+        ("track.support.pad_stiffness", "-2e8", "[1e5, 1e11] N/m"),
+        ("track.support.ballast_stiffness", "0.0", "[1e5, 1e11] N/m"),
+        ("vehicle.primary_stiffness", "0.0", "[1000, 1e10] N/m"),
+        ("contact.hertz_constant", "-1.0", "[1e9, 1e13] N/m^1.5"),
+        ("track.rail.area", "0.0", "[1e-5, 0.1] m²"),
+        ("track.mesh.element_size", "-0.001", "[1e-4, 5] m"),
+        ("track.support.sleeper_spacing", "0.0", "[0.1, 5] m"),
+        ("track.rail.youngs_modulus", "nan", "[1e9, 1e13] Pa"),
     ] {
         let m = err(&[&format!("{key}={val}")]);
-        assert_names(&m, &[key, "> 0"]);
+        assert_names(&m, &[key, range]);
     }
     let m = err(&["track.support.pad_damping=-5.0"]);
-    assert_names(&m, &["track.support.pad_damping", "-5", ">= 0"]);
+    assert_names(&m, &["track.support.pad_damping", "-5", "[0, 1e7]"]);
 }
 
 #[test]
@@ -99,8 +107,12 @@ fn a_path_that_leaves_the_supported_track_is_an_error() {
     assert_names(&m, &["motion.start_x", "-1", "[0, 48.3]"]);
     let m = err(&["motion.start_x=46.0"]);
     assert_names(&m, &["motion.start_x", "46", "path"]);
+    // A path longer than the track: the bays are named.
+    let m = err(&["motion.speed=199.0", "motion.end_time=0.4"]);
+    assert_names(&m, &["track.support.bays", "at least 86", "59.700 m"]);
+    // Faster than the speed range: the speed is named, not the start.
     let m = err(&["motion.speed=300.0"]);
-    assert_names(&m, &["motion.start_x", "path"]);
+    assert_names(&m, &["motion.speed", "300", "[0, 200] m/s"]);
 }
 
 #[test]
@@ -148,7 +160,7 @@ fn other_ranges_are_checked() {
     );
     assert_names(
         &err(&["track.support.bays=1"]),
-        &["track.support.bays", "2 ..= 100000"],
+        &["track.support.bays", "2 ..= 1000"],
     );
     assert_names(&err(&["name=\"a b\""]), &["name"]);
     assert_names(&err(&["motion.profile=\"sinus\""]), &["sinus"]);
@@ -181,7 +193,7 @@ fn the_cli_fails_cleanly_and_leaves_no_complete_run_folder() {
         .unwrap();
     assert!(!o.status.success());
     let msg = String::from_utf8_lossy(&o.stderr);
-    assert_names(&msg, &["vehicle.wheel_mass", "-3", "> 0"]);
+    assert_names(&msg, &["vehicle.wheel_mass", "-3", "[1, 10000] kg"]);
     assert!(!out.exists(), "a run folder was created for a bad config");
     // Missing file.
     let o = common::railvib()
@@ -219,7 +231,7 @@ fn bad_analysis_bands_are_errors_naming_field_value_and_range() {
         ),
         (
             "analysis.high_pass_frequency=2e5",
-            &["analysis.high_pass_frequency", "200000", "(0, 100000]"][..],
+            &["analysis.high_pass_frequency", "2e5", "(0, 100000]"][..],
         ),
         (
             "analysis.band=[-1.0, 1200.0]",

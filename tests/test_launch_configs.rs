@@ -43,6 +43,48 @@ fn every_launch_config_validates_and_sets_up() {
 }
 
 #[test]
+fn the_config_command_accepts_every_launch_config() {
+    // `railvib config` on every shipped case: exit 0, the resolved config, and either the
+    // run's step or, for a plane case whose fine mesh does not cover a wheel path (a case for
+    // `mesh`, `contact` and `receptance`), the reason `run` would refuse it.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch_configs");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("toml"))
+        .collect();
+    names.sort();
+    let mut refused = Vec::new();
+    for path in &names {
+        let out = common::railvib().arg("config").arg(path).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "railvib config {}: {}\n{}",
+            path.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(stdout.contains("name = "), "{}", path.display());
+        if stdout.contains("# run: refused: ") {
+            assert!(
+                stdout.contains("`track.plane.middle_placement`"),
+                "{}: {stdout}",
+                path.display()
+            );
+            refused.push(path.file_stem().unwrap().to_string_lossy().to_string());
+        } else {
+            assert!(
+                stdout.contains("# time step "),
+                "{}: {stdout}",
+                path.display()
+            );
+        }
+    }
+    assert_eq!(refused, ["plane_receptance_mid_span"]);
+}
+
+#[test]
 fn receptance_command_writes_csv_shapes_plots_and_summary() {
     let dir = common::temp_dir("rec");
     let cfg = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -118,4 +160,108 @@ fn receptance_command_writes_csv_shapes_plots_and_summary() {
         "{re_min:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_launch_config_is_embedded_and_runs_by_name() {
+    // The embedded list is the folder's, text for text.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch_configs");
+    let mut files: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().and_then(|e| e.to_str()) == Some("toml"))
+        .map(|p| {
+            (
+                p.file_stem().unwrap().to_string_lossy().to_string(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    let embedded: Vec<(String, String)> = railvib::config::cases::CASES
+        .iter()
+        .map(|(n, t)| (n.to_string(), t.to_string()))
+        .collect();
+    assert_eq!(
+        embedded.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+        files.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+        "src/config/cases.rs lists another set of cases than launch_configs/"
+    );
+    assert!(embedded == files, "an embedded case differs from its file");
+    // `railvib cases` lists each with its description; `cases NAME` prints the file.
+    let out = common::railvib().arg("cases").output().unwrap();
+    assert!(out.status.success());
+    let list = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(list.lines().count(), files.len(), "{list}");
+    assert!(list.contains("beam_bogie_21") && list.contains("two-wheel bogie vehicle"));
+    let out = common::railvib()
+        .args(["cases", "plane_smoke_single"])
+        .output()
+        .unwrap();
+    let (_, text) = files
+        .iter()
+        .find(|(n, _)| n == "plane_smoke_single")
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&out.stdout), *text);
+    // `--case NAME` resolves to the same config as the file.
+    let by_name = common::railvib()
+        .args(["config", "--case", "beam_bogie_21"])
+        .output()
+        .unwrap();
+    let by_file = common::railvib()
+        .arg("config")
+        .arg(dir.join("beam_bogie_21.toml"))
+        .output()
+        .unwrap();
+    assert!(by_name.status.success(), "{by_name:?}");
+    // The resolved TOML, without the `#` lines (they carry the set-up's wall time).
+    let toml = |o: &std::process::Output| -> String {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert!(
+        toml(&by_name) == toml(&by_file),
+        "--case and the file resolve differently"
+    );
+    // An unknown name is a usage error that lists the cases.
+    let bad = common::railvib()
+        .args(["run", "--case", "beam_single_99"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("beam_single_21"));
+}
+
+#[test]
+fn completions_and_man_pages_come_from_the_command_line_definitions() {
+    let out = common::railvib()
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
+    let script = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    for word in ["railvib", "receptance", "--case", "--set", "study"] {
+        assert!(script.contains(word), "bash completion lacks {word}");
+    }
+    let dir = common::temp_dir("man");
+    let out = common::railvib()
+        .args(["man", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let page = std::fs::read_to_string(dir.join("railvib-run.1")).unwrap();
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH"),
+        "not roff: {page:.200}"
+    );
+    assert!(
+        page.contains("\\-\\-case") || page.contains("--case"),
+        "{page:.2000}"
+    );
+    assert!(dir.join("railvib.1").is_file());
+    std::fs::remove_dir_all(&dir).ok();
 }

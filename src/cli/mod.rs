@@ -20,9 +20,13 @@ pub struct Cli {
 /// The case a command works on: a config file (or the embedded default) and overrides.
 #[derive(Args)]
 pub struct CaseArgs {
-    /// Case config (TOML). Without it the embedded default case,
+    /// Case config (TOML). Without it (and without --case) the embedded default case,
     /// launch_configs/beam_single_21.toml.
     pub config: Option<PathBuf>,
+    /// A launch config embedded in the binary, by name (`railvib cases` lists them), e.g.
+    /// --case beam_bogie_21.
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub case: Option<String>,
     /// Override a config field, e.g. --set motion.speed=42 (repeatable; dotted path, TOML
     /// value).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -32,9 +36,10 @@ pub struct CaseArgs {
 impl CaseArgs {
     /// The resolved case: the config file (or the embedded default) with the overrides.
     pub fn load(&self) -> Result<RunConfig> {
-        Ok(match &self.config {
-            Some(p) => RunConfig::from_file_with_overrides(p, &self.overrides)?,
-            None => RunConfig::default_case(&self.overrides)?,
+        Ok(match (&self.config, &self.case) {
+            (Some(p), _) => RunConfig::from_file_with_overrides(p, &self.overrides)?,
+            (None, Some(name)) => railvib::config::cases::load(name, &self.overrides)?,
+            (None, None) => RunConfig::default_case(&self.overrides)?,
         })
     }
 }
@@ -147,6 +152,36 @@ pub enum Command {
     /// the study's values (`docs/study_values.toml`). The plane time-domain cases (40–60 min
     /// each) run only with `--plane`.
     Study(StudyArgs),
+    /// List the launch configs embedded in the binary (run one with `--case NAME`; print its
+    /// TOML with `railvib cases NAME`).
+    Cases(CasesArgs),
+    /// Print a shell completion script, e.g. `railvib completions bash >
+    /// ~/.local/share/bash-completion/completions/railvib`.
+    Completions(CompletionsArgs),
+    /// Write the man pages (railvib.1 and one per subcommand, railvib-run.1, …) into a folder.
+    Man(ManArgs),
+}
+
+/// Arguments of `railvib cases`.
+#[derive(Args)]
+pub struct CasesArgs {
+    /// Print this case's TOML instead of the list.
+    pub name: Option<String>,
+}
+
+/// Arguments of `railvib completions`.
+#[derive(Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    pub shell: clap_complete::Shell,
+}
+
+/// Arguments of `railvib man`.
+#[derive(Args)]
+pub struct ManArgs {
+    /// Folder for the pages (created if missing).
+    #[arg(long, default_value = "man")]
+    pub out: PathBuf,
 }
 
 /// FMI version of `railvib fmu`.

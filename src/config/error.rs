@@ -44,12 +44,49 @@ pub enum ConfigError {
 }
 
 impl ConfigError {
-    /// Shorthand for [`ConfigError::OutOfRange`].
-    pub fn range(field: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+    /// Shorthand for [`ConfigError::OutOfRange`]. A number is shown compactly (`1e308`, not
+    /// 309 digits; see [`ConfigValue`]).
+    pub fn range(field: &str, value: impl ConfigValue, allowed: impl Into<String>) -> Self {
         ConfigError::OutOfRange {
             field: field.to_string(),
-            value: value.to_string(),
+            value: value.config_text(),
             allowed: allowed.into(),
+        }
+    }
+}
+
+/// A value as a config error shows it.
+pub trait ConfigValue {
+    /// The text of the value in the error.
+    fn config_text(&self) -> String;
+}
+
+impl ConfigValue for f64 {
+    /// Plain when short, exponent form when plain would be long.
+    fn config_text(&self) -> String {
+        super::ranges::show(*self)
+    }
+}
+
+macro_rules! display_value {
+    ($($t:ty),*) => {
+        $(impl ConfigValue for $t {
+            fn config_text(&self) -> String {
+                self.to_string()
+            }
+        })*
+    };
+}
+
+display_value!(usize, u64, u32, u16, u8, i64, i32, &str, String, &String, bool);
+
+impl ConfigValue for &dyn std::fmt::Display {
+    /// Its text, or a long number's compact form.
+    fn config_text(&self) -> String {
+        let text = self.to_string();
+        match text.parse::<f64>() {
+            Ok(v) if text.len() > 12 => super::ranges::show(v),
+            _ => text,
         }
     }
 }

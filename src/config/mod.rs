@@ -6,15 +6,27 @@
 //! sections in order, and its module doc lists where each section's checks live (one file per
 //! section under `validate/`; `[track.plane]` in `plane.rs`).
 
+pub mod cases;
 mod error;
 pub mod excitation;
 pub mod motion;
 mod plane;
+pub mod ranges;
 mod validate;
 
 pub use plane::{MiddlePlacement, PlaneConfig, PlaneWheelConfig, Rolling, TransitionScheme};
 
 pub(crate) use validate::whole_divisions;
+
+/// The spelling of a config value as the TOML has it: `"mid_span"` for
+/// `MiddlePlacement::MidSpan` (quoted, as a string value is written), for error messages.
+pub fn config_name<T: Serialize>(v: &T) -> String {
+    match toml::Value::try_from(v) {
+        Ok(toml::Value::String(s)) => format!("{s:?}"),
+        Ok(other) => other.to_string(),
+        Err(_) => "(unprintable)".into(),
+    }
+}
 
 /// Largest number of wheels of a run (and of a step message).
 pub const MAX_WHEELS: usize = 8;
@@ -33,7 +45,7 @@ pub fn wheel_label(i: usize, n: usize) -> String {
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub use error::ConfigError;
+pub use error::{ConfigError, ConfigValue};
 
 /// The default case, `launch_configs/beam_single_21.toml`, embedded so that `railvib run` works
 /// from any directory.
@@ -348,20 +360,20 @@ impl Default for TrackConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RailConfig {
-    /// Young's modulus E [Pa], > 0 (default 2.1e11).
+    /// Young's modulus E [Pa], in [1e9, 1e13] (default 2.1e11).
     pub youngs_modulus: f64,
-    /// Shear modulus G [Pa], > 0 (default 8.0769e10).
+    /// Shear modulus G [Pa], in [1e8, 1e13] (default 8.0769e10).
     pub shear_modulus: f64,
-    /// Density ρ [kg/m³], > 0 (default 7850).
+    /// Density ρ [kg/m³], in [100, 30000] (default 7850).
     pub density: f64,
-    /// Cross-section area A [m²], > 0 (default 7.823e-3).
+    /// Cross-section area A [m²], in [1e-5, 0.1] (default 7.823e-3).
     pub area: f64,
-    /// Second moment of area for vertical bending I [m⁴], > 0 (default 3.155e-5).
+    /// Second moment of area for vertical bending I [m⁴], in [1e-9, 0.01] (default 3.155e-5).
     pub second_moment: f64,
     /// Timoshenko shear coefficient κ [-], in (0, 1] (default 0.4, the value the railway
     /// literature uses for UIC60 in vertical bending; the study does not state its value).
     pub shear_coefficient: f64,
-    /// Mass-proportional rail damping α [1/s] (force −α·m·v on every rail DOF), ≥ 0 (default 0:
+    /// Mass-proportional rail damping α [1/s] (force −α·m·v on every rail DOF), in [0, 10000] (default 0:
     /// the rail has no material damping).
     pub mass_damping: f64,
 }
@@ -384,22 +396,22 @@ impl Default for RailConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SupportConfig {
-    /// Sleeper spacing d [m], > 0 (default 0.7).
+    /// Sleeper spacing d [m], in [0.1, 5] (default 0.7).
     pub sleeper_spacing: f64,
-    /// Number of sleeper bays, 2 ≤ bays ≤ 100000 (default 69, i.e. 70 sleepers).
+    /// Number of sleeper bays, in [2, 1000] (default 69, i.e. 70 sleepers).
     pub bays: usize,
     /// Free rail length beyond each end sleeper [m], 0 ≤ overhang ≤ 10·d (default 0: the rail
     /// ends over the end sleepers, x = 0 … bays·d).
     pub overhang: f64,
-    /// Rail pad stiffness k_p [N/m], > 0 (default 2.0e8).
+    /// Rail pad stiffness k_p [N/m], in [1e5, 1e11] (default 2.0e8).
     pub pad_stiffness: f64,
-    /// Rail pad damping c_p [N·s/m], ≥ 0 (default 4.8e4).
+    /// Rail pad damping c_p [N·s/m], in [0, 1e7] (default 4.8e4).
     pub pad_damping: f64,
-    /// Sleeper mass per rail M_s [kg], > 0 (default 150).
+    /// Sleeper mass per rail M_s [kg], in [1, 10000] (default 150).
     pub sleeper_mass: f64,
-    /// Ballast stiffness k_b per sleeper [N/m], > 0 (default 4.0e7).
+    /// Ballast stiffness k_b per sleeper [N/m], in [1e5, 1e11] (default 4.0e7).
     pub ballast_stiffness: f64,
-    /// Ballast damping c_b per sleeper [N·s/m], ≥ 0 (default 4.3e4).
+    /// Ballast damping c_b per sleeper [N·s/m], in [0, 1e7] (default 4.3e4).
     pub ballast_damping: f64,
 }
 
@@ -429,7 +441,7 @@ impl SupportConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MeshConfig {
-    /// Rail element length L [m], > 0, must divide the sleeper spacing (and the overhang) into a
+    /// Rail element length L [m], in [1e-4, 5] and at most the sleeper spacing, must divide the sleeper spacing (and the overhang) into a
     /// whole number of elements (default 4.375e-3, 160 elements per bay).
     pub element_size: f64,
 }
@@ -446,7 +458,7 @@ impl Default for MeshConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactConfig {
-    /// Hertz constant C_H [N/m^1.5] in F = C_H·δ^1.5, > 0 (default 9.37e10, a 0.46 m wheel on a
+    /// Hertz constant C_H [N/m^1.5] in F = C_H·δ^1.5, in [1e9, 1e13] (default 9.37e10, a 0.46 m wheel on a
     /// 0.30 m rail crown radius).
     pub hertz_constant: f64,
     /// Length along the rail over which the wheel load is spread uniformly [m], 0 ≤ patch ≤
@@ -552,19 +564,19 @@ pub struct VehicleConfig {
     /// Vehicle model, `"single_wheel"` (default), `"bogie"` (two wheels under a bogie frame,
     /// study §4.3) or `"two_single_wheels"` (the same two wheels without frame).
     pub model: VehicleModelKind,
-    /// Wheel (unsprung) mass M_w of each wheel [kg], > 0 (default 561).
+    /// Wheel (unsprung) mass M_w of each wheel [kg], in [1, 10000] (default 561).
     pub wheel_mass: f64,
-    /// Primary suspension stiffness of each wheel [N/m], > 0 (default 6.65e5).
+    /// Primary suspension stiffness of each wheel [N/m], in [1000, 1e10] (default 6.65e5).
     pub primary_stiffness: f64,
-    /// Primary suspension damping of each wheel [N·s/m], ≥ 0 (default 1.5e4).
+    /// Primary suspension damping of each wheel [N·s/m], in [0, 1e7] (default 1.5e4).
     pub primary_damping: f64,
-    /// Sprung mass M_c [kg], > 0. Default 1.0e4 for `single_wheel`; 2.0e4 for `bogie` and
+    /// Sprung mass M_c [kg], in [1, 1e6]. Default 1.0e4 for `single_wheel`; 2.0e4 for `bogie` and
     /// `two_single_wheels` (the car
     /// body carried by the bogie: twice the single-wheel mass, so that each of the two wheels
     /// carries the single-wheel case's load).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sprung_mass: Option<f64>,
-    /// Dead force W on the sprung mass, acting downwards [N], ≥ 0. Default 1.0e5 for
+    /// Dead force W on the sprung mass, acting downwards [N], in [0, 1e7]. Default 1.0e5 for
     /// `single_wheel`; 2.0e5 for `bogie` and `two_single_wheels` (each wheel then carries
     /// 100 kN, as the single wheel).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -640,20 +652,20 @@ pub struct BogieConfig {
     /// Distance between the two wheels [m], > 0 and < `frame_length` (default 2.5). The wheels
     /// and their primary suspensions sit at ±wheel_base/2 from the frame centre.
     pub wheel_base: f64,
-    /// Secondary suspension stiffness between the frame centre and the car body [N/m], > 0
-    /// (default 3.5e5).
+    /// Secondary suspension stiffness between the frame centre and the car body [N/m], in
+    /// [1000, 1e10] (default 3.5e5).
     pub secondary_stiffness: f64,
-    /// Secondary suspension damping [N·s/m], ≥ 0 (default 8.0e4).
+    /// Secondary suspension damping [N·s/m], in [0, 1e7] (default 8.0e4).
     pub secondary_damping: f64,
-    /// Frame length [m], > 0, ≤ 20 (default 3.2).
+    /// Frame length [m], in (0, 20] (default 3.2).
     pub frame_length: f64,
-    /// Radius of the frame's solid circular section [m], > 0, ≤ 1 (default 0.109).
+    /// Radius of the frame's solid circular section [m], in [0.001, 1] (default 0.109).
     pub frame_radius: f64,
-    /// Young's modulus of the frame [Pa], > 0 (default 2.0e11).
+    /// Young's modulus of the frame [Pa], in [1e9, 1e13] (default 2.0e11).
     pub frame_youngs_modulus: f64,
     /// Poisson's ratio of the frame [-], in (−1, 0.5) (default 0.28).
     pub frame_poisson_ratio: f64,
-    /// Density of the frame [kg/m³], > 0 (default 4540.4; the frame then weighs 542 kg, the
+    /// Density of the frame [kg/m³], in [100, 30000] (default 4540.4; the frame then weighs 542 kg, the
     /// study's 545 kg to the three digits of its radius).
     pub frame_density: f64,
     /// Timoshenko elements along the frame, 2 ..= 1024 (default 64: 5 cm, the wheels at
@@ -693,12 +705,13 @@ pub enum SpeedProfile {
 pub struct MotionConfig {
     /// Speed profile, `"study"` or `"constant"` (default `"study"`).
     pub profile: SpeedProfile,
-    /// Travel speed V [m/s], ≥ 0 (default 21). May be 0 only with `"constant"` (a standing wheel).
+    /// Travel speed V [m/s], in [0, 200] (default 21). May be 0 only with `"constant"` (a standing wheel).
     pub speed: f64,
     /// Acceleration time t₁ of the `"study"` profile [s], 0 < t₁ < end_time (default 0.2).
     /// Ignored by `"constant"`.
     pub ramp_time: f64,
-    /// End of the run t₂ [s], > 0 (default 0.3).
+    /// End of the run t₂ [s], in (0, 100] (default 0.3); the run may take at most
+    /// 2·10⁸ solver steps (`config::ranges::MAX_SOLVER_STEPS`).
     pub end_time: f64,
     /// Wheel position at t = 0 [m], measured from the first sleeper (x = 0). Default: the sleeper
     /// that centres the whole path on the track. The path must stay on the supported track.
@@ -733,12 +746,12 @@ pub struct IntegrationConfig {
     pub scheme: SchemeKind,
     /// Fraction of the stable step used when `time_step` is not given, in (0, 1] (default 0.9).
     pub safety_factor: f64,
-    /// Fixed time step Δt [s], > 0 and ≤ the stable limit the model reports. Default: the stable
+    /// Fixed time step Δt [s], in [1e-9, 0.001] and ≤ the stable limit the model reports. Default: the stable
     /// limit × `safety_factor`.
     pub time_step: Option<f64>,
     /// Apply gravity to every mass (default false: the dead force stands for the weight).
     pub gravity: bool,
-    /// Gravitational acceleration g [m/s²], > 0 (default 9.81). Used only with `gravity = true`.
+    /// Gravitational acceleration g [m/s²], in (0, 100] (default 9.81). Used only with `gravity = true`.
     pub gravity_acceleration: f64,
     /// Worker threads for the track solver, 1 ≤ threads ≤ 64 (default 2). Results are
     /// bit-identical for every thread count.
@@ -822,10 +835,11 @@ impl AnalysisConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputConfig {
-    /// Sample rate of `timeseries.csv` [Hz], > 0 (default 20000); samples are taken every
+    /// Sample rate of `timeseries.csv` [Hz], in (0, 1e7] (default 20000; the run's recorders
+    /// may reserve at most 4 GiB, `config::ranges::MAX_RECORDER_BYTES`); samples are taken every
     /// round(1/(rate·Δt)) steps (at least every step).
     pub timeseries_rate: f64,
-    /// Highest frequency written to `spectrum.csv` [Hz], > 0 (default 10000). The spectrum is
+    /// Highest frequency written to `spectrum.csv` [Hz], in (0, 1e7] (default 10000). The spectrum is
     /// computed from every step of the window, so there is no aliasing below it.
     pub spectrum_max_frequency: f64,
     /// Render PNG plots (default true).
@@ -996,8 +1010,8 @@ pub struct ReceptanceConfig {
     /// `vehicle.wheel_mass`; the Hertz spring is linearised at `vehicle.dead_force` (plus weights
     /// with gravity).
     pub cases: Vec<ReceptanceCase>,
-    /// Amplitude of the harmonic force for the "acceleration under a force" output [N], > 0
-    /// (default 1e5).
+    /// Amplitude of the harmonic force for the "acceleration under a force" output [N], in
+    /// (0, 1e7] (default 1e5).
     pub force_amplitude: f64,
     /// Frequencies [Hz] at which deflection shapes are written, each in [frequency_min,
     /// frequency_max] (default 65, 340, 935: the study's peaks of the beam model). Shapes at
@@ -1101,9 +1115,24 @@ impl RunConfig {
         path: &Path,
         overrides: &[String],
     ) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let bytes = std::fs::read(path).map_err(|source| ConfigError::Io {
             path: path.to_path_buf(),
             source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+            let column = String::from_utf8_lossy(&good[start..]).chars().count() + 1;
+            ConfigError::Parse {
+                origin: path.display().to_string(),
+                message: format!(
+                    "not UTF-8 text: invalid byte 0x{:02x} at line {line}, column {column} \
+                     (byte offset {}); save the file as UTF-8",
+                    e.as_bytes()[good.len()],
+                    good.len()
+                ),
+            }
         })?;
         let base = path.parent().map(|p| {
             if p.as_os_str().is_empty() {

@@ -39,42 +39,42 @@ pub struct PlaneConfig {
     pub rail_element_size: f64,
     /// Poisson's ratio of rail and wheel steel [-], in (−1, 0.5) (default 0.3).
     pub steel_poisson_ratio: f64,
-    /// Railhead band height [m], > 0 (default 0.0487).
+    /// Railhead band height [m], in (0, 0.5] (default 0.0487).
     pub head_height: f64,
-    /// Railhead band thickness (width of the head) [m], > 0 (default 0.072).
+    /// Railhead band thickness (width of the head) [m], in (0, 0.5] (default 0.072).
     pub head_width: f64,
-    /// Web band height [m], > 0 (default 0.1062).
+    /// Web band height [m], in (0, 0.5] (default 0.1062).
     pub web_height: f64,
-    /// Web band thickness [m], > 0 (default 0.0165).
+    /// Web band thickness [m], in (0, 0.5] (default 0.0165).
     pub web_width: f64,
-    /// Foot band height [m], > 0 (default 0.0171).
+    /// Foot band height [m], in (0, 0.5] (default 0.0171).
     pub foot_height: f64,
-    /// Foot band thickness (width of the foot) [m], > 0 (default 0.150).
+    /// Foot band thickness (width of the foot) [m], in (0, 0.5] (default 0.150).
     pub foot_width: f64,
     /// Pad height [m], in [1e-3, 0.05], or absent (default) to size it so that the bonded
     /// pad's static vertical stiffness, computed by the FE model, is `track.support.
     /// pad_stiffness`.
     pub pad_height: Option<f64>,
-    /// Pad depth (out of plane) [m], > 0 (default 0.15).
+    /// Pad depth (out of plane) [m], in (0, 1] (default 0.15).
     pub pad_depth: f64,
-    /// Pad Young's modulus [Pa], > 0 (default 6.0e7).
+    /// Pad Young's modulus [Pa], in [1e5, 1e12] (default 6.0e7).
     pub pad_youngs_modulus: f64,
     /// Pad Poisson's ratio [-], in [0, 0.5] (default 0.5; plane stress allows 0.5).
     pub pad_poisson_ratio: f64,
-    /// Pad density [kg/m³], > 0 (default 1200).
+    /// Pad density [kg/m³], in [10, 30000] (default 1200).
     pub pad_density: f64,
     /// Sleeper (and pad) width along the rail [m], in (0, sleeper spacing) (default 0.22).
     pub sleeper_width: f64,
-    /// Sleeper height [m], > 0 (default 0.198).
+    /// Sleeper height [m], in (0, 1] (default 0.198).
     pub sleeper_height: f64,
-    /// Sleeper depth (out of plane) [m], > 0 (default 1.25; with the defaults a sleeper
+    /// Sleeper depth (out of plane) [m], in (0, 5] (default 1.25; with the defaults a sleeper
     /// weighs 2753 · 0.22 · 0.198 · 1.25 = 149.9 kg).
     pub sleeper_depth: f64,
-    /// Sleeper Young's modulus [Pa], > 0 (default 4.3e10).
+    /// Sleeper Young's modulus [Pa], in [1e6, 1e12] (default 4.3e10).
     pub sleeper_youngs_modulus: f64,
     /// Sleeper Poisson's ratio [-], in (−1, 0.5) (default 0.15).
     pub sleeper_poisson_ratio: f64,
-    /// Sleeper density [kg/m³], > 0 (default 2753).
+    /// Sleeper density [kg/m³], in [100, 30000] (default 2753).
     pub sleeper_density: f64,
     /// Element size of pads and sleepers [m], in [2e-3, 0.1] (default 0.0275: 8 elements
     /// across a sleeper).
@@ -124,20 +124,20 @@ impl Default for PlaneConfig {
 pub struct PlaneWheelConfig {
     /// Rolling radius [m], in [0.2, 0.7] (default 0.46).
     pub radius: f64,
-    /// Radial depth of the rim band [m], > 0 (default 0.06).
+    /// Radial depth of the rim band [m], in (0, 0.5] (default 0.06).
     pub rim_depth: f64,
-    /// Rim band thickness [m], > 0 (default 0.072, the railhead width, so that the contact
+    /// Rim band thickness [m], in (0, 0.5] (default 0.072, the railhead width, so that the contact
     /// elements of wheel and rail share one thickness).
     pub rim_thickness: f64,
-    /// Web band thickness [m], > 0 (default 0.038).
+    /// Web band thickness [m], in (0, 0.5] (default 0.038).
     pub web_thickness: f64,
     /// Outer radius of the hub band [m], in (axle_radius, radius − rim_depth) (default 0.16).
     pub hub_radius: f64,
-    /// Hub band thickness [m], > 0 (default 0.18).
+    /// Hub band thickness [m], in (0, 0.5] (default 0.18).
     pub hub_thickness: f64,
-    /// Radius of the rigid axle circle [m], in (0, hub_radius) (default 0.095).
+    /// Radius of the rigid axle circle [m], in (0, 0.5] and below hub_radius (default 0.095).
     pub axle_radius: f64,
-    /// Mass carried by the rigid axle (half an axle) [kg], ≥ 0 (default 270).
+    /// Mass carried by the rigid axle (half an axle) [kg], in [0, 10000] (default 270).
     pub axle_mass: f64,
     /// Transition layers from the tread inwards, in [0, 5] (default 4), of the scheme
     /// `track.plane.transition_scheme`.
@@ -194,16 +194,12 @@ fn in_range(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         Err(ConfigError::range(
             field,
             v,
-            format!("a value in [{lo}, {hi}]"),
+            format!(
+                "a value in [{}, {}]",
+                super::ranges::show(lo),
+                super::ranges::show(hi)
+            ),
         ))
-    }
-}
-
-fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::range(field, v, "a finite value > 0"))
     }
 }
 
@@ -253,22 +249,23 @@ impl PlaneConfig {
             2.0,
         )?;
         poisson(&f("steel_poisson_ratio"), self.steel_poisson_ratio)?;
-        for (n, v) in [
-            ("head_height", self.head_height),
-            ("head_width", self.head_width),
-            ("web_height", self.web_height),
-            ("web_width", self.web_width),
-            ("foot_height", self.foot_height),
-            ("foot_width", self.foot_width),
-            ("pad_depth", self.pad_depth),
-            ("pad_youngs_modulus", self.pad_youngs_modulus),
-            ("pad_density", self.pad_density),
-            ("sleeper_height", self.sleeper_height),
-            ("sleeper_depth", self.sleeper_depth),
-            ("sleeper_youngs_modulus", self.sleeper_youngs_modulus),
-            ("sleeper_density", self.sleeper_density),
+        use super::ranges as r;
+        for (bound, v) in [
+            (r::PLANE_HEAD_HEIGHT, self.head_height),
+            (r::PLANE_HEAD_WIDTH, self.head_width),
+            (r::PLANE_WEB_HEIGHT, self.web_height),
+            (r::PLANE_WEB_WIDTH, self.web_width),
+            (r::PLANE_FOOT_HEIGHT, self.foot_height),
+            (r::PLANE_FOOT_WIDTH, self.foot_width),
+            (r::PLANE_PAD_DEPTH, self.pad_depth),
+            (r::PLANE_PAD_YOUNGS_MODULUS, self.pad_youngs_modulus),
+            (r::PLANE_PAD_DENSITY, self.pad_density),
+            (r::PLANE_SLEEPER_HEIGHT, self.sleeper_height),
+            (r::PLANE_SLEEPER_DEPTH, self.sleeper_depth),
+            (r::PLANE_SLEEPER_YOUNGS_MODULUS, self.sleeper_youngs_modulus),
+            (r::PLANE_SLEEPER_DENSITY, self.sleeper_density),
         ] {
-            positive(&f(n), v)?;
+            bound.check(v)?;
         }
         if let Some(h) = self.pad_height {
             in_range(&f("pad_height"), h, 1e-3, 0.05)?;
@@ -291,11 +288,11 @@ impl PlaneConfig {
         let w = &self.wheel;
         let g = |n: &str| format!("{p}wheel.{n}");
         in_range(&g("radius"), w.radius, 0.2, 0.7)?;
-        positive(&g("rim_depth"), w.rim_depth)?;
-        positive(&g("rim_thickness"), w.rim_thickness)?;
-        positive(&g("web_thickness"), w.web_thickness)?;
-        positive(&g("hub_thickness"), w.hub_thickness)?;
-        positive(&g("axle_radius"), w.axle_radius)?;
+        r::WHEEL_RIM_DEPTH.check(w.rim_depth)?;
+        r::WHEEL_RIM_THICKNESS.check(w.rim_thickness)?;
+        r::WHEEL_WEB_THICKNESS.check(w.web_thickness)?;
+        r::WHEEL_HUB_THICKNESS.check(w.hub_thickness)?;
+        r::WHEEL_AXLE_RADIUS.check(w.axle_radius)?;
         let rim_inner = w.radius - w.rim_depth;
         if !(w.hub_radius > w.axle_radius && w.hub_radius < rim_inner) {
             return Err(ConfigError::range(
@@ -307,13 +304,7 @@ impl PlaneConfig {
                 ),
             ));
         }
-        if !(w.axle_mass.is_finite() && w.axle_mass >= 0.0) {
-            return Err(ConfigError::range(
-                &g("axle_mass"),
-                w.axle_mass,
-                "a finite value >= 0",
-            ));
-        }
+        r::WHEEL_AXLE_MASS.check(w.axle_mass)?;
         if w.transitions > 5 {
             return Err(ConfigError::range(
                 &g("transitions"),

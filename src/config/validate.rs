@@ -163,6 +163,43 @@ impl RunConfig {
     /// the supported track: spans `[motion]`, `[vehicle]` (wheel offsets) and `[track]`
     /// (length). Needs those three sections valid.
     fn validate_start_position(&self) -> Result<(), ConfigError> {
+        // A path longer than the whole track is the track's fault (too few bays for the run),
+        // not the start position's.
+        let support = &self.track.support;
+        let offsets = self.vehicle.wheel_offsets();
+        let spread = offsets.iter().copied().fold(0.0, f64::max)
+            - offsets.iter().copied().fold(0.0, f64::min);
+        let need = self.path_length() + spread;
+        let length = support.supported_length();
+        if need > length {
+            let bays = (need / support.sleeper_spacing * (1.0 - 1e-12)).ceil();
+            let what = format!(
+                "the wheels travel {need:.3} m (motion.speed, motion.end_time{}) and the \
+                 supported track is {length:.3} m long",
+                if spread > 0.0 {
+                    ", plus the wheel base"
+                } else {
+                    ""
+                },
+            );
+            let max = super::ranges::BAYS.hi;
+            return Err(if bays <= max {
+                ConfigError::range(
+                    "track.support.bays",
+                    support.bays,
+                    format!("at least {bays} here: {what}; add bays or shorten the run"),
+                )
+            } else {
+                ConfigError::range(
+                    "motion.end_time",
+                    self.motion.end_time,
+                    format!(
+                        "a run whose path fits on the longest track ({max} bays): {what}; \
+                         shorten motion.end_time or lower motion.speed"
+                    ),
+                )
+            });
+        }
         self.motion.validate_start(
             self.start_x(),
             self.track.support.supported_length(),

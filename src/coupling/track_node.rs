@@ -276,6 +276,14 @@ impl TrackNode {
             self.cfg.integration.time_step,
         )?;
         self.plan = ExchangePlan::new(self.communication_step_ns, dt, self.cfg.motion.end_time);
+        // What the run costs, now that its step is known: refused before any stepping or any
+        // recorder reserves its buffers.
+        crate::config::ranges::check_run_size(
+            &self.cfg,
+            self.plan.dt,
+            self.plan.solver_steps(),
+            n,
+        )?;
         if self.plan.substeps > 1 || self.kind == InterfaceKind::Axle {
             if let Some(i) = (0..n).find(|&i| {
                 let m = hello.interface_mass[i];

@@ -12,10 +12,10 @@ pub enum StaticSolveError {
     Assembly(String),
     /// Cholesky factorisation failed (the matrix is not positive definite: a support is missing
     /// or a stiffness is zero).
-    #[error("the track stiffness matrix is not positive definite ({0}); check that every support stiffness is > 0")]
+    #[error("the track stiffness matrix is not positive definite ({0}); the stiffnesses that set it are track.rail.youngs_modulus, shear_modulus and second_moment, track.support.pad_stiffness and ballast_stiffness (the plane track: its moduli and pad height); check that their ratios are physical")]
     Factorisation(String),
     /// The vehicle's stiffness with its wheels held is singular.
-    #[error("the vehicle's static equilibrium cannot be solved ({0}); check that every suspension stiffness and the frame's modulus are > 0")]
+    #[error("the vehicle's static equilibrium cannot be solved ({0}); check vehicle.primary_stiffness, vehicle.bogie.secondary_stiffness and vehicle.bogie.frame_youngs_modulus and their ratios")]
     Vehicle(String),
 }
 

@@ -1,6 +1,7 @@
 //! `[contact]`.
 
-use super::{positive, whole_divisions};
+use super::whole_divisions;
+use crate::config::ranges::HERTZ_CONSTANT;
 use crate::config::{
     ConfigError, ContactConfig, ContactLoad, TrackConfig, TrackModelKind, VehicleModelKind,
     STATIONARY_POINTS_RANGE,
@@ -9,7 +10,7 @@ use crate::config::{
 impl ContactConfig {
     /// Checks every `contact` field against its documented range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("contact.hertz_constant", self.hertz_constant)?;
+        HERTZ_CONSTANT.check(self.hertz_constant)?;
         let patch = self.patch_length;
         if !(patch.is_finite() && (0.0..=0.1).contains(&patch)) {
             return Err(ConfigError::range(

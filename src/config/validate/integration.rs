@@ -1,6 +1,6 @@
 //! `[integration]`.
 
-use super::positive;
+use crate::config::ranges::{GRAVITY_ACCELERATION, TIME_STEP};
 use crate::config::{ConfigError, IntegrationConfig};
 
 impl IntegrationConfig {
@@ -16,12 +16,9 @@ impl IntegrationConfig {
             ));
         }
         if let Some(dt) = self.time_step {
-            positive("integration.time_step", dt)?;
+            TIME_STEP.check(dt)?;
         }
-        positive(
-            "integration.gravity_acceleration",
-            self.gravity_acceleration,
-        )?;
+        GRAVITY_ACCELERATION.check(self.gravity_acceleration)?;
         if !(1..=64).contains(&self.threads) {
             return Err(ConfigError::range(
                 "integration.threads",

@@ -1,14 +1,15 @@
 //! `[motion]`: the speed profile, and the start position against the track and the vehicle.
 
-use super::{non_negative, positive};
+use super::positive;
+use crate::config::ranges::{END_TIME, SPEED};
 use crate::config::{ConfigError, MotionConfig, SpeedProfile};
 
 impl MotionConfig {
     /// Checks the speed profile: end time, speed and, for `"study"`, a positive speed and
     /// the ramp time. The start position is checked by [`MotionConfig::validate_start`].
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("motion.end_time", self.end_time)?;
-        non_negative("motion.speed", self.speed)?;
+        END_TIME.check(self.end_time)?;
+        SPEED.check(self.speed)?;
         if self.profile == SpeedProfile::Study {
             positive("motion.speed", self.speed)?;
             let t1 = self.ramp_time;

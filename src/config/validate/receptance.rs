@@ -1,6 +1,7 @@
 //! `[receptance]`: the frequency sweep, response points on the rail, cases and shapes.
 
 use super::{non_negative, positive};
+use crate::config::ranges::FORCE_AMPLITUDE;
 use crate::config::{ConfigError, ReceptanceConfig};
 
 impl ReceptanceConfig {
@@ -43,7 +44,7 @@ impl ReceptanceConfig {
                 "one or more of \"track\", \"wheel_mass\", \"hertz\"",
             ));
         }
-        positive("receptance.force_amplitude", self.force_amplitude)?;
+        FORCE_AMPLITUDE.check(self.force_amplitude)?;
         for (i, &f) in self.shape_frequencies.iter().enumerate() {
             if !(f.is_finite() && f >= f_min && f <= f_max) {
                 return Err(ConfigError::range(

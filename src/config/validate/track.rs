@@ -1,22 +1,31 @@
 //! `[track]` and its sub-sections `[track.rail]`, `[track.support]` and `[track.mesh]`
 //! (`[track.plane]` checks itself, in `plane.rs`).
 
-use super::{non_negative, positive, whole_divisions};
-use crate::config::{ConfigError, MeshConfig, RailConfig, SupportConfig, TrackConfig};
+use super::{non_negative, whole_divisions};
+use crate::config::ranges::{
+    BALLAST_DAMPING, BALLAST_STIFFNESS, BAYS, ELEMENT_SIZE, PAD_DAMPING, PAD_STIFFNESS, RAIL_AREA,
+    RAIL_DENSITY, RAIL_MASS_DAMPING, RAIL_SECOND_MOMENT, RAIL_SHEAR_COEFFICIENT,
+    RAIL_SHEAR_MODULUS, RAIL_YOUNGS_MODULUS, SLEEPER_MASS, SLEEPER_SPACING,
+};
+use crate::config::{
+    ConfigError, MeshConfig, RailConfig, SupportConfig, TrackConfig, TrackModelKind,
+};
 
 /// Upper bound on the rail element count, to refuse configs that cannot fit in memory.
-const MAX_RAIL_ELEMENTS: usize = 20_000_000;
+const MAX_RAIL_ELEMENTS: usize = 2_000_000;
 
 impl TrackConfig {
     /// Checks the sub-sections in this order: rail, support, plane (bounded by the supported
-    /// length and the sleeper spacing), mesh (against the support). The plane section is
-    /// checked whatever the track model. Returns the first violation.
+    /// length and the sleeper spacing; only with `model = "plane"`, the beam track reads
+    /// none of it), mesh (against the support). Returns the first violation.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let s = &self.support;
         self.rail.validate()?;
         s.validate()?;
-        self.plane
-            .validate(s.supported_length(), s.sleeper_spacing)?;
+        if self.model == TrackModelKind::Plane {
+            self.plane
+                .validate(s.supported_length(), s.sleeper_spacing)?;
+        }
         self.mesh.validate(s)
     }
 }
@@ -24,20 +33,13 @@ impl TrackConfig {
 impl RailConfig {
     /// Checks every `track.rail` field against its documented range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("track.rail.youngs_modulus", self.youngs_modulus)?;
-        positive("track.rail.shear_modulus", self.shear_modulus)?;
-        positive("track.rail.density", self.density)?;
-        positive("track.rail.area", self.area)?;
-        positive("track.rail.second_moment", self.second_moment)?;
-        let kappa = self.shear_coefficient;
-        if !(kappa.is_finite() && kappa > 0.0 && kappa <= 1.0) {
-            return Err(ConfigError::range(
-                "track.rail.shear_coefficient",
-                kappa,
-                "(0, 1]",
-            ));
-        }
-        non_negative("track.rail.mass_damping", self.mass_damping)
+        RAIL_YOUNGS_MODULUS.check(self.youngs_modulus)?;
+        RAIL_SHEAR_MODULUS.check(self.shear_modulus)?;
+        RAIL_DENSITY.check(self.density)?;
+        RAIL_AREA.check(self.area)?;
+        RAIL_SECOND_MOMENT.check(self.second_moment)?;
+        RAIL_SHEAR_COEFFICIENT.check(self.shear_coefficient)?;
+        RAIL_MASS_DAMPING.check(self.mass_damping)
     }
 }
 
@@ -45,12 +47,12 @@ impl SupportConfig {
     /// Checks every `track.support` field against its documented range. That the overhang is
     /// a whole number of rail elements is checked by [`MeshConfig::validate`].
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("track.support.sleeper_spacing", self.sleeper_spacing)?;
-        if !(2..=100_000).contains(&self.bays) {
+        SLEEPER_SPACING.check(self.sleeper_spacing)?;
+        if !BAYS.contains(self.bays as f64) {
             return Err(ConfigError::range(
-                "track.support.bays",
+                BAYS.field,
                 self.bays,
-                "2 ..= 100000",
+                format!("{} ..= {}", BAYS.lo, BAYS.hi),
             ));
         }
         non_negative("track.support.overhang", self.overhang)?;
@@ -64,22 +66,22 @@ impl SupportConfig {
                 ),
             ));
         }
-        positive("track.support.pad_stiffness", self.pad_stiffness)?;
-        non_negative("track.support.pad_damping", self.pad_damping)?;
-        positive("track.support.sleeper_mass", self.sleeper_mass)?;
-        positive("track.support.ballast_stiffness", self.ballast_stiffness)?;
-        non_negative("track.support.ballast_damping", self.ballast_damping)
+        PAD_STIFFNESS.check(self.pad_stiffness)?;
+        PAD_DAMPING.check(self.pad_damping)?;
+        SLEEPER_MASS.check(self.sleeper_mass)?;
+        BALLAST_STIFFNESS.check(self.ballast_stiffness)?;
+        BALLAST_DAMPING.check(self.ballast_damping)
     }
 }
 
 impl MeshConfig {
     /// Checks `track.mesh.element_size` against the (already checked) `support`: at most the
     /// sleeper spacing, a whole number of elements per bay and in the overhang (reported as
-    /// `track.support.overhang`), at most 20 000 000 rail elements in all.
+    /// `track.support.overhang`), at most 2 000 000 rail elements in all.
     pub fn validate(&self, support: &SupportConfig) -> Result<(), ConfigError> {
         let s = support;
         let h = self.element_size;
-        positive("track.mesh.element_size", h)?;
+        ELEMENT_SIZE.check(h)?;
         if h > s.sleeper_spacing {
             return Err(ConfigError::range(
                 "track.mesh.element_size",

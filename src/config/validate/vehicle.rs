@@ -1,6 +1,9 @@
 //! `[vehicle]` and `[vehicle.bogie]`.
 
-use super::{non_negative, positive};
+use crate::config::ranges::{
+    DEAD_FORCE, FRAME_DENSITY, FRAME_LENGTH, FRAME_RADIUS, FRAME_YOUNGS_MODULUS, PRIMARY_DAMPING,
+    PRIMARY_STIFFNESS, SECONDARY_DAMPING, SECONDARY_STIFFNESS, SPRUNG_MASS, WHEEL_MASS,
+};
 use crate::config::{BogieConfig, ConfigError, VehicleConfig, VehicleModelKind};
 
 impl VehicleConfig {
@@ -8,11 +11,11 @@ impl VehicleConfig {
     /// after the model's defaults), then `vehicle.bogie` for every model but the single
     /// wheel.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("vehicle.wheel_mass", self.wheel_mass)?;
-        positive("vehicle.primary_stiffness", self.primary_stiffness)?;
-        non_negative("vehicle.primary_damping", self.primary_damping)?;
-        positive("vehicle.sprung_mass", self.sprung_mass())?;
-        non_negative("vehicle.dead_force", self.dead_force())?;
+        WHEEL_MASS.check(self.wheel_mass)?;
+        PRIMARY_STIFFNESS.check(self.primary_stiffness)?;
+        PRIMARY_DAMPING.check(self.primary_damping)?;
+        SPRUNG_MASS.check(self.sprung_mass())?;
+        DEAD_FORCE.check(self.dead_force())?;
         if self.model != VehicleModelKind::SingleWheel {
             self.bogie.validate()?;
         }
@@ -24,14 +27,7 @@ impl BogieConfig {
     /// Checks every `vehicle.bogie` field against its documented range (the wheel base
     /// against the frame length).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("vehicle.bogie.frame_length", self.frame_length)?;
-        if self.frame_length > 20.0 {
-            return Err(ConfigError::range(
-                "vehicle.bogie.frame_length",
-                self.frame_length,
-                "(0, 20] m",
-            ));
-        }
+        FRAME_LENGTH.check(self.frame_length)?;
         let b = self.wheel_base;
         if !(b.is_finite() && b > 0.0 && b < self.frame_length) {
             return Err(ConfigError::range(
@@ -43,23 +39,10 @@ impl BogieConfig {
                 ),
             ));
         }
-        positive(
-            "vehicle.bogie.secondary_stiffness",
-            self.secondary_stiffness,
-        )?;
-        non_negative("vehicle.bogie.secondary_damping", self.secondary_damping)?;
-        positive("vehicle.bogie.frame_radius", self.frame_radius)?;
-        if self.frame_radius > 1.0 {
-            return Err(ConfigError::range(
-                "vehicle.bogie.frame_radius",
-                self.frame_radius,
-                "(0, 1] m",
-            ));
-        }
-        positive(
-            "vehicle.bogie.frame_youngs_modulus",
-            self.frame_youngs_modulus,
-        )?;
+        SECONDARY_STIFFNESS.check(self.secondary_stiffness)?;
+        SECONDARY_DAMPING.check(self.secondary_damping)?;
+        FRAME_RADIUS.check(self.frame_radius)?;
+        FRAME_YOUNGS_MODULUS.check(self.frame_youngs_modulus)?;
         let nu = self.frame_poisson_ratio;
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
             return Err(ConfigError::range(
@@ -68,7 +51,7 @@ impl BogieConfig {
                 "(-1, 0.5)",
             ));
         }
-        positive("vehicle.bogie.frame_density", self.frame_density)?;
+        FRAME_DENSITY.check(self.frame_density)?;
         if !(2..=1024).contains(&self.frame_elements) {
             return Err(ConfigError::range(
                 "vehicle.bogie.frame_elements",

@@ -793,11 +793,13 @@ impl PlaneRolling {
         self.error.take()
     }
 
-    /// Deformed rail surface at surface node `j` (predicted state): (x, z).
+    /// Deformed rail surface at surface node `j` (predicted state): (x, z). A constrained
+    /// DOF (`usize::MAX`, the track's fixed ends) does not move.
     #[inline]
     fn surface_at(&self, j: usize) -> [f64; 2] {
         let sf = &self.surface[j];
-        [sf.x + self.s[sf.dof_x], self.s[sf.dof_z]]
+        let at = |d: usize| self.s.get(d).copied().unwrap_or(0.0);
+        [sf.x + at(sf.dof_x), at(sf.dof_z)]
     }
 
     fn contact(&mut self, k: usize) -> Result<(), String> {
@@ -815,6 +817,13 @@ impl PlaneRolling {
                 w.centre0[0] + w.xref[node][0] + w.d[2 * node],
                 w.centre0[1] + w.xref[node][1] + w.d[2 * node + 1],
             ];
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(format!(
+                    "wheel {k}'s tread node {node} is at a non-finite position at step {}: the \
+                     solution diverged (check the loads and moduli, e.g. vehicle.dead_force)",
+                    self.step
+                ));
+            }
             if p[1] > 0.01 {
                 continue;
             }

@@ -33,7 +33,7 @@ impl PlaneTimeTrack {
         if p0 - 0.05 < m0 || p1 + 0.05 > m1 {
             return Err(ConfigError::range(
                 "track.plane.middle_placement",
-                format!("{:?}", cfg.track.plane.middle_placement),
+                crate::config::config_name(&cfg.track.plane.middle_placement),
                 format!(
                     "\"path\": the wheels travel over x ∈ [{p0:.3}, {p1:.3}] m, the fine middle \
                      part covers only x ∈ [{m0:.3}, {m1:.3}] m"

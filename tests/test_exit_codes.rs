@@ -1,0 +1,69 @@
+//! The exit status says what went wrong: 2 for a usage or config error (change the command
+//! line or the config), 1 for a runtime failure (the same command may work elsewhere), 130
+//! for an interruption (tested with the runs it interrupts: `test_processes.rs`,
+//! `test_cli_run_folder.rs`, `test_study.rs`). The error is one line, each cause once.
+
+mod common;
+
+fn status_and_stderr(args: &[&str]) -> (Option<i32>, String) {
+    let out = common::railvib().args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[test]
+fn usage_and_config_errors_exit_2() {
+    let missing = "/nonexistent/railvib-case.toml";
+    for args in [
+        // clap's own usage errors
+        &["no-such-command"][..],
+        &["run", "--no-such-flag"],
+        // config errors: a range, an unknown key, a missing file, a malformed override
+        &["config", "--set", "track.rail.density=1"],
+        &["config", "--set", "track.rail.densty=7850"],
+        &["config", missing],
+        &["config", "--set", "motion.speed"],
+        &["run", "--quiet", "--set", "motion.speed=-1"],
+        // a config error only the model finds: a time step above the stable limit
+        &["config", "--set", "integration.time_step=1e-3"],
+        // a run too long for the step limit, refused at the handshake
+        &[
+            "run",
+            "--quiet",
+            "--no-ros",
+            "--set",
+            "coupling.transport=\"in_process\"",
+            "--set",
+            "integration.time_step=1e-9",
+        ],
+        // an argument out of range
+        &["contact", "--friction", "5"],
+        &["compare", "--max-frequency", "-1", "a", "b"],
+    ] {
+        let (code, err) = status_and_stderr(args);
+        assert_eq!(code, Some(2), "railvib {args:?}: {err}");
+        assert!(!err.contains("panicked"), "railvib {args:?}: {err}");
+    }
+}
+
+#[test]
+fn runtime_failures_exit_1_and_print_each_cause_once() {
+    // Writing into /proc fails whatever the config: a runtime failure.
+    let (code, err) = status_and_stderr(&[
+        "receptance",
+        "launch_configs/beam_receptance_mid_span.toml",
+        "--quiet",
+        "--set",
+        "receptance.frequency_step=50.0",
+        "--out",
+        "/proc/railvib-test-exit-codes",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("railvib: error: "), "{err}");
+    // The OS error appears once, not once per layer that quotes it.
+    let os = err.matches("(os error").count();
+    assert_eq!(os, 1, "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}

@@ -47,7 +47,7 @@ fn bad_bogie_values_are_errors_naming_field_value_and_range() {
         (
             "vehicle.bogie.frame_youngs_modulus",
             "-2e11",
-            "[1e9, 1e13] Pa",
+            "[1e9, 1e15] Pa",
         ),
         ("vehicle.bogie.secondary_damping", "-1.0", "[0, 1e7] N·s/m"),
     ] {

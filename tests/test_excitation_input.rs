@@ -1026,11 +1026,11 @@ fn entries_on_one_wheel_share_its_radius() {
 
 #[test]
 fn a_grid_beyond_the_memory_limit_is_refused_when_the_config_is_checked() {
-    // 10 µm elements allow a 20 µm wavelength: 32 samples each over the 4.2 m path would be
-    // 6.7 M points, above the 4 M limit.
+    // 0.1 mm elements (the finest the mesh allows) allow a 0.2 mm wavelength: 32 samples each
+    // over the 40 m path at 200 m/s would be 6.4 M points, above the 4 M limit.
     let e = refused(
-        "[[excitation]]\nkind = \"harmonic\"\namplitude = 1e-7\nwavelength = 2e-5\n",
-        &["track.mesh.element_size=1e-5"],
+        "[[excitation]]\nkind = \"harmonic\"\namplitude = 1e-7\nwavelength = 2e-4\n",
+        &["track.mesh.element_size=1e-4", "motion.speed=200.0"],
     );
     assert!(e.contains("excitation[0] (harmonic)"), "{e}");
     assert!(e.contains("at most 4000000 points"), "{e}");

@@ -661,7 +661,8 @@ pub struct BogieConfig {
     pub frame_length: f64,
     /// Radius of the frame's solid circular section [m], in [0.001, 1] (default 0.109).
     pub frame_radius: f64,
-    /// Young's modulus of the frame [Pa], in [1e9, 1e13] (default 2.0e11).
+    /// Young's modulus of the frame [Pa], in [1e9, 1e15] (default 2.0e11; the top of the
+    /// range stands for a rigid frame).
     pub frame_youngs_modulus: f64,
     /// Poisson's ratio of the frame [-], in (−1, 0.5) (default 0.28).
     pub frame_poisson_ratio: f64,
@@ -835,7 +836,8 @@ impl AnalysisConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputConfig {
-    /// Sample rate of `timeseries.csv` [Hz], in (0, 1e7] (default 20000; the run's recorders
+    /// Sample rate of `timeseries.csv` [Hz], in (0, 1e12] (default 20000; above 1/Δt every
+    /// step is recorded; the run's recorders
     /// may reserve at most 4 GiB, `config::ranges::MAX_RECORDER_BYTES`); samples are taken every
     /// round(1/(rate·Δt)) steps (at least every step).
     pub timeseries_rate: f64,

@@ -169,8 +169,9 @@ bounds! {
     FRAME_LENGTH = "vehicle.bogie.frame_length", open 0.0, 20.0, "m";
     /// `vehicle.bogie.frame_radius` [m].
     FRAME_RADIUS = "vehicle.bogie.frame_radius", closed 1e-3, 1.0, "m";
-    /// `vehicle.bogie.frame_youngs_modulus` [Pa].
-    FRAME_YOUNGS_MODULUS = "vehicle.bogie.frame_youngs_modulus", closed 1e9, 1e13, "Pa";
+    /// `vehicle.bogie.frame_youngs_modulus` [Pa]: up to 1e15, far beyond steel, so that a frame
+    /// can stand for a rigid one in comparisons.
+    FRAME_YOUNGS_MODULUS = "vehicle.bogie.frame_youngs_modulus", closed 1e9, 1e15, "Pa";
     /// `vehicle.bogie.frame_density` [kg/m³].
     FRAME_DENSITY = "vehicle.bogie.frame_density", closed 100.0, 3e4, "kg/m³";
     /// `motion.speed` [m/s]: standing to 200 m/s (720 km/h, beyond the rail speed record).
@@ -181,8 +182,9 @@ bounds! {
     TIME_STEP = "integration.time_step", closed 1e-9, 1e-3, "s";
     /// `integration.gravity_acceleration` [m/s²].
     GRAVITY_ACCELERATION = "integration.gravity_acceleration", open 0.0, 100.0, "m/s²";
-    /// `output.timeseries_rate` [Hz].
-    TIMESERIES_RATE = "output.timeseries_rate", open 0.0, 1e7, "Hz";
+    /// `output.timeseries_rate` [Hz]: any rate above 1/Δt records every step (the recorders'
+    /// memory is bounded by [`check_run_size`]).
+    TIMESERIES_RATE = "output.timeseries_rate", open 0.0, 1e12, "Hz";
     /// `output.spectrum_max_frequency` [Hz].
     SPECTRUM_MAX_FREQUENCY = "output.spectrum_max_frequency", open 0.0, 1e7, "Hz";
     /// `receptance.force_amplitude` [N].

@@ -51,6 +51,13 @@ fn exit_code(e: &anyhow::Error) -> i32 {
             || matches!(c.downcast_ref::<RunError>(), Some(RunError::Config(_)))
             || matches!(c.downcast_ref::<TrackError>(), Some(TrackError::Config(_)))
             || matches!(
+                c.downcast_ref::<railvib::study::StudyError>(),
+                Some(
+                    railvib::study::StudyError::Folder { .. }
+                        | railvib::study::StudyError::Config { .. }
+                )
+            )
+            || matches!(
                 c.downcast_ref::<CouplingError>(),
                 Some(CouplingError::Model(TrackError::Config(_)))
             )
@@ -666,6 +673,18 @@ fn label_by_case(data: &mut [RunData]) {
 /// `railvib inspect`: describes an MCAP log.
 fn cmd_inspect(args: InspectArgs) -> Result<i32> {
     let InspectArgs { file } = args;
+    // A file that is not an MCAP log is a wrong argument (exit 2), not a failure of the reader.
+    let mut magic = [0u8; 8];
+    let head = std::fs::File::open(&file)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok();
+    if !head || !magic.starts_with(mcap::MAGIC) {
+        usage!(
+            "cannot inspect {}: not an MCAP file (missing, shorter than 8 bytes or without the \
+             MCAP magic bytes); give a telemetry.mcap or rail_view.mcap",
+            file.display()
+        );
+    }
     let info = railvib::telemetry::inspect::inspect(&file)
         .with_context(|| format!("cannot inspect {}", file.display()))?;
     print!("{info}");

@@ -570,7 +570,8 @@ fn a_vehicle_abort_reaches_the_track_with_its_reason() {
     );
     let (status, _) = wait_within(&mut track, Duration::from_secs(10), "the track");
     let err = stderr_of(&mut track);
-    assert_eq!(status.code(), Some(2), "{err}");
+    // An abort by the peer is a runtime failure: exit 1.
+    assert_eq!(status.code(), Some(1), "{err}");
     assert!(
         err.contains("the vehicle aborted the run: wheel flat detected by the outside model"),
         "{err}"

@@ -191,7 +191,7 @@ fn railvib_mesh_writes_the_model_as_vtu_json_and_pictures() {
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(
-        err.contains("track.plane.contact_element_size") && err.contains("[0.0001, 0.005]"),
+        err.contains("track.plane.contact_element_size") && err.contains("[1e-4, 0.005]"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);

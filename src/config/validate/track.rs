@@ -15,17 +15,21 @@ use crate::config::{
 const MAX_RAIL_ELEMENTS: usize = 2_000_000;
 
 impl TrackConfig {
-    /// Checks the sub-sections in this order: rail, support, plane (bounded by the supported
-    /// length and the sleeper spacing; only with `model = "plane"`, the beam track reads
-    /// none of it), mesh (against the support). Returns the first violation.
+    /// Checks the sub-sections in this order: rail, support, plane (bounded by the sleeper
+    /// spacing, and with `model = "plane"` by the supported length; `railvib mesh` and
+    /// `contact` build the plane model from any config, but a beam run's track length does
+    /// not bound a plane section it never reads), mesh (against the support). Returns the
+    /// first violation.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let s = &self.support;
         self.rail.validate()?;
         s.validate()?;
-        if self.model == TrackModelKind::Plane {
-            self.plane
-                .validate(s.supported_length(), s.sleeper_spacing)?;
-        }
+        let length = if self.model == TrackModelKind::Plane {
+            s.supported_length()
+        } else {
+            f64::INFINITY
+        };
+        self.plane.validate(length, s.sleeper_spacing)?;
         self.mesh.validate(s)
     }
 }

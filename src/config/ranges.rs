@@ -244,9 +244,9 @@ const ROW_BYTES_PER_WHEEL: f64 = 8.0 * (11.0 + 16.0);
 const WINDOW_BYTES_PER_WHEEL: f64 = 8.0 * 7.0 + 1.0;
 
 /// What a run of `n_steps` solver steps of `dt` [s] for `n_wheels` wheels costs, checked
-/// against [`MAX_SOLVER_STEPS`] and [`MAX_RECORDER_BYTES`] before any stepping. `limited`
-/// says what set the step: `Some(limit)` when it is the model's stable limit [s] (so the
-/// fields that shorten it are to blame), `None` when `integration.time_step` is given.
+/// against [`MAX_SOLVER_STEPS`] and [`MAX_RECORDER_BYTES`] before any stepping. The step
+/// count's error blames `integration.time_step` when it is given, else the fields that set the
+/// model's stable step.
 pub fn check_run_size(
     cfg: &super::RunConfig,
     dt: f64,

@@ -13,6 +13,8 @@ use anyhow::{Context, Result};
 
 use railvib::config::{Placement, RunConfig};
 use railvib::coupling::ipc::service_name;
+use railvib::output::run_folder::{RunFolder, INCOMPLETE_MARKER};
+use railvib::platform::{PARENT_PID_ENV, TRACK_PID_ENV};
 
 /// How long a child may outlive its failed sibling before it is killed: it notices the lost
 /// peer within about 0.2 s on its own.
@@ -60,13 +62,20 @@ struct Node {
 }
 
 impl Node {
-    fn spawn(role: &'static str, l: &Launch<'_>) -> Result<Self> {
+    /// Starts `railvib ROLE` for the run; `track_pid` is passed to the vehicle, which then
+    /// notices a track that dies before the handshake.
+    fn spawn(role: &'static str, l: &Launch<'_>, track_pid: Option<u32>) -> Result<Self> {
         let exe = std::env::current_exe().context("cannot find the railvib executable")?;
         let mut cmd = Command::new(exe);
         cmd.arg(role)
             .args(["--config", "-", "--run-id", l.run_id, "--out"])
             .arg(l.dir)
+            // The child gets SIGTERM if this process dies (and fails if it is gone already).
+            .env(PARENT_PID_ENV, std::process::id().to_string())
             .stdin(Stdio::piped());
+        if let Some(pid) = track_pid {
+            cmd.env(TRACK_PID_ENV, pid.to_string());
+        }
         if l.quiet || role == "vehicle" {
             cmd.arg("--quiet");
         }
@@ -138,9 +147,10 @@ pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
             service_name(l.run_id, "")
         );
     }
-    let mut nodes = vec![Node::spawn("track", l)?];
+    let mut nodes = vec![Node::spawn("track", l, None)?];
     if !l.external_vehicle {
-        match Node::spawn("vehicle", l) {
+        let track_pid = nodes[0].child.id();
+        match Node::spawn("vehicle", l, Some(track_pid)) {
             Ok(v) => nodes.push(v),
             Err(e) => {
                 nodes[0].signal(libc::SIGKILL);
@@ -182,11 +192,16 @@ pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    // A log the vehicle wrote after the track had finished (an interrupted or failed run).
-    if let Ok(folder) = railvib::output::run_folder::RunFolder::open_existing(l.dir) {
+    let all_ok = nodes.iter().all(|n| n.status.is_some_and(|s| s.success()));
+    let track_died = nodes[0].status.is_some_and(|s| s.signal().is_some());
+    if let Ok(folder) = RunFolder::open_existing(l.dir) {
+        if track_died {
+            // Its log stops at the last whole chunk: make it a complete file again.
+            salvage_track_log(&folder);
+        }
+        // A log the vehicle wrote after the track had finished (an interrupted or failed run).
         railvib::run::processes::merge_vehicle_log(&folder);
     }
-    let all_ok = nodes.iter().all(|n| n.status.is_some_and(|s| s.success()));
     if all_ok {
         return Ok(0);
     }
@@ -208,11 +223,61 @@ pub fn run_processes(l: &Launch<'_>) -> Result<i32> {
     {
         return Ok(130);
     }
+    mark_failed(l.dir, &failures.join(", "));
     eprintln!(
         "railvib: run {} failed: {}; outputs in {} are marked incomplete",
         l.run_id,
         failures.join(", "),
         l.dir.display()
     );
-    Ok(if interrupted { 130 } else { 2 })
+    Ok(if interrupted {
+        130
+    } else if nodes
+        .iter()
+        .any(|n| n.status.and_then(|s| s.code()) == Some(2))
+    {
+        // A node refused the config or its arguments.
+        2
+    } else {
+        1
+    })
+}
+
+/// Writes the cause of a failed run into the folder's `INCOMPLETE` marker unless a node has
+/// recorded its own (a node killed by a signal leaves "run in progress", or no marker at all
+/// if it died before the handshake).
+fn mark_failed(dir: &Path, cause: &str) {
+    let marker = dir.join(INCOMPLETE_MARKER);
+    let own = std::fs::read_to_string(&marker)
+        .is_ok_and(|m| !m.trim().is_empty() && !m.starts_with("run in progress"));
+    if own {
+        return;
+    }
+    let written = RunFolder::open_existing(dir)
+        .and_then(|f| f.finish(false, &format!("run failed: {cause}")));
+    if let Err(e) = written {
+        eprintln!("railvib: cannot mark {} incomplete: {e}", dir.display());
+    }
+}
+
+/// Completes the track's MCAP log after the track process was killed: the log it was writing
+/// (under its temporary name) becomes `telemetry.mcap`, cut at its last whole chunk.
+fn salvage_track_log(folder: &RunFolder) {
+    let log = folder.path(railvib::telemetry::TELEMETRY_MCAP);
+    let partial = railvib::telemetry::mcap_sink::temporary_name(&log);
+    let src = if partial.exists() {
+        partial
+    } else if log.exists() {
+        log.clone()
+    } else {
+        return;
+    };
+    match railvib::telemetry::inspect::recover_truncated(&src, &log) {
+        Ok(Some(n)) => eprintln!(
+            "railvib: recovered {n} messages of the killed track's {} up to its last whole chunk",
+            log.display()
+        ),
+        Ok(None) => {}
+        Err(e) => eprintln!("railvib: cannot recover {}: {e}", log.display()),
+    }
 }

@@ -4,9 +4,11 @@
 mod cli;
 mod launch;
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Parser;
@@ -19,6 +21,8 @@ use railvib::coupling::messages::PROTOCOL_VERSION;
 use railvib::coupling::track_node::TrackNode;
 use railvib::error::{CouplingError, RunError};
 use railvib::output::compare::RunData;
+use railvib::output::run_folder::prepare_out_folder;
+use railvib::output::OutputError;
 use railvib::run::{default_run_dir, execute, Progress, Simulated};
 
 use cli::{
@@ -57,6 +61,8 @@ fn exit_code(e: &anyhow::Error) -> i32 {
                         | railvib::study::StudyError::Config { .. }
                 )
             )
+            || c.downcast_ref::<OutputError>()
+                .is_some_and(OutputError::is_usage)
             || matches!(
                 c.downcast_ref::<CouplingError>(),
                 Some(CouplingError::Model(TrackError::Config(_)))
@@ -172,25 +178,97 @@ fn tagged_run_dir(cfg: &RunConfig, tag: &str) -> PathBuf {
     default_run_dir(&c)
 }
 
-/// An indicatif bar reporting the library's [`Progress`].
-struct Bar(ProgressBar);
+/// The library's [`Progress`] for people: an indicatif bar on a terminal; elsewhere (a batch
+/// log, a pipe) a line every 5 % or 60 s, whichever comes first; nothing when quiet.
+enum Bar {
+    /// A terminal bar (hidden when quiet).
+    Terminal(ProgressBar),
+    /// Progress lines on a non-terminal stderr.
+    Lines(Mutex<ProgressLines>),
+}
 
-impl Progress for Bar {
-    fn start(&self, total: u64) {
-        self.0.set_length(total);
-    }
-    fn update(&self, done: u64) {
-        self.0.set_position(done);
-    }
-    fn finish(&self) {
-        self.0.finish_and_clear();
+/// State of the progress lines.
+struct ProgressLines {
+    unit: String,
+    total: u64,
+    t0: Instant,
+    /// Next percentage to print at.
+    next_percent: u64,
+    /// Time of the last line.
+    last: Instant,
+}
+
+/// Percent steps between progress lines off a terminal.
+const LINE_PERCENT: u64 = 5;
+/// Longest silence between progress lines off a terminal.
+const LINE_INTERVAL: Duration = Duration::from_secs(60);
+
+impl ProgressLines {
+    fn update(&mut self, done: u64) {
+        if self.total == 0 {
+            return;
+        }
+        let percent = done.min(self.total) * 100 / self.total;
+        if percent < self.next_percent && self.last.elapsed() < LINE_INTERVAL {
+            return;
+        }
+        let elapsed = self.t0.elapsed().as_secs_f64();
+        let left = if done > 0 {
+            format!(
+                ", about {:.0} s left",
+                elapsed * (self.total - done.min(self.total)) as f64 / done as f64
+            )
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "railvib: {percent:>3} % ({done}/{} {}) after {elapsed:.0} s{left}",
+            self.total, self.unit
+        );
+        self.next_percent = (percent / LINE_PERCENT + 1) * LINE_PERCENT;
+        self.last = Instant::now();
     }
 }
 
-/// A progress bar counting `unit` ("steps", "frequencies"), hidden when `quiet`.
-fn progress_bar(quiet: bool, unit: &str) -> ProgressBar {
+impl Progress for Bar {
+    fn start(&self, total: u64) {
+        match self {
+            Bar::Terminal(b) => b.set_length(total),
+            Bar::Lines(l) => {
+                let mut l = l.lock().unwrap_or_else(|p| p.into_inner());
+                l.total = total;
+                l.t0 = Instant::now();
+                l.last = l.t0;
+            }
+        }
+    }
+    fn update(&self, done: u64) {
+        match self {
+            Bar::Terminal(b) => b.set_position(done),
+            Bar::Lines(l) => l.lock().unwrap_or_else(|p| p.into_inner()).update(done),
+        }
+    }
+    fn finish(&self) {
+        if let Bar::Terminal(b) = self {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Progress counting `unit` ("steps", "frequencies"): see [`Bar`].
+fn progress_bar(quiet: bool, unit: &str) -> Bar {
     if quiet {
-        return ProgressBar::hidden();
+        return Bar::Terminal(ProgressBar::hidden());
+    }
+    if !std::io::stderr().is_terminal() {
+        let now = Instant::now();
+        return Bar::Lines(Mutex::new(ProgressLines {
+            unit: unit.to_string(),
+            total: 0,
+            t0: now,
+            next_percent: LINE_PERCENT,
+            last: now,
+        }));
     }
     let b = ProgressBar::new(0);
     b.set_style(
@@ -199,7 +277,7 @@ fn progress_bar(quiet: bool, unit: &str) -> ProgressBar {
         ))
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    b
+    Bar::Terminal(b)
 }
 
 /// True for an interruption (SIGINT/SIGTERM) during the handshake: nothing ran, exit 130.
@@ -214,6 +292,23 @@ fn interrupt_flag() -> Result<Arc<AtomicBool>> {
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
     Ok(interrupt)
+}
+
+/// For a node started by `railvib run` (its pid in the environment): the node gets SIGTERM
+/// (and so stops as interrupted) when the launcher dies, and fails at once if the launcher is
+/// gone already. Returns whether the node was started by a launcher.
+fn adopt_launcher(role: &str) -> Result<bool> {
+    let Some(parent) = railvib::platform::pid_from_env(railvib::platform::PARENT_PID_ENV) else {
+        return Ok(false);
+    };
+    let alive = railvib::platform::die_with_parent(parent)
+        .with_context(|| format!("cannot tie the {role} process to its launcher"))?;
+    if !alive {
+        anyhow::bail!(
+            "the railvib run process (pid {parent}) that started this {role} process has exited"
+        );
+    }
+    Ok(true)
 }
 
 /// Prints the run's key figures; returns the exit status (130 if interrupted).
@@ -291,6 +386,7 @@ fn cmd_run(args: RunArgs) -> Result<i32> {
     let RunArgs {
         case,
         out,
+        force,
         quiet,
         vehicle,
         run_id,
@@ -299,9 +395,11 @@ fn cmd_run(args: RunArgs) -> Result<i32> {
     let cfg = without_ros(case.load()?, no_ros);
     TrackNode::check_model(&cfg)?;
     let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
+    // Before any process starts: a bad or unwritable folder fails here, once.
+    prepare_out_folder(&dir, force)?;
     let interrupt = interrupt_flag()?;
     if cfg.coupling.transport == TransportKind::InProcess && vehicle == VehicleSource::Internal {
-        let sim = execute(&cfg, &dir, &Bar(progress_bar(quiet, "steps")), &interrupt)
+        let sim = execute(&cfg, &dir, &progress_bar(quiet, "steps"), &interrupt)
             .with_context(|| format!("case `{}` did not run", cfg.name))?;
         return Ok(report(&cfg, &dir, &sim, quiet));
     }
@@ -320,15 +418,28 @@ fn cmd_run(args: RunArgs) -> Result<i32> {
 /// `railvib track`: the track node, waiting for a vehicle on the run's services, then
 /// stepping and writing the run folder.
 fn cmd_track(args: TrackArgs) -> Result<i32> {
-    let TrackArgs { node, out, quiet } = args;
+    let TrackArgs {
+        node,
+        out,
+        force,
+        quiet,
+    } = args;
     let cfg = node.load()?;
     TrackNode::check_model(&cfg)?;
     let run_id = node.run_id(&cfg);
     let dir = out.unwrap_or_else(|| default_run_dir(&cfg));
     let interrupt = interrupt_flag()?;
+    let launched = adopt_launcher("track")?;
+    // Started by `railvib run`, the launcher prepared the folder.
+    let made_here = !launched && !dir.exists();
+    if !launched {
+        prepare_out_folder(&dir, force)?;
+    }
     let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
     let announce = || {
-        if !quiet {
+        // Under `railvib run` the vehicle is its sibling (an external one is announced by
+        // the launcher): nothing to wait for in the user's eyes.
+        if !quiet && !launched {
             eprintln!(
                 "railvib track: waiting up to {} s for a vehicle on {}… (protocol v{PROTOCOL_VERSION})",
                 cfg.coupling.connect_timeout,
@@ -340,12 +451,16 @@ fn cmd_track(args: TrackArgs) -> Result<i32> {
         &cfg,
         &opts,
         &dir,
-        &Bar(progress_bar(quiet, "steps")),
+        &progress_bar(quiet, "steps"),
         Arc::clone(&interrupt),
         &announce,
     ) {
         Err(e) if interrupted_before_start(&e) => {
             eprintln!("railvib track: interrupted before a vehicle connected ({e})");
+            if made_here {
+                // Nothing ran: leave no empty folder behind (remove_dir keeps a non-empty one).
+                let _ = std::fs::remove_dir(&dir);
+            }
             return Ok(130);
         }
         r => r.with_context(|| format!("case `{}` did not run", cfg.name))?,
@@ -359,12 +474,18 @@ fn cmd_vehicle(args: VehicleArgs) -> Result<i32> {
     let cfg = node.load()?;
     let run_id = node.run_id(&cfg);
     let interrupt = interrupt_flag()?;
+    let track_pid = if adopt_launcher("vehicle")? {
+        railvib::platform::pid_from_env(railvib::platform::TRACK_PID_ENV)
+    } else {
+        None
+    };
     let opts = IpcOptions::from_config(&cfg.coupling, &run_id);
     let end = match railvib::run::processes::execute_vehicle(
         &cfg,
         &opts,
         out.as_deref(),
         Arc::clone(&interrupt),
+        track_pid,
     ) {
         Err(e) if interrupted_before_start(&e) => {
             eprintln!("railvib vehicle: interrupted before the track answered ({e})");
@@ -395,7 +516,7 @@ fn cmd_receptance(args: ReceptanceArgs) -> Result<i32> {
         quiet || cfg.track.model == TrackModelKind::Beam,
         "frequencies",
     );
-    let sweep = match railvib::run::receptance::sweep_with(&cfg, &Bar(bar), &interrupt) {
+    let sweep = match railvib::run::receptance::sweep_with(&cfg, &bar, &interrupt) {
         Err(e @ RunError::SweepInterrupted { .. }) => {
             eprintln!("railvib: {e}");
             return Ok(130);
@@ -487,7 +608,7 @@ fn cmd_energy(args: EnergyArgs) -> Result<i32> {
         &cfg,
         throw,
         samples,
-        &Bar(progress_bar(quiet, "steps")),
+        &progress_bar(quiet, "steps"),
         &interrupt,
     )
     .with_context(|| format!("energy audit of `{}`", cfg.name))?;
@@ -788,7 +909,7 @@ fn cmd_cantilever(args: CantileverArgs) -> Result<i32> {
 /// Progress of `railvib study`: one line per part and a bar of its steps or frequencies.
 struct StudyLines {
     quiet: bool,
-    bar: std::sync::Mutex<ProgressBar>,
+    bar: Mutex<Bar>,
 }
 
 impl railvib::run::Progress for StudyLines {
@@ -796,19 +917,16 @@ impl railvib::run::Progress for StudyLines {
         self.bar
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .set_length(total);
+            .start(total);
     }
     fn update(&self, done: u64) {
         self.bar
             .lock()
             .unwrap_or_else(|e| e.into_inner())
-            .set_position(done);
+            .update(done);
     }
     fn finish(&self) {
-        self.bar
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .finish_and_clear();
+        self.bar.lock().unwrap_or_else(|e| e.into_inner()).finish();
     }
 }
 
@@ -864,10 +982,7 @@ impl railvib::study::StudyObserver for StudyLines {
         state: &railvib::study::PartState,
         remaining: f64,
     ) {
-        self.bar
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .finish_and_clear();
+        self.bar.lock().unwrap_or_else(|e| e.into_inner()).finish();
         if self.quiet {
             return;
         }
@@ -907,7 +1022,7 @@ fn cmd_study(args: StudyArgs) -> Result<i32> {
     let interrupt = interrupt_flag()?;
     let lines = StudyLines {
         quiet,
-        bar: std::sync::Mutex::new(ProgressBar::hidden()),
+        bar: Mutex::new(Bar::Terminal(ProgressBar::hidden())),
     };
     let (record, interrupted) = match study.run(&lines, &interrupt) {
         Ok(r) => r,

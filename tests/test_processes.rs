@@ -5,10 +5,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, ExitStatus, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use railvib::config::WaitStrategy;
 use railvib::coupling::ipc::{IpcOptions, IpcVehicle};
@@ -18,18 +18,10 @@ use railvib::platform::{allowed_cpus, pin_current_thread};
 
 use common::SHORT;
 
+use common::processes::{
+    node, pids_with, signal, stderr_of, unique, wait_until_stepping, wait_within,
+};
 use common::LONG;
-
-fn unique(tag: &str) -> String {
-    format!(
-        "t{tag}-{}-{}",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .subsec_nanos()
-    )
-}
 
 fn read(p: PathBuf) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
@@ -46,83 +38,6 @@ fn assert_same_outputs(a: &Path, b: &Path) {
             b.display()
         );
     }
-}
-
-fn signal(pid: u32, sig: i32) {
-    // SAFETY: kill(2) on a process this test started.
-    unsafe {
-        libc::kill(pid as i32, sig);
-    }
-}
-
-/// Waits for a child with a deadline; kills it and fails if it does not end.
-fn wait_within(child: &mut Child, limit: Duration, what: &str) -> (ExitStatus, Duration) {
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return (s, t0.elapsed());
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            panic!("{what} did not end within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn stderr_of(child: &mut Child) -> String {
-    use std::io::Read;
-    let mut s = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        let _ = e.read_to_string(&mut s);
-    }
-    s
-}
-
-/// Waits until the track has written config.toml (it does so just before stepping) and then
-/// a little longer, so that both sides are in the stepping loop.
-fn wait_until_stepping(out: &Path) {
-    let t0 = Instant::now();
-    while !out.join("config.toml").exists() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "the run never started"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    // Long enough for some hundred steps even while the other tests of this file run.
-    std::thread::sleep(Duration::from_millis(1500));
-}
-
-fn node(role: &str, run_id: &str, out: &Path, extra: &[&str]) -> Child {
-    common::railvib()
-        .args([role, "--quiet", "--run-id", run_id, "--out"])
-        .arg(out)
-        .args(extra)
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-/// Pids of the live processes whose command line contains every word of `words`.
-fn pids_with(words: &[&str]) -> Vec<u32> {
-    let mut pids = Vec::new();
-    for e in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
-            continue;
-        };
-        let args: Vec<String> = cmd
-            .split(|&b| b == 0)
-            .map(|a| String::from_utf8_lossy(a).into_owned())
-            .collect();
-        if words.iter().all(|w| args.iter().any(|a| a == w)) {
-            pids.push(pid);
-        }
-    }
-    pids
 }
 
 #[test]
@@ -322,9 +237,12 @@ fn railvib_run_fails_naming_the_vehicle_when_its_child_is_killed() {
     signal(vehicles[0], libc::SIGKILL);
     let (status, took) = wait_within(&mut run, Duration::from_secs(10), "railvib run");
     let err = stderr_of(&mut run);
-    assert_eq!(status.code(), Some(2), "{err}");
+    // A killed child is a runtime failure (1), not a usage error.
+    assert_eq!(status.code(), Some(1), "{err}");
+    // The track notices the lost vehicle itself (within about 0.2 s) and writes its outputs;
+    // the launcher would kill it only after its 5 s grace.
     assert!(
-        took < Duration::from_secs(2),
+        took < Duration::from_secs(4),
         "run ended {took:?} after the kill"
     );
     assert!(
@@ -365,13 +283,34 @@ fn sigint_and_sigterm_stop_both_children_and_finalise_the_outputs() {
         assert_eq!(s["status"], "interrupted", "{name}");
         let steps = s["steps"].as_u64().unwrap();
         assert!(steps > 0 && steps < s["steps_planned"].as_u64().unwrap());
-        // Both sides' signals up to the interruption are in place.
+        // Both sides' signals up to the interruption are in place: each file's samples run
+        // from the start to within one of its sample intervals of the last step run, and a
+        // few exchanges more for the vehicle, which sees the interrupt at its own step while
+        // the track finishes the exchange in flight (3 exchanges behind in the one case measured; 4 allowed). How far the run got before the
+        // signal depends on the host's load (a few hundred exchanges on a loaded 2-CPU host),
+        // so no count is asserted.
+        let dt = s["time_step"].as_f64().unwrap();
+        let h = s["communication_step"].as_f64().unwrap_or(dt);
+        let end = steps as f64 * dt;
         for f in ["timeseries.csv", "vehicle.csv"] {
-            let rows = std::fs::read_to_string(out.join(f))
+            let t: Vec<f64> = std::fs::read_to_string(out.join(f))
                 .unwrap()
                 .lines()
-                .count();
-            assert!(rows > 10, "{name}: {f} has {rows} lines");
+                .skip(1)
+                .map(|l| l.split(',').next().unwrap().parse::<f64>().unwrap())
+                .collect();
+            assert!(t.len() >= 2, "{name}: {f} has {} samples", t.len());
+            let interval = t[1] - t[0];
+            let last = *t.last().unwrap();
+            assert!(
+                t[0] == 0.0 && interval > 0.0,
+                "{name}: {f} starts {:?}",
+                &t[..2]
+            );
+            assert!(
+                last <= end * (1.0 + 1e-12) && end - last <= interval + 4.0 * h,
+                "{name}: {f} ends at {last} s, the run at {end} s (interval {interval} s, exchange {h} s)"
+            );
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -480,10 +419,11 @@ fn a_stopped_peer_ends_the_run_with_a_timeout_after_the_configured_time() {
     let err = stderr_of(&mut track);
     assert!(!status.success());
     // The track gives up after the 1 s timeout, then waits up to LINGER for the stopped
-    // vehicle to read its abort (it cannot) and writes its outputs: allow 1 s for those on a
-    // loaded 2-CPU host (measured 0.05 s alone, 0.62 s beside the other process tests). Far
-    // below the default 10 s, so the configured timeout is the one that acted.
-    let bound = Duration::from_secs(1) + railvib::coupling::ipc::LINGER + Duration::from_secs(1);
+    // vehicle to read its abort (it cannot) and writes its outputs (measured 0.05 s alone,
+    // 0.62 s beside the other process tests, over 2 s on a CI host building beside it). The
+    // message below names the 1 s, so the configured timeout is the one that acted; the bound
+    // only has to stay below the default 10 s timeout, which must not have been waited for.
+    let bound = Duration::from_secs(10);
     println!("the track ended {took:?} after the vehicle stopped");
     assert!(
         took >= Duration::from_millis(1000) && took < bound,

@@ -216,9 +216,14 @@ pub struct FmuArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// Run folder (default runs/<name>-<UTC time>).
+    /// Run folder (default runs/<name>-<UTC time>). It must be new or empty, unless --force.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Use a non-empty --out folder: first remove the files a run writes there (config.toml,
+    /// INCOMPLETE, metadata.yaml and every top-level *.csv, *.png, *.svg, *.mcap, *.vtu,
+    /// *.pvd, *.json); other entries stay.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar or summary.
     #[arg(long)]
     pub quiet: bool,
@@ -241,9 +246,13 @@ pub struct RunArgs {
 pub struct TrackArgs {
     #[command(flatten)]
     pub node: NodeArgs,
-    /// Run folder (default runs/<name>-<UTC time>).
+    /// Run folder (default runs/<name>-<UTC time>). It must be new or empty, unless --force.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Use a non-empty --out folder: first remove the files a run writes there (as
+    /// `railvib run --force`); other entries stay.
+    #[arg(long)]
+    pub force: bool,
     /// No progress bar or summary.
     #[arg(long)]
     pub quiet: bool,

@@ -844,8 +844,39 @@ pub struct OutputConfig {
     /// Highest frequency written to `spectrum.csv` [Hz], in (0, 1e7] (default 10000). The spectrum is
     /// computed from every step of the window, so there is no aliasing below it.
     pub spectrum_max_frequency: f64,
-    /// Render PNG plots (default true).
+    /// Render the run's plots (default true).
     pub plots: bool,
+    /// Format of the plots: `"png"` (default; 1200×700 bitmaps) or `"svg"` (vector, for
+    /// papers and zooming; text stays text).
+    pub plot_format: PlotFormat,
+}
+
+/// Format of the plots a run writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlotFormat {
+    /// PNG bitmaps.
+    #[default]
+    Png,
+    /// SVG vector graphics.
+    Svg,
+}
+
+impl PlotFormat {
+    /// File extension of the format, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Svg => "svg",
+        }
+    }
+}
+
+impl OutputConfig {
+    /// File name of the plot `stem` in the configured format (`contact_force.svg`).
+    pub fn plot_name(&self, stem: &str) -> String {
+        format!("{stem}.{}", self.plot_format.extension())
+    }
 }
 
 impl Default for OutputConfig {
@@ -854,6 +885,7 @@ impl Default for OutputConfig {
             timeseries_rate: 20_000.0,
             spectrum_max_frequency: 10_000.0,
             plots: true,
+            plot_format: PlotFormat::Png,
         }
     }
 }

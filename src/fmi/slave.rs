@@ -605,7 +605,8 @@ impl Slave {
         let bin = self.resources.join(RESOURCE_BINARY);
         let mut cmd = Command::new(&bin);
         cmd.args([
-            "track", "--config", "-", "--run-id", &run_id, "--quiet", "--out",
+            // --force: a master reruns into the folder it was given.
+            "track", "--config", "-", "--run-id", &run_id, "--quiet", "--force", "--out",
         ])
         .arg(&dir)
         .stdin(Stdio::piped())

@@ -1,4 +1,5 @@
-//! PNG line plots (plotters, bitmap backend, DejaVu Sans embedded so no system font is needed).
+//! Line plots as PNG (plotters' bitmap backend, DejaVu Sans embedded so no system font is
+//! needed) or, for a path ending in `.svg`, as SVG (vector, text as text).
 
 use std::path::Path;
 use std::sync::Once;
@@ -61,11 +62,45 @@ fn range_of(series: &[Series<'_>], pick: impl Fn(&(f64, f64)) -> f64) -> (f64, f
     (lo - pad, hi + pad)
 }
 
-/// Renders `series` into a 1200×700 PNG at `path` with the x range `x0..x1` and the y
-/// coordinate `$y` (a plain or a log range): one body for both axis kinds, whose chart types
-/// differ. Evaluates to `Result<(), OutputError>`.
+/// True when `path` asks for an SVG (its extension is `svg`), else a PNG is written.
+pub fn is_svg(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+}
+
+/// Renders `series` into a 1200×700 PNG or SVG (by [`is_svg`]) at `path`: see [`plot_on`].
 macro_rules! plot_png {
     ($path:expr, $spec:expr, $series:expr, $x0:expr, $x1:expr, $y:expr) => {{
+        let path: &Path = $path;
+        if is_svg(path) {
+            plot_on!(
+                SVGBackend::new(path, (1200, 700)),
+                path,
+                $spec,
+                $series,
+                $x0,
+                $x1,
+                $y
+            )
+        } else {
+            plot_on!(
+                BitMapBackend::new(path, (1200, 700)),
+                path,
+                $spec,
+                $series,
+                $x0,
+                $x1,
+                $y
+            )
+        }
+    }};
+}
+
+/// Renders `series` through the backend `$backend` (written to `path`) with the x range
+/// `x0..x1` and the y coordinate `$y` (a plain or a log range): one body for both axis kinds
+/// and both backends, whose chart types differ. Evaluates to `Result<(), OutputError>`.
+macro_rules! plot_on {
+    ($backend:expr, $path:expr, $spec:expr, $series:expr, $x0:expr, $x1:expr, $y:expr) => {{
         let (path, spec, series, x0, x1): (&Path, &PlotSpec<'_>, &[Series<'_>], f64, f64) =
             ($path, $spec, $series, $x0, $x1);
         ensure_font();
@@ -73,7 +108,7 @@ macro_rules! plot_png {
             path: path.to_path_buf(),
             message: e,
         };
-        let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+        let root = $backend.into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
         let root = &root;
         let mut chart = ChartBuilder::on(root)
@@ -131,7 +166,7 @@ macro_rules! plot_png {
     }};
 }
 
-/// Renders `series` as lines into a 1200×700 PNG at `path`.
+/// Renders `series` as lines into a 1200×700 PNG (or SVG, by [`is_svg`]) at `path`.
 pub fn line_plot(
     path: &Path,
     spec: &PlotSpec<'_>,
@@ -142,7 +177,7 @@ pub fn line_plot(
     plot_png!(path, spec, series, x0, x1, y0..y1)
 }
 
-/// Renders `series` as lines into a 1200×700 PNG at `path` with a logarithmic y axis; points
+/// Renders `series` as lines into a 1200×700 PNG (or SVG) at `path` with a logarithmic y axis; points
 /// with y ≤ 0 are left out (their neighbours are joined).
 pub fn line_plot_log_y(
     path: &Path,
@@ -188,9 +223,26 @@ fn colour(i: usize) -> RGBColor {
     ][i % 8]
 }
 
-/// Two panels on one x axis in a 1200×900 PNG at `path`: `top` above `bottom`, each given as
-/// (y label, series).
+/// Two panels on one x axis in a 1200×900 PNG (or SVG, by [`is_svg`]) at `path`: `top` above
+/// `bottom`, each given as (y label, series).
 pub fn stacked_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    top: (&str, &[Series<'_>]),
+    bottom: (&str, &[Series<'_>]),
+) -> Result<(), OutputError> {
+    if is_svg(path) {
+        let root = SVGBackend::new(path, (1200, 900)).into_drawing_area();
+        stacked_on(root, path, title, x_label, top, bottom)
+    } else {
+        let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
+        stacked_on(root, path, title, x_label, top, bottom)
+    }
+}
+
+fn stacked_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
     path: &Path,
     title: &str,
     x_label: &str,
@@ -207,7 +259,6 @@ pub fn stacked_plot(
         let (b0, b1) = range_of(bottom.1, |p| p.0);
         (a0.min(b0), a1.max(b1))
     };
-    let root = BitMapBackend::new(path, (1200, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let root = root
         .titled(title, ("sans-serif", 26))
@@ -254,8 +305,31 @@ pub fn stacked_plot(
 }
 
 /// Band levels against a logarithmic frequency axis, lines with a dot per band, in a 1200×700
-/// PNG at `path`.
+/// PNG (or SVG, by [`is_svg`]) at `path`.
 pub fn band_plot(
+    path: &Path,
+    spec: &PlotSpec<'_>,
+    series: &[Series<'_>],
+) -> Result<(), OutputError> {
+    if is_svg(path) {
+        band_on(
+            SVGBackend::new(path, (1200, 700)).into_drawing_area(),
+            path,
+            spec,
+            series,
+        )
+    } else {
+        band_on(
+            BitMapBackend::new(path, (1200, 700)).into_drawing_area(),
+            path,
+            spec,
+            series,
+        )
+    }
+}
+
+fn band_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
     path: &Path,
     spec: &PlotSpec<'_>,
     series: &[Series<'_>],
@@ -268,7 +342,6 @@ pub fn band_plot(
     let (x0, x1) = range_of(series, |p| p.0);
     let (x0, x1) = (x0.max(1.0) / 1.12, x1.max(2.0) * 1.12);
     let (y0, y1) = range_of(series, |p| p.1);
-    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(spec.title, ("sans-serif", 26))

@@ -217,9 +217,15 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
                 ],
             )
         };
-        plot(&format!("acceleration_{tag}.png"), f64::INFINITY)?;
+        plot(
+            &cfg.output.plot_name(&format!("acceleration_{tag}")),
+            f64::INFINITY,
+        )?;
         if cfg.receptance.frequency_max > 400.0 {
-            plot(&format!("acceleration_{tag}_0-400Hz.png"), 400.0)?;
+            plot(
+                &cfg.output.plot_name(&format!("acceleration_{tag}_0-400Hz")),
+                400.0,
+            )?;
         }
     }
     let summary = summarise(cfg, sw);
@@ -323,7 +329,7 @@ fn beam_shapes(
             f0 * 1e-3
         );
         line_plot(
-            &folder.path(&format!("{name}.png")),
+            &folder.path(&cfg.output.plot_name(&name)),
             &PlotSpec {
                 title: &title,
                 x_label: "x [m]",
@@ -498,7 +504,7 @@ fn plane_shapes(
             f0 * 1e-3
         );
         line_plot(
-            &folder.path(&format!("{name}.png")),
+            &folder.path(&cfg.output.plot_name(&name)),
             &PlotSpec {
                 title: &title,
                 x_label: "x [m]",

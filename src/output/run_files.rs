@@ -52,6 +52,58 @@ pub struct RunFiles<'a> {
     pub roughness: &'a [RoughnessReport],
 }
 
+/// Most rows a recorder sampling at `rate` [Hz] keeps over `n_steps` steps of `dt` [s]: one
+/// per step at most, and no more than one per whole number of steps in 1/rate (any sampling
+/// rule that keeps samples at least 1/rate apart, rounded to whole steps, stays below it).
+pub fn max_rows(n_steps: u64, dt: f64, rate: f64) -> u64 {
+    let per = (1.0 / (rate * dt)).floor();
+    let per = if per.is_finite() && per >= 1.0 {
+        per as u64
+    } else {
+        1
+    };
+    (n_steps / per + 2).min(n_steps + 1)
+}
+
+/// Bytes a CSV of `rows` rows of `columns` values can take as railvib writes it: every value
+/// in `{:.9e}` (at most 17 characters) and a separator, plus a header of at most 64 bytes a
+/// column.
+pub fn csv_bound(rows: u64, columns: usize) -> u64 {
+    let columns = columns as u64;
+    columns * 64 + rows.saturating_mul(columns * 18)
+}
+
+/// Columns of `timeseries.csv` for `n_wheels` wheels, with the plane track's contact geometry
+/// and the excitation's irregularity if present.
+pub fn timeseries_columns(n_wheels: usize, geometry: bool, excitation: bool) -> usize {
+    let per_wheel = TIMESERIES_COLUMNS.len()
+        + if geometry {
+            CONTACT_GEOMETRY_COLUMNS.len()
+        } else {
+            0
+        }
+        + usize::from(excitation);
+    1 + n_wheels * per_wheel
+}
+
+/// Sets aside the space of the track's `timeseries.csv` (see [`RunFolder::reserve`]) for a
+/// run of `n_steps` steps of `dt` [s] and `n_wheels` wheels.
+pub fn reserve_timeseries(
+    folder: &RunFolder,
+    cfg: &RunConfig,
+    n_steps: u64,
+    dt: f64,
+    n_wheels: usize,
+) -> Result<(), OutputError> {
+    let rows = max_rows(n_steps, dt, cfg.output.timeseries_rate);
+    let columns = timeseries_columns(
+        n_wheels,
+        cfg.track.model == crate::config::TrackModelKind::Plane,
+        !cfg.excitation.is_empty(),
+    );
+    folder.reserve("timeseries.csv", csv_bound(rows, columns))
+}
+
 /// Writes `timeseries.csv`, `vehicle.csv` (if recorded here), `spectrum.csv`, the plots and
 /// `summary.json` into `folder`, then marks it complete or, with `run.incomplete`, records why
 /// not.
@@ -181,7 +233,7 @@ fn plots(run: &RunFiles<'_>, folder: &RunFolder) -> Result<(), OutputError> {
         })
         .collect();
     line_plot(
-        &folder.path("contact_force.png"),
+        &folder.path(&run.cfg.output.plot_name("contact_force")),
         &PlotSpec {
             title: &title,
             x_label: "time [s]",
@@ -207,7 +259,7 @@ fn plots(run: &RunFiles<'_>, folder: &RunFolder) -> Result<(), OutputError> {
         })
         .collect();
     line_plot(
-        &folder.path("contact_force_spectrum.png"),
+        &folder.path(&run.cfg.output.plot_name("contact_force_spectrum")),
         &PlotSpec {
             title: &title,
             x_label: "frequency [Hz]",
@@ -238,7 +290,7 @@ fn plots(run: &RunFiles<'_>, folder: &RunFolder) -> Result<(), OutputError> {
         });
     }
     line_plot(
-        &folder.path("wheel_displacement.png"),
+        &folder.path(&run.cfg.output.plot_name("wheel_displacement")),
         &PlotSpec {
             title: &title,
             x_label: "time [s]",
@@ -287,7 +339,7 @@ fn excitation_plots(
         run.cfg.name
     );
     stacked_plot(
-        &folder.path("excitation.png"),
+        &folder.path(&run.cfg.output.plot_name("excitation")),
         &title,
         "time [s]",
         ("irregularity [µm]", &top),
@@ -314,7 +366,7 @@ fn excitation_plots(
         run.cfg.name, w0, w1
     );
     band_plot(
-        &folder.path("band_levels.png"),
+        &folder.path(&run.cfg.output.plot_name("band_levels")),
         &PlotSpec {
             title: &title,
             x_label: "band centre frequency [Hz]",

@@ -51,6 +51,44 @@ pub fn pin_current_thread(cpu: usize) -> io::Result<()> {
     }
 }
 
+/// Environment variable by which `railvib run` tells its children its process id.
+pub const PARENT_PID_ENV: &str = "RAILVIB_PARENT_PID";
+
+/// Environment variable by which `railvib run` tells the vehicle child the track's process id.
+pub const TRACK_PID_ENV: &str = "RAILVIB_TRACK_PID";
+
+/// A process id from the environment variable `name` (None if unset or not a number).
+pub fn pid_from_env(name: &str) -> Option<u32> {
+    std::env::var(name).ok()?.trim().parse().ok()
+}
+
+/// Makes the kernel send SIGTERM to this process when its parent dies (`PR_SET_PDEATHSIG`),
+/// then checks that the parent is still `parent`: a parent that died before the call would
+/// otherwise go unnoticed. SIGTERM, not SIGKILL, so that the node finalises its outputs as an
+/// interrupted run. Returns false if the parent is already gone.
+pub fn die_with_parent(parent: u32) -> io::Result<bool> {
+    // SAFETY: prctl(2) with PR_SET_PDEATHSIG takes a signal number and touches no memory.
+    let rc = unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong) };
+    if rc != 0 {
+        return Err(io::Error::last_os_error());
+    }
+    // SAFETY: getppid(2) has no arguments and cannot fail.
+    let now = unsafe { libc::getppid() };
+    Ok(now as u32 == parent)
+}
+
+/// True while process `pid` exists and is not a zombie (`/proc/<pid>/stat`).
+pub fn process_alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the parenthesised command name, which may hold spaces.
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .is_some_and(|state| state != "Z" && state != "X"),
+        Err(_) => false,
+    }
+}
+
 /// Waits until `a` reaches `target`: spins, then yields, then sleeps briefly, so that an idle
 /// worker thread does not burn a core while the main thread waits for a peer.
 #[inline]
@@ -98,5 +136,14 @@ mod tests {
         .join()
         .unwrap();
         assert!(pin_current_thread(libc::CPU_SETSIZE as usize).is_err());
+    }
+
+    #[test]
+    fn this_process_is_alive_and_a_reaped_child_is_not() {
+        assert!(process_alive(std::process::id()));
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let pid = child.id();
+        child.wait().unwrap();
+        assert!(!process_alive(pid));
     }
 }

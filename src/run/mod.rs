@@ -25,7 +25,7 @@ use crate::coupling::messages::{InterfaceForce, WheelState};
 use crate::coupling::{TrackNode, VehicleNode};
 use crate::error::{OutputError, RunError};
 use crate::output::recorder::{Recorder, TimeRow, VehicleRecorder};
-use crate::output::run_files::{write_run, RunFiles};
+use crate::output::run_files::{reserve_timeseries, write_run, RunFiles};
 use crate::output::run_folder::RunFolder;
 use crate::output::spectrum::AmplitudeSpectrum;
 use crate::output::summary::{wheel_summary, RunFigures, Summary};
@@ -491,6 +491,30 @@ pub fn execute(
     let prepared = Prepared::new(cfg)?;
     let folder = RunFolder::create(dir)?;
     folder.write("config.toml", cfg.to_toml().as_bytes())?;
+    // The CSVs' space is set aside before the first step: a disk too full fails now.
+    let reserved = reserve_timeseries(
+        &folder,
+        cfg,
+        prepared.n_steps(),
+        prepared.dt(),
+        prepared.track().n_wheels(),
+    )
+    .and_then(|()| {
+        let v = prepared.vehicle();
+        let rows = crate::output::run_files::max_rows(
+            v.n_steps(),
+            v.communication_step(),
+            cfg.output.timeseries_rate,
+        );
+        folder.reserve(
+            VEHICLE_CSV,
+            crate::output::run_files::csv_bound(rows, v.signal_names().len() + 1),
+        )
+    });
+    if let Err(e) = reserved {
+        let _ = folder.finish(false, &format!("run not started: {e}"));
+        return Err(e.into());
+    }
     let layout = prepared.vehicle().telemetry_layout();
     let mcap = folder.path(TELEMETRY_MCAP);
     let mut tel = match Telemetry::start(cfg, Role::Combined, prepared.dt(), Some(&mcap), &layout) {

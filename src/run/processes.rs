@@ -24,9 +24,10 @@ use crate::config::{CorePlan, RunConfig};
 use crate::coupling::ipc::{IpcOptions, IpcTrack, IpcVehicle};
 use crate::coupling::lockstep::{finish_vehicle, run_track, run_vehicle, RunEnd};
 use crate::coupling::messages::ControlKind;
-use crate::coupling::{TrackNode, VehicleNode};
+use crate::coupling::{CouplingError, TrackNode, VehicleNode};
 use crate::error::RunError;
 use crate::output::recorder::VehicleRecorder;
+use crate::output::run_files::{csv_bound, max_rows, reserve_timeseries};
 use crate::output::run_folder::RunFolder;
 use crate::run::{
     record_track, sample_track, summarise, track_recorders, Progress, RunContext, Simulated,
@@ -78,29 +79,42 @@ pub fn execute_track(
             return Err(e.into());
         }
     };
-    let folder = RunFolder::create(dir)?;
-    folder.write("config.toml", cfg.to_toml().as_bytes())?;
-    let mcap = folder.path(TELEMETRY_MCAP);
-    let mut tel = match Telemetry::start(
-        cfg,
-        Role::Track,
-        track.dt(),
-        Some(&mcap),
-        &VehicleLayout::default(),
-    ) {
-        Ok(t) => t,
+    let dt = track.dt();
+    // A folder that cannot be written refuses the vehicle at the handshake: it would
+    // otherwise wait for a welcome that never comes.
+    let folder = match RunFolder::create(dir) {
+        Ok(f) => f,
         Err(e) => {
-            let msg = format!("the track's telemetry failed to start: {e}");
+            let msg = format!("the track cannot write its run folder: {e}");
             let _ = port.refuse(track.refusal(&hello, &msg), &hello);
-            let _ = folder.finish(false, &msg);
             return Err(e.into());
         }
     };
+    // The space of timeseries.csv is set aside now: a disk too full for it fails here.
+    let ready = folder
+        .write("config.toml", cfg.to_toml().as_bytes())
+        .and_then(|()| reserve_timeseries(&folder, cfg, track.n_steps(), dt, track.n_wheels()));
+    if let Err(e) = ready {
+        let msg = format!("the track cannot write its run folder: {e}");
+        let _ = port.refuse(track.refusal(&hello, &msg), &hello);
+        let _ = folder.finish(false, &format!("run not started: {e}"));
+        return Err(e.into());
+    }
+    let mcap = folder.path(TELEMETRY_MCAP);
+    let mut tel =
+        match Telemetry::start(cfg, Role::Track, dt, Some(&mcap), &VehicleLayout::default()) {
+            Ok(t) => t,
+            Err(e) => {
+                let msg = format!("the track's telemetry failed to start: {e}");
+                let _ = port.refuse(track.refusal(&hello, &msg), &hello);
+                let _ = folder.finish(false, &msg);
+                return Err(e.into());
+            }
+        };
     port.send_welcome(welcome, &hello)?;
     let setup_time = t0.elapsed().as_secs_f64();
 
     let n_steps = track.n_steps();
-    let dt = track.dt();
     let mut recs = track_recorders(cfg, &track);
     progress.start(n_steps);
     let sampler = TrackSampler::new(n_steps, dt);
@@ -196,12 +210,14 @@ pub struct VehicleEnd {
 
 /// Runs the vehicle node of a two-process run: handshakes with the track on the run's
 /// services, steps in lockstep, and writes `vehicle.csv` into `out` (if given) before saying
-/// finish.
+/// finish. With `track_pid` (the track process, when `railvib run` started both), a track
+/// that dies before it answers ends the wait at once instead of after the connect timeout.
 pub fn execute_vehicle(
     cfg: &RunConfig,
     opts: &IpcOptions,
     out: Option<&Path>,
     interrupt: Arc<AtomicBool>,
+    track_pid: Option<u32>,
 ) -> Result<VehicleEnd, RunError> {
     cfg.validate()?;
     let plane = crate::track::steps_as_a_whole(cfg);
@@ -210,7 +226,15 @@ pub fn execute_vehicle(
     opts.yield_while_spinning = matches!(plan, CorePlan::Shared { .. });
     let mut vehicle = VehicleNode::new(cfg);
     let mut port = IpcVehicle::open(&opts, Arc::clone(&interrupt))?;
-    let welcome = port.handshake(vehicle.hello())?;
+    let welcome = port.handshake_with(vehicle.hello(), || match track_pid {
+        Some(pid) if !crate::platform::process_alive(pid) => Err(CouplingError::PeerGone {
+            peer: "track",
+            pid,
+            waiting_for: "the track's welcome",
+            step: 0,
+        }),
+        _ => Ok(()),
+    })?;
     vehicle.start(&welcome)?;
     if vehicle.track_substeps() > 1 && cfg.coupling.wait == crate::config::WaitStrategy::Hybrid {
         // Each answer is a whole interval of track steps away: sleep instead of spinning
@@ -240,6 +264,24 @@ pub fn execute_vehicle(
         cfg.output.timeseries_rate,
         vehicle.signal_names(),
     );
+    // The space of vehicle.csv is set aside before the first step.
+    let folder = match out.map(|dir| {
+        let f = RunFolder::open_existing(dir)?;
+        let rows = max_rows(n_steps, h, cfg.output.timeseries_rate);
+        f.reserve(VEHICLE_CSV, csv_bound(rows, rec.width()))?;
+        Ok::<_, crate::output::OutputError>(f)
+    }) {
+        None => None,
+        Some(Ok(f)) => Some(f),
+        Some(Err(e)) => {
+            port.stop(
+                ControlKind::Abort,
+                0,
+                &format!("the vehicle cannot write: {e}"),
+            );
+            return Err(e.into());
+        }
+    };
     if let CorePlan::Shared { shared, .. } = plan {
         // Only the stepping thread: the telemetry threads started above stay unpinned.
         if let Err(e) = crate::platform::pin_current_thread(shared) {
@@ -264,9 +306,9 @@ pub fn execute_vehicle(
         );
     }
     // The vehicle's signals so far, whatever happened (the track marks the folder).
-    let written = match out {
-        Some(dir) => RunFolder::open_existing(dir)
-            .and_then(|f| f.write_with(VEHICLE_CSV, |w| rec.write_csv(w)))
+    let written = match &folder {
+        Some(f) => f
+            .write_with(VEHICLE_CSV, |w| rec.write_csv(w))
             .map_err(RunError::from),
         None => Ok(()),
     };

@@ -10,6 +10,98 @@ use super::mcap_sink::{
 };
 use super::TelemetryError;
 
+/// Rewrites the MCAP log `src` of a process that died while writing it (no footer, the last
+/// chunk cut off; `src` is then usually the log's temporary name) as the complete file `dst`
+/// holding every record up to the damage: metadata, attachments, schemas, channels and the
+/// messages of every whole chunk; `src` is removed. Returns the messages kept, or `None` if
+/// `src` is `dst` and complete already (it is then left as it is).
+pub fn recover_truncated(src: &Path, dst: &Path) -> Result<Option<u64>, TelemetryError> {
+    let path = src;
+    let buf = std::fs::read(path).map_err(|e| err(path, e))?;
+    let complete = buf.len() >= mcap::MAGIC.len() * 2
+        && buf.ends_with(mcap::MAGIC)
+        && mcap::MessageStream::new(&buf).is_ok_and(|mut s| s.all(|m| m.is_ok()));
+    if complete && src == dst {
+        return Ok(None);
+    }
+    if !buf.starts_with(mcap::MAGIC) {
+        return Err(err(
+            path,
+            format!(
+                "nothing to recover: {} bytes without an MCAP header (the process died before its first write)",
+                buf.len()
+            ),
+        ));
+    }
+    let lenient = || mcap::read::Options::IgnoreEndMagic.into();
+    let tmp = temporary_name(&dst.with_extension("recovering"));
+    let file = std::fs::File::create(&tmp).map_err(|e| err(&tmp, e))?;
+    let mut w = write_options()
+        .create(std::io::BufWriter::new(file))
+        .map_err(|e| err(&tmp, e))?;
+    let reader =
+        mcap::read::LinearReader::new_with_options(&buf, lenient()).map_err(|e| err(path, e))?;
+    for rec in reader.map_while(Result::ok) {
+        match rec {
+            mcap::records::Record::Metadata(m) => {
+                w.write_metadata(&m).map_err(|e| err(&tmp, e))?;
+            }
+            mcap::records::Record::Attachment { header, data, .. } => {
+                w.attach(&mcap::Attachment {
+                    log_time: header.log_time,
+                    create_time: header.create_time,
+                    name: header.name,
+                    media_type: header.media_type,
+                    data,
+                })
+                .map_err(|e| err(&tmp, e))?;
+            }
+            _ => {}
+        }
+    }
+    let mut ids: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut kept = 0u64;
+    let stream =
+        mcap::MessageStream::new_with_options(&buf, lenient()).map_err(|e| err(path, e))?;
+    for m in stream.map_while(Result::ok) {
+        let id = match ids.get(&m.channel.id) {
+            Some(&id) => id,
+            None => {
+                let sid = match &m.channel.schema {
+                    Some(s) => w
+                        .add_schema(&s.name, &s.encoding, &s.data)
+                        .map_err(|e| err(&tmp, e))?,
+                    None => 0,
+                };
+                let id = w
+                    .add_channel(
+                        sid,
+                        &m.channel.topic,
+                        &m.channel.message_encoding,
+                        &m.channel.metadata,
+                    )
+                    .map_err(|e| err(&tmp, e))?;
+                ids.insert(m.channel.id, id);
+                id
+            }
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&header, &m.data)
+            .map_err(|e| err(&tmp, e))?;
+        kept += 1;
+    }
+    finish_file(w, &tmp, dst)?;
+    if src != dst {
+        std::fs::remove_file(src).map_err(|e| err(src, e))?;
+    }
+    Ok(Some(kept))
+}
+
 /// One channel of an MCAP file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelInfo {

@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+pub mod processes;
+
 use std::sync::atomic::AtomicBool;
 
 use railvib::config::RunConfig;

@@ -9,7 +9,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use railvib::config::{RunConfig, TrackModelKind, TransportKind};
@@ -86,10 +85,26 @@ fn error_line(e: &anyhow::Error) -> String {
     line
 }
 
+/// `railvib --version`: the crate version and the git commit of the build (`build.rs`), e.g.
+/// `railvib 0.1.0 (git 54fb42e)`; the same two are in every `summary.json`.
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (git ",
+    env!("RAILVIB_GIT_COMMIT"),
+    ")"
+);
+
+/// The command line, with [`VERSION`] as the version clap prints.
+fn parse_cli() -> Cli {
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = Cli::command().version(VERSION).get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
 /// Parses the command line, runs the command and exits with its status; an error is printed
 /// on one line and exits with [`exit_code`] (2 usage or config, 1 runtime).
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse_cli();
     let who = match cli.command {
         Command::Track(_) => "railvib track",
         Command::Vehicle(_) => "railvib vehicle",

@@ -185,6 +185,43 @@ fn compare_refuses_what_is_not_a_run_folder_naming_the_file() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn compare_refuses_a_summary_without_a_key_naming_the_key_and_the_file() {
+    let dir = common::temp_dir("compare-key");
+    let run = dir.join("run");
+    short_beam(&run, &[]);
+    let broken = dir.join("broken");
+    std::fs::create_dir_all(&broken).unwrap();
+    for f in ["config.toml", "timeseries.csv", "spectrum.csv"] {
+        std::fs::copy(run.join(f), broken.join(f)).unwrap();
+    }
+    let mut s = summary(&run);
+    s["wheels"][0]["contact_force"]
+        .as_object_mut()
+        .unwrap()
+        .remove("rms_dynamic");
+    std::fs::write(broken.join("summary.json"), s.to_string()).unwrap();
+    let (r, b) = (run.to_str().unwrap(), broken.to_str().unwrap());
+    let o = compare(&[r, b, "--out", dir.join("cmp").to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(1));
+    let msg = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        msg.contains(&format!("{}", broken.join("summary.json").display()))
+            && msg.contains("`wheels[0].contact_force.rms_dynamic`"),
+        "{msg}"
+    );
+    // The intact run compares with itself, and its table has no NaN dash in the σ column.
+    let o = compare(&[r, r, "--out", dir.join("ok").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cmp: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("ok").join("comparison.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(f(&cmp["runs"][0]["wheels"][0]["force_rms_dynamic"]) > 0.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `railvib compare RUN RUN --window WINDOW` into `out`, which must succeed: its
 /// `comparison.json`.
 fn compare_over(run: &str, out: &Path, window: &str) -> Value {

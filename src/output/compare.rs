@@ -16,7 +16,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use serde_json::Value;
 
 use super::plot::{line_plot, line_plot_log_y, PlotSpec, Series};
@@ -27,6 +27,200 @@ use crate::config::AnalysisConfig;
 use crate::output::column as run_column;
 use crate::output::OutputError;
 
+/// A number of `summary.json`: the key must be there; `null` (how JSON writes a NaN figure)
+/// reads as NaN.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Num(pub f64);
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // Through `deserialize_any`: serde answers a missing key with an error here, where
+        // `Option::deserialize` would read it as `None`.
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Num;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or null")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Num, E> {
+                Ok(Num(v))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Num, E> {
+                Ok(Num(v as f64))
+            }
+            fn visit_unit<E>(self) -> Result<Num, E> {
+                Ok(Num(f64::NAN))
+            }
+            fn visit_none<E>(self) -> Result<Num, E> {
+                Ok(Num(f64::NAN))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A value that may be `null` but whose key must be present (serde reads a missing
+/// `Option` field as `None` unless told otherwise).
+fn required_option<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    Option::<T>::deserialize(d)
+}
+
+/// The part of a run's `summary.json` that `compare` reads, typed: a missing key is an error
+/// that names it (see [`SummaryRecord::from_value`]), never a NaN in the table.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct SummaryRecord {
+    /// Layout version ([`super::summary::SCHEMA_VERSION`]); absent in summaries written
+    /// before it existed, which have the same layout as version 1.
+    #[serde(default)]
+    pub schema_version: Option<u32>,
+    /// `railvib_version` of the writer (absent before schema version 1).
+    #[serde(default)]
+    pub railvib_version: Option<String>,
+    /// `git_commit` of the writer (absent before schema version 1).
+    #[serde(default)]
+    pub git_commit: Option<String>,
+    /// Case name.
+    pub case: String,
+    /// `"complete"` or `"interrupted"`.
+    pub status: String,
+    /// Analysis window [s].
+    pub analysis_window: [Num; 2],
+    /// Mean speed in the window [m/s].
+    pub speed_in_window: Num,
+    /// Time step [s].
+    pub time_step: Num,
+    /// Wall time of the stepping [s].
+    pub wall_time: Num,
+    /// Per wheel.
+    pub wheels: Vec<WheelRecord>,
+}
+
+/// One wheel of [`SummaryRecord`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct WheelRecord {
+    /// `"front"` / `"back"`, empty for a single wheel.
+    pub label: String,
+    /// Contact-force figures.
+    pub contact_force: ContactForceRecord,
+    /// Wheel displacement statistics [m].
+    pub wheel_displacement: StatsRecord,
+}
+
+/// The contact-force figures of [`WheelRecord`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ContactForceRecord {
+    /// Mean [N].
+    pub mean: Num,
+    /// Peak-to-peak [N].
+    pub peak_to_peak: Num,
+    /// Standard deviation [N].
+    pub rms_dynamic: Num,
+    /// Largest non-DC line [Hz].
+    pub dominant_frequency: Num,
+    /// Its amplitude [N].
+    pub dominant_amplitude: Num,
+    /// Lines at V/d and its harmonics.
+    pub sleeper_passing_harmonics: Vec<LineRecord>,
+    /// The high-frequency figures.
+    pub high_frequency: HighFrequencyRecord,
+}
+
+/// A spectral line of [`ContactForceRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct LineRecord {
+    /// Harmonic order.
+    pub order: usize,
+    /// Frequency [Hz].
+    pub frequency: Num,
+    /// Amplitude [N].
+    pub amplitude: Num,
+}
+
+/// The high-frequency figures of [`ContactForceRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct HighFrequencyRecord {
+    /// Cut-off [Hz].
+    pub cutoff: Num,
+    /// Half the peak-to-peak above the cut-off [N].
+    pub amplitude: Num,
+    /// RMS above the cut-off [N].
+    pub rms: Num,
+    /// The band searched [Hz].
+    pub band: [Num; 2],
+    /// The band's largest line (`null` when the band holds no bin; the key is required).
+    #[serde(deserialize_with = "required_option")]
+    pub band_peak: Option<BandPeakRecord>,
+}
+
+/// The band peak of [`HighFrequencyRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct BandPeakRecord {
+    /// Frequency [Hz].
+    pub frequency: Num,
+    /// Amplitude [N].
+    pub amplitude: Num,
+}
+
+/// Mean and peak-to-peak of a signal.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct StatsRecord {
+    /// Mean.
+    pub mean: Num,
+    /// Peak-to-peak.
+    pub peak_to_peak: Num,
+}
+
+impl SummaryRecord {
+    /// Reads the summary `v` of the file `path`. A missing key or a value of the wrong type
+    /// is an error naming the file and the key's path (`wheels[0].contact_force.mean`); a
+    /// `schema_version` above [`super::summary::SCHEMA_VERSION`] is refused.
+    pub fn from_value(path: &Path, v: &Value) -> Result<Self, OutputError> {
+        let r: Self = serde_path_to_error::deserialize(v).map_err(|e| {
+            let at = e.path().to_string();
+            let inner = e.inner().to_string();
+            let key = |name: &str| {
+                if at == "." || at.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{at}.{name}")
+                }
+            };
+            let message = match inner
+                .strip_prefix("missing field `")
+                .and_then(|r| r.split('`').next())
+            {
+                Some(name) => format!(
+                    "no key `{}`: not the summary of a railvib run, or one of an older layout",
+                    key(name)
+                ),
+                None => format!("`{at}`: {inner}"),
+            };
+            bad(path, message)
+        })?;
+        if let Some(v) = r.schema_version {
+            let known = super::summary::SCHEMA_VERSION;
+            if v > known {
+                return Err(bad(
+                    path,
+                    format!(
+                        "schema_version {v} is newer than this railvib reads ({known}): \
+                         compare it with the railvib that wrote it"
+                    ),
+                ));
+            }
+        }
+        if r.wheels.is_empty() {
+            return Err(bad(path, "no `wheels`"));
+        }
+        Ok(r)
+    }
+}
+
 /// One run folder, read.
 #[derive(Debug, Clone)]
 pub struct RunData {
@@ -34,8 +228,10 @@ pub struct RunData {
     pub label: String,
     /// The folder.
     pub dir: PathBuf,
-    /// `summary.json`.
+    /// `summary.json` as JSON (every key, for readers of figures `compare` does not show).
     pub summary: Value,
+    /// The figures of `summary.json` that `compare` reads, typed.
+    pub record: SummaryRecord,
     /// `track.model` of the folder's `config.toml` (`"beam"` or `"plane"`).
     pub track_model: String,
     /// `[analysis]` of the folder's `config.toml` (defaults where it is absent).
@@ -63,7 +259,8 @@ pub struct WheelSeries {
     pub wheel_z: Vec<f64>,
 }
 
-/// The compared figures of one wheel of one run (NaN where the summary lacks a figure).
+/// The compared figures of one wheel of one run (NaN where the summary has `null` or no
+/// such line, e.g. a band without a bin).
 #[derive(Debug, Clone, Serialize)]
 pub struct WheelFigures {
     /// Wheel index (0 = leading).
@@ -203,11 +400,8 @@ impl RunData {
         let sp = dir.join("summary.json");
         let summary: Value = serde_json::from_str(&read_text(&sp)?)
             .map_err(|e| bad(&sp, format!("not JSON: {e}")))?;
-        let n = summary["wheels"]
-            .as_array()
-            .map(|w| w.len())
-            .filter(|&n| n > 0)
-            .ok_or_else(|| bad(&sp, "no `wheels`"))?;
+        let record = SummaryRecord::from_value(&sp, &summary)?;
+        let n = record.wheels.len();
         let cp = dir.join("config.toml");
         let config: toml::Table = read_text(&cp)?
             .parse()
@@ -256,6 +450,7 @@ impl RunData {
             label: label.to_string(),
             dir: dir.to_path_buf(),
             summary,
+            record,
             track_model,
             analysis,
             sleeper_spacing,
@@ -268,34 +463,31 @@ impl RunData {
 
     /// The run's analysis window [s] from its summary.
     pub fn window(&self) -> [f64; 2] {
-        let w = &self.summary["analysis_window"];
-        [num(&w[0]), num(&w[1])]
+        let [a, b] = self.record.analysis_window;
+        [a.0, b.0]
     }
 
     /// The compared figures.
     pub fn figures(&self) -> RunFiguresRow {
-        let s = &self.summary;
-        let wheels = s["wheels"]
-            .as_array()
-            .map(|ws| {
-                ws.iter()
-                    .enumerate()
-                    .map(|(i, w)| wheel_figures(i, w))
-                    .collect()
-            })
-            .unwrap_or_default();
+        let s = &self.record;
+        let wheels = s
+            .wheels
+            .iter()
+            .enumerate()
+            .map(|(i, w)| wheel_figures(i, w))
+            .collect();
         RunFiguresRow {
             label: self.label.clone(),
             dir: self.dir.clone(),
-            case: s["case"].as_str().unwrap_or("").to_string(),
+            case: s.case.clone(),
             track_model: self.track_model.clone(),
-            status: s["status"].as_str().unwrap_or("").to_string(),
+            status: s.status.clone(),
             analysis_window: self.window(),
             source: "summary.json".into(),
-            sample_rate: 1.0 / num(&s["time_step"]),
-            speed: num(&s["speed_in_window"]),
-            time_step: num(&s["time_step"]),
-            wall_time: num(&s["wall_time"]),
+            sample_rate: 1.0 / s.time_step.0,
+            speed: s.speed_in_window.0,
+            time_step: s.time_step.0,
+            wall_time: s.wall_time.0,
             wheels,
         }
     }
@@ -315,7 +507,7 @@ impl RunData {
         } else {
             0.0
         };
-        let step = num(&self.summary["time_step"]);
+        let step = self.record.time_step.0;
         let step = if step.is_finite() { step } else { 0.0 };
         let slack = 1e-9 * t_last.abs().max(1.0);
         if w0 < t_first - slack || w1 > t_last + dt_run + step + slack || i1 < i0 + 16 {
@@ -392,56 +584,52 @@ impl RunData {
                 }
             })
             .collect();
-        let s = &self.summary;
+        let s = &self.record;
         Ok(RunFiguresRow {
             label: self.label.clone(),
             dir: self.dir.clone(),
-            case: s["case"].as_str().unwrap_or("").to_string(),
+            case: s.case.clone(),
             track_model: self.track_model.clone(),
-            status: s["status"].as_str().unwrap_or("").to_string(),
+            status: s.status.clone(),
             analysis_window: window,
             source: "timeseries.csv".into(),
             sample_rate: 1.0 / dt,
             speed,
-            time_step: num(&s["time_step"]),
-            wall_time: num(&s["wall_time"]),
+            time_step: s.time_step.0,
+            wall_time: s.wall_time.0,
             wheels,
         })
     }
 }
 
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or(f64::NAN)
-}
-
-fn pair(v: &Value, a: &str, b: &str) -> [f64; 2] {
-    [num(&v[a]), num(&v[b])]
-}
-
-fn wheel_figures(i: usize, w: &Value) -> WheelFigures {
-    let cf = &w["contact_force"];
-    let hf = &cf["high_frequency"];
-    let sleeper = cf["sleeper_passing_harmonics"]
-        .as_array()
-        .and_then(|l| l.iter().find(|x| x["order"].as_u64() == Some(1)))
-        .map(|x| pair(x, "frequency", "amplitude"))
+fn wheel_figures(i: usize, w: &WheelRecord) -> WheelFigures {
+    let cf = &w.contact_force;
+    let hf = &cf.high_frequency;
+    // A summary without the V/d line (its window resolves no bin there) shows a dash.
+    let sleeper = cf
+        .sleeper_passing_harmonics
+        .iter()
+        .find(|x| x.order == 1)
+        .map(|x| [x.frequency.0, x.amplitude.0])
         .unwrap_or([f64::NAN; 2]);
-    let band = &hf["band"];
     WheelFigures {
         wheel: i,
-        label: w["label"].as_str().unwrap_or("").to_string(),
-        force_mean: num(&cf["mean"]),
-        force_peak_to_peak: num(&cf["peak_to_peak"]),
-        force_rms_dynamic: num(&cf["rms_dynamic"]),
-        dominant: pair(cf, "dominant_frequency", "dominant_amplitude"),
+        label: w.label.clone(),
+        force_mean: cf.mean.0,
+        force_peak_to_peak: cf.peak_to_peak.0,
+        force_rms_dynamic: cf.rms_dynamic.0,
+        dominant: [cf.dominant_frequency.0, cf.dominant_amplitude.0],
         sleeper_passing: sleeper,
-        high_pass_cutoff: num(&hf["cutoff"]),
-        high_frequency_amplitude: num(&hf["amplitude"]),
-        high_frequency_rms: num(&hf["rms"]),
-        band: [num(&band[0]), num(&band[1])],
-        band_peak: pair(&hf["band_peak"], "frequency", "amplitude"),
-        wheel_z_mean: num(&w["wheel_displacement"]["mean"]),
-        wheel_z_peak_to_peak: num(&w["wheel_displacement"]["peak_to_peak"]),
+        high_pass_cutoff: hf.cutoff.0,
+        high_frequency_amplitude: hf.amplitude.0,
+        high_frequency_rms: hf.rms.0,
+        band: [hf.band[0].0, hf.band[1].0],
+        band_peak: hf
+            .band_peak
+            .map(|b| [b.frequency.0, b.amplitude.0])
+            .unwrap_or([f64::NAN; 2]),
+        wheel_z_mean: w.wheel_displacement.mean.0,
+        wheel_z_peak_to_peak: w.wheel_displacement.peak_to_peak.0,
     }
 }
 
@@ -563,7 +751,7 @@ pub fn write_comparison(
     write("comparison.json", json.as_bytes())?;
     let wheels = runs.iter().map(|r| r.wheels.len()).max().unwrap_or(0);
     let name = |r: &RunData, i: usize| {
-        let l = r.summary["wheels"][i]["label"].as_str().unwrap_or("");
+        let l = r.record.wheels.get(i).map_or("", |w| w.label.as_str());
         if wheels > 1 && !l.is_empty() {
             format!("{} ({l})", r.label)
         } else {
@@ -676,5 +864,81 @@ mod tests {
         assert_eq!(h, ["a", "b"]);
         assert_eq!(c, [vec![1.0, 4.0], vec![2.0, 5.0]]);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    fn wheel() -> Value {
+        serde_json::json!({
+            "label": "",
+            "contact_force": {
+                "mean": 1e5, "peak_to_peak": 1.0, "rms_dynamic": 0.5,
+                "dominant_frequency": 30.0, "dominant_amplitude": 2.0,
+                "sleeper_passing_harmonics": [{"order": 1, "frequency": 30.0, "amplitude": 2.0}],
+                "high_frequency": {"cutoff": 200.0, "amplitude": 1.0, "rms": 0.3,
+                                   "band": [600.0, 1200.0], "band_peak": null}
+            },
+            "wheel_displacement": {"mean": -1e-3, "peak_to_peak": 1e-6}
+        })
+    }
+
+    fn summary() -> Value {
+        serde_json::json!({
+            "schema_version": 1, "railvib_version": "0.1.0", "git_commit": "abc1234",
+            "case": "c", "status": "complete", "analysis_window": [0.2, 0.3],
+            "speed_in_window": null, "time_step": 7.6e-7, "wall_time": 1.0,
+            "wheels": [wheel()]
+        })
+    }
+
+    #[test]
+    fn a_summary_reads_typed_with_null_as_nan_and_a_missing_key_named() {
+        let p = Path::new("/runs/x/summary.json");
+        let r = SummaryRecord::from_value(p, &summary()).unwrap();
+        assert!(r.speed_in_window.0.is_nan());
+        assert_eq!(r.wheels[0].contact_force.high_frequency.band_peak, None);
+        assert_eq!(r.git_commit.as_deref(), Some("abc1234"));
+        let f = wheel_figures(0, &r.wheels[0]);
+        assert_eq!(f.sleeper_passing, [30.0, 2.0]);
+        assert!(f.band_peak[0].is_nan());
+
+        let mut s = summary();
+        s["wheels"][0]["contact_force"]["high_frequency"]
+            .as_object_mut()
+            .unwrap()
+            .remove("cutoff");
+        let e = SummaryRecord::from_value(p, &s).unwrap_err().to_string();
+        assert!(
+            e.contains("/runs/x/summary.json")
+                && e.contains("`wheels[0].contact_force.high_frequency.cutoff`"),
+            "{e}"
+        );
+        // `band_peak` may be null, not absent.
+        let mut s = summary();
+        s["wheels"][0]["contact_force"]["high_frequency"]
+            .as_object_mut()
+            .unwrap()
+            .remove("band_peak");
+        let e = SummaryRecord::from_value(p, &s).unwrap_err().to_string();
+        assert!(e.contains("high_frequency.band_peak`"), "{e}");
+        let mut s = summary();
+        s.as_object_mut().unwrap().remove("time_step");
+        let e = SummaryRecord::from_value(p, &s).unwrap_err().to_string();
+        assert!(e.contains("no key `time_step`"), "{e}");
+        let mut s = summary();
+        s["wheels"][0]["contact_force"]["mean"] = "x".into();
+        let e = SummaryRecord::from_value(p, &s).unwrap_err().to_string();
+        assert!(e.contains("wheels[0].contact_force.mean"), "{e}");
+        // A summary of a newer layout is refused; one from before schema_version reads.
+        let mut s = summary();
+        s["schema_version"] = 2.into();
+        let e = SummaryRecord::from_value(p, &s).unwrap_err().to_string();
+        assert!(e.contains("schema_version 2 is newer"), "{e}");
+        let mut s = summary();
+        for k in ["schema_version", "railvib_version", "git_commit"] {
+            s.as_object_mut().unwrap().remove(k);
+        }
+        assert_eq!(
+            SummaryRecord::from_value(p, &s).unwrap().schema_version,
+            None
+        );
     }
 }

@@ -1,13 +1,28 @@
 //! The run summary (`summary.json`): key figures per wheel over the analysis window plus the
 //! run's own numbers.
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 use super::excitation::{band_levels, BandLevels, ImpactSummary};
 use super::recorder::Recorder;
 use super::spectrum::{high_pass, AmplitudeSpectrum};
 use crate::config::AnalysisConfig;
 pub use crate::track::TrackFigures;
+
+/// Version of the layout of `summary.json`, its `schema_version`: raised whenever a key is
+/// renamed, removed or changes its meaning (adding keys keeps it). Readers such as
+/// `railvib compare` refuse a summary of a newer schema.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The railvib version that writes the summary (`railvib_version`).
+pub const RAILVIB_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The git commit railvib was built from (`git_commit`; `git rev-parse --short HEAD` at build
+/// time, `"unknown"` when built outside a git checkout; see `build.rs`).
+pub const GIT_COMMIT: &str = match option_env!("RAILVIB_GIT_COMMIT") {
+    Some(c) => c,
+    None => "unknown",
+};
 
 /// Mean, extremes, peak-to-peak and RMS of a signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -241,17 +256,44 @@ pub struct RunFigures {
     pub transport_wait_share: f64,
 }
 
-/// The whole `summary.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// The whole `summary.json`. It is written with [`SCHEMA_VERSION`], [`RAILVIB_VERSION`] and
+/// [`GIT_COMMIT`] first (`schema_version`, `railvib_version`, `git_commit`), then the run
+/// figures, the wheels and the telemetry.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
-    /// Run figures.
-    #[serde(flatten)]
+    /// Run figures (written flat, at the top level).
     pub run: RunFigures,
     /// Per-wheel figures.
     pub wheels: Vec<WheelSummary>,
     /// What the telemetry wrote and dropped (absent when telemetry was off).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub telemetry: Option<crate::telemetry::TelemetryReport>,
+}
+
+/// `summary.json` as written: the build's identity, then [`Summary`]'s fields.
+#[derive(Serialize)]
+struct SummaryFile<'a> {
+    schema_version: u32,
+    railvib_version: &'a str,
+    git_commit: &'a str,
+    #[serde(flatten)]
+    run: &'a RunFigures,
+    wheels: &'a [WheelSummary],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    telemetry: Option<&'a crate::telemetry::TelemetryReport>,
+}
+
+impl Serialize for Summary {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        SummaryFile {
+            schema_version: SCHEMA_VERSION,
+            railvib_version: RAILVIB_VERSION,
+            git_commit: GIT_COMMIT,
+            run: &self.run,
+            wheels: &self.wheels,
+            telemetry: self.telemetry.as_ref(),
+        }
+        .serialize(s)
+    }
 }
 
 /// Per-wheel figures from a recorder and the window's spectrum.

@@ -81,10 +81,18 @@ fn check_mcap(dir: &Path, state: &str) -> serde_json::Value {
     common::python_check("check_mcap.py", dir, &["--expect-state", state])
 }
 
-/// Steps n < steps with n % every == 0, for a rate at step dt.
+/// Samples among the steps 0 … steps − 1 of a signal at `rate` [Hz] over steps of `dt` [s]:
+/// sample k is the step nearest to k/rate, so counted here by walking k (independent of the
+/// floor formula railvib decides with) while that step is inside the run.
 fn samples(steps: u64, dt: f64, rate: f64) -> u64 {
-    let every = ((1.0 / (rate * dt)).round() as u64).max(1);
-    (steps - 1) / every + 1
+    if rate * dt >= 1.0 {
+        return steps;
+    }
+    let mut k = 0u64;
+    while ((k as f64 / rate) / dt).round() < steps as f64 {
+        k += 1;
+    }
+    k
 }
 
 fn assert_log_matches_run(dir: &Path) {
@@ -116,6 +124,49 @@ fn assert_log_matches_run_of(dir: &Path, wheels: u64) {
         rep["rail_view_scenes_checked"],
         counts["/railvib/rail_profile"]
     );
+    // The metadata record railvib.sample_rates agrees with the config (check_mcap.py).
+    assert_eq!(rep["sample_rates_checked"], 5);
+    // summary.json names the rule and each stream's rate: the CSVs and every topic, each at
+    // its configured rate exactly (all are below 1/Δt).
+    let rates = &summary["sample_rates"];
+    assert!(rates["rule"]
+        .as_str()
+        .unwrap()
+        .contains("nearest to each k/rate"));
+    let streams: Vec<&str> = rates["streams"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["stream"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        streams,
+        [
+            "timeseries.csv",
+            "vehicle.csv",
+            "/railvib/contact",
+            "/railvib/vehicle_state",
+            "/railvib/rail_profile",
+            "/railvib/status",
+            "/clock"
+        ]
+    );
+    // Each at its configured rate, or 1/step where that is lower: vehicle.csv at 20 kHz over
+    // exchanges of 0.1 ms is one row per exchange, 10 kHz.
+    for s in rates["streams"].as_array().unwrap() {
+        let (rate, step) = (
+            s["configured_rate"].as_f64().unwrap(),
+            s["step"].as_f64().unwrap(),
+        );
+        assert_eq!(
+            s["actual_rate"].as_f64().unwrap(),
+            rate.min(1.0 / step),
+            "{s}"
+        );
+        if s["stream"] != "vehicle.csv" && s["stream"] != "/railvib/vehicle_state" {
+            assert_eq!(step, dt, "{s}");
+        }
+    }
     // Nothing dropped at the default rates.
     let t = &summary["telemetry"];
     assert_eq!(t["dropped"], 0, "{t}");

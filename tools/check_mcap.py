@@ -4,7 +4,8 @@
 Decodes every message with the `mcap` and `mcap-ros2-support` packages (which parse the
 ros2msg schemas stored in the file, so nothing of railvib's own code is used), then checks:
   * schemas, encodings, zstd chunks, the stored config (attachment = config.toml of the folder);
-  * message counts against the decimation of the config's telemetry rates;
+  * message counts against the config's telemetry rates, sampled as railvib's SAMPLING_RULE
+    says (the step nearest to each k/rate), and the metadata record railvib.sample_rates;
   * stamps and log times (simulation time, whole nanoseconds of step * time_step);
   * ContactState values against timeseries.csv, VehicleState against vehicle.csv (same step,
     the vehicle's counted in exchanges,
@@ -45,13 +46,19 @@ def rel_close(a, b, rtol=1e-9):
     return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-300
 
 
-def every(dt, rate):
-    return max(1, round(1.0 / (rate * dt)))
+def due(n, p):
+    """Whether step n is a sample of a stream of p = rate * step samples per step: the step
+    nearest to each k/rate (railvib's telemetry::SAMPLING_RULE, the same float operations)."""
+    return p >= 1.0 or math.floor((n + 0.5) * p) > math.floor((n - 0.5) * p)
 
 
-def samples(steps, k):
-    """Steps n in 0..steps with n % k == 0."""
-    return (steps - 1) // k + 1 if steps > 0 else 0
+def samples(steps, p):
+    """Steps n in 0..steps that are samples at p samples per step."""
+    if steps <= 0 or not p > 0.0:
+        return 0
+    if p >= 1.0:
+        return steps
+    return min(math.floor(((steps - 1) + 0.5) * p) + 1, steps)
 
 
 def read_csv(path):
@@ -123,14 +130,35 @@ def main():
         name = f"{label}_{stem}" if label else stem
         check(name in header, f"column {name!r} missing in {header}")
         return header.index(name) if name in header else 0
+    # Rail profiles and status are due after step n, at n + 1 = 1 ... steps.
     expect = {
-        f"{ns}/contact": n_wheels * samples(steps, every(dt, tel["contact_rate"])),
+        f"{ns}/contact": n_wheels * samples(steps, tel["contact_rate"] * dt),
         # The vehicle is sampled at the exchanges (every solver step when H is the step).
-        f"{ns}/vehicle_state": samples(exchanges, every(h, tel["vehicle_rate"])),
-        f"{ns}/rail_profile": steps // every(dt, tel["rail_profile_rate"]),
-        f"{ns}/status": steps // every(dt, tel["status_rate"]) + 1,
-        "/clock": samples(steps, every(dt, tel["clock_rate"])),
+        f"{ns}/vehicle_state": samples(exchanges, tel["vehicle_rate"] * h),
+        f"{ns}/rail_profile": samples(steps + 1, tel["rail_profile_rate"] * dt) - 1,
+        f"{ns}/status": samples(steps + 1, tel["status_rate"] * dt) - 1 + 1,
+        "/clock": samples(steps, tel["clock_rate"] * dt),
     }
+    # The sampling stored in the log: the rule and, per topic, its rates and step.
+    rates = metadata.get("railvib.sample_rates", {})
+    check("k/rate" in rates.get("rule", ""), f"metadata railvib.sample_rates has no rule: {rates}")
+    topic_rate = {
+        f"{ns}/contact": (tel["contact_rate"], dt),
+        f"{ns}/vehicle_state": (tel["vehicle_rate"], h),
+        f"{ns}/rail_profile": (tel["rail_profile_rate"], dt),
+        f"{ns}/status": (tel["status_rate"], dt),
+        "/clock": (tel["clock_rate"], dt),
+    }
+    rates_checked = 0
+    for topic, (rate, step) in topic_rate.items():
+        if not check(topic in rates, f"metadata railvib.sample_rates lacks {topic}"):
+            continue
+        r = json.loads(rates[topic])
+        check(r["configured_rate"] == rate, f"{topic}: configured rate {r['configured_rate']} != {rate}")
+        check(rel_close(r["step"], step, 1e-12), f"{topic}: step {r['step']} != {step}")
+        check(rel_close(r["actual_rate"], min(rate, 1.0 / step), 1e-12),
+              f"{topic}: actual rate {r['actual_rate']} != min({rate}, 1/{step})")
+        rates_checked += 1
     if args.expect_state != "complete":
         # The vehicle process stops at its own step; its count is not the track's.
         expect.pop(f"{ns}/vehicle_state")
@@ -194,12 +222,11 @@ def main():
                 check(math.isnan(getattr(m, field)),
                       f"contact step {m.step} {field}: {getattr(m, field)!r}, expected NaN on a "
                       f"track without contact geometry")
-    # Contact messages every k_c steps, rows every k_t: they share the multiples of lcm(k_c, k_t)
-    # (every other message at the default 10 and 20 kHz; with a communication step the solver
-    # step is H/m and the two decimations need not divide each other).
-    k_c = every(dt, tel["contact_rate"])
-    k_t = every(dt, cfg["output"]["timeseries_rate"])
-    shared = n_wheels * samples(steps, math.lcm(k_c, k_t))
+    # Contact messages and timeseries.csv rows share the steps due on both schedules (every
+    # contact message at 10 kHz with rows at 20 kHz: twice the rate takes every step of it).
+    p_c = tel["contact_rate"] * dt
+    p_t = cfg["output"]["timeseries_rate"] * dt
+    shared = n_wheels * sum(1 for n in range(steps) if due(n, p_c) and due(n, p_t))
     check(matched == shared and matched > 0,
           f"{matched} contact messages fall on timeseries.csv rows, expected {shared}")
 
@@ -305,6 +332,7 @@ def main():
         "vehicle_rows_matched": vmatched,
         "rail_profiles_checked": rail_checked,
         "rail_view_scenes_checked": view_checked,
+        "sample_rates_checked": rates_checked,
         "contact_worst_relative_difference": worst,
         "last_state": last_state,
         "failures": failures,

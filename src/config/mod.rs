@@ -836,10 +836,11 @@ impl AnalysisConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputConfig {
-    /// Sample rate of `timeseries.csv` [Hz], in (0, 1e12] (default 20000; above 1/Δt every
-    /// step is recorded; the run's recorders
-    /// may reserve at most 4 GiB, `config::ranges::MAX_RECORDER_BYTES`); samples are taken every
-    /// round(1/(rate·Δt)) steps (at least every step).
+    /// Sample rate of `timeseries.csv` (and of `vehicle.csv`, over the exchanges) [Hz], in
+    /// (0, 1e12] (default 20000; above 1/Δt every step is recorded; the run's recorders may
+    /// reserve at most 4 GiB, `config::ranges::MAX_RECORDER_BYTES`). The row of sample k is the
+    /// step nearest to k/rate (`telemetry::SAMPLING_RULE`): the mean rate is exact, each row
+    /// within Δt/2 of k/rate; `summary.json` → `sample_rates` reports every stream's rate.
     pub timeseries_rate: f64,
     /// Highest frequency written to `spectrum.csv` [Hz], in (0, 1e7] (default 10000). The spectrum is
     /// computed from every step of the window, so there is no aliasing below it.
@@ -860,8 +861,11 @@ impl Default for OutputConfig {
 
 /// Telemetry: what is sampled, how often, and where it goes (ROS 2 topics, `telemetry.mcap`).
 ///
-/// Rates are in simulation time: a signal at rate r is sampled every round(1/(r·Δt)) steps (at
-/// least every step). The solver hands samples to a telemetry thread through a bounded channel
+/// Rates are in simulation time: sample k of a signal at rate r is the step nearest to k/r
+/// (`telemetry::SAMPLING_RULE`; every step when r·Δt ≥ 1), so the mean rate is r exactly
+/// although Δt does not divide 1/r; the vehicle's signals are sampled over the exchanges.
+/// `summary.json` → `sample_rates` and the MCAP metadata record `railvib.sample_rates` give
+/// each topic's actual rate. The solver hands samples to a telemetry thread through a bounded channel
 /// and never waits for it: a full channel drops the sample, and the summary counts the drops.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

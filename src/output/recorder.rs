@@ -1,6 +1,12 @@
-//! Collects the run's signals: a decimated time series for `timeseries.csv` and every step of
+//! Collects the run's signals: a sampled time series for `timeseries.csv` and every step of
 //! the analysis window for spectra and statistics. Buffers are reserved up front; recording
 //! does not allocate.
+//!
+//! Rows are taken on a [`Schedule`] of `output.timeseries_rate`: the step nearest to each
+//! k/rate ([`crate::telemetry::SAMPLING_RULE`]), so the rate is exact on average whatever the
+//! step; `summary.json` → `sample_rates` reports it.
+
+pub use crate::telemetry::Schedule;
 
 /// One row of `timeseries.csv`, all at t_n.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -29,12 +35,12 @@ pub struct TimeRow {
     pub irregularity: f64,
 }
 
-/// Decimated vehicle signals (same sampling as [`Recorder::rows`]): the time and a fixed set
-/// of named signals per row, stored flat.
+/// Sampled vehicle signals (the rate of [`Recorder::rows`], over the exchanges): the time and
+/// a fixed set of named signals per row, stored flat.
 #[derive(Debug, Clone, Default)]
 pub struct VehicleRecorder {
-    /// Every `decimation`-th step goes into `rows`.
-    pub decimation: u64,
+    /// The exchanges that go into `rows`.
+    pub schedule: Schedule,
     /// Column headers after the time, with units.
     pub names: Vec<String>,
     /// Rows of `1 + names.len()` values: time [s], then the signals.
@@ -46,11 +52,11 @@ impl VehicleRecorder {
     /// A recorder for `n_steps` steps of size `dt` [s], sampling at `rate` [Hz], of the signals
     /// `names`.
     pub fn new(n_steps: u64, dt: f64, rate: f64, names: Vec<String>) -> Self {
-        let decimation = decimation(dt, rate);
+        let schedule = Schedule::new(rate, dt);
         let width = names.len() + 1;
         Self {
-            decimation,
-            data: Vec::with_capacity((n_steps / decimation + 1) as usize * width),
+            schedule,
+            data: Vec::with_capacity(schedule.count(n_steps) as usize * width),
             row: vec![0.0; names.len()],
             names,
         }
@@ -79,7 +85,7 @@ impl VehicleRecorder {
     /// Records step `n` at time `t` [s] if it is due, with `fill` writing the signals.
     #[inline]
     pub fn record(&mut self, n: u64, t: f64, fill: impl FnOnce(&mut [f64])) {
-        if n.is_multiple_of(self.decimation) {
+        if self.schedule.due(n) {
             fill(&mut self.row);
             self.data.push(t);
             self.data.extend_from_slice(&self.row);
@@ -106,19 +112,14 @@ impl VehicleRecorder {
     }
 }
 
-/// Steps between samples for `rate` [Hz] at step `dt` [s] (at least 1).
-fn decimation(dt: f64, rate: f64) -> u64 {
-    ((1.0 / (rate * dt)).round() as u64).max(1)
-}
-
 /// Signal store of one wheel.
 #[derive(Debug, Clone, Default)]
 pub struct Recorder {
-    /// Every `decimation`-th step goes into `rows`.
-    pub decimation: u64,
+    /// The steps that go into `rows`.
+    pub schedule: Schedule,
     /// Analysis window [s].
     pub window: (f64, f64),
-    /// Decimated rows.
+    /// Sampled rows.
     pub rows: Vec<TimeRow>,
     /// Contact force at every step of the window [N].
     pub window_force: Vec<f64>,
@@ -156,11 +157,11 @@ impl Recorder {
     /// A recorder for `n_steps` steps of size `dt` [s], sampling rows at `rate` [Hz], keeping
     /// every step in `window`.
     pub fn new(n_steps: u64, dt: f64, rate: f64, window: (f64, f64)) -> Self {
-        let decimation = decimation(dt, rate);
-        let n_rows = (n_steps / decimation + 1) as usize;
+        let schedule = Schedule::new(rate, dt);
+        let n_rows = schedule.count(n_steps) as usize;
         let n_win = (((window.1 - window.0) / dt).ceil() as usize).saturating_add(2);
         Self {
-            decimation,
+            schedule,
             window,
             rows: Vec::with_capacity(n_rows),
             window_force: Vec::with_capacity(n_win),
@@ -203,7 +204,7 @@ impl Recorder {
     /// Records step `n`.
     #[inline]
     pub fn record(&mut self, n: u64, row: TimeRow) {
-        if n.is_multiple_of(self.decimation) {
+        if self.schedule.due(n) {
             self.rows.push(row);
         }
         if row.t >= self.window.0 && row.t < self.window.1 {

@@ -4,7 +4,7 @@
 use serde::{Serialize, Serializer};
 
 use super::excitation::{band_levels, BandLevels, ImpactSummary};
-use super::recorder::Recorder;
+use super::recorder::{Recorder, Schedule};
 use super::spectrum::{high_pass, AmplitudeSpectrum};
 use crate::config::AnalysisConfig;
 pub use crate::track::TrackFigures;
@@ -199,6 +199,9 @@ pub struct WheelSummary {
     /// `[[excitation]]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub impacts: Option<ImpactSummary>,
+    /// The rows of `timeseries.csv` (in `summary.json` under `sample_rates`).
+    #[serde(skip)]
+    pub timeseries: Schedule,
 }
 
 /// Numbers of the run itself.
@@ -258,7 +261,8 @@ pub struct RunFigures {
 
 /// The whole `summary.json`. It is written with [`SCHEMA_VERSION`], [`RAILVIB_VERSION`] and
 /// [`GIT_COMMIT`] first (`schema_version`, `railvib_version`, `git_commit`), then the run
-/// figures, the wheels and the telemetry.
+/// figures, `sample_rates` (the rule and each stream's configured and actual rate), the
+/// wheels and the telemetry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
     /// Run figures (written flat, at the top level).
@@ -277,9 +281,40 @@ struct SummaryFile<'a> {
     git_commit: &'a str,
     #[serde(flatten)]
     run: &'a RunFigures,
+    sample_rates: SampleRates,
     wheels: &'a [WheelSummary],
     #[serde(skip_serializing_if = "Option::is_none")]
     telemetry: Option<&'a crate::telemetry::TelemetryReport>,
+}
+
+/// `sample_rates` of `summary.json`: how every stream of the run was sampled.
+#[derive(Serialize)]
+struct SampleRates {
+    /// [`crate::telemetry::SAMPLING_RULE`].
+    rule: &'static str,
+    /// `timeseries.csv`, `vehicle.csv` (over the exchanges), then the telemetry's topics.
+    streams: Vec<crate::telemetry::StreamRate>,
+}
+
+impl Summary {
+    /// How `timeseries.csv`, `vehicle.csv` and each telemetry topic were sampled.
+    fn sample_rates(&self) -> SampleRates {
+        let mut streams = Vec::new();
+        if let Some(w) = self.wheels.first() {
+            let ts = w.timeseries;
+            streams.push(ts.stream("timeseries.csv"));
+            // The vehicle records at its exchanges, at the same configured rate.
+            streams
+                .push(Schedule::new(ts.rate(), self.run.communication_step).stream("vehicle.csv"));
+        }
+        if let Some(t) = &self.telemetry {
+            streams.extend(t.streams.iter().cloned());
+        }
+        SampleRates {
+            rule: crate::telemetry::SAMPLING_RULE,
+            streams,
+        }
+    }
 }
 
 impl Serialize for Summary {
@@ -289,6 +324,7 @@ impl Serialize for Summary {
             railvib_version: RAILVIB_VERSION,
             git_commit: GIT_COMMIT,
             run: &self.run,
+            sample_rates: self.sample_rates(),
             wheels: &self.wheels,
             telemetry: self.telemetry.as_ref(),
         }
@@ -355,5 +391,6 @@ pub fn wheel_summary(
         }),
         band_levels: band_levels(rec, dt),
         impacts: None,
+        timeseries: rec.schedule,
     }
 }

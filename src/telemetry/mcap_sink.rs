@@ -10,11 +10,15 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::msgs::{encode_cdr, Clock, ContactState, MsgType, RailProfile, RunStatus, VehicleState};
-use super::{topic_name, Msg, Role, TelemetryError, TelemetrySink, TOPICS};
+use super::{topic_name, Msg, Role, StreamRate, TelemetryError, TelemetrySink, TOPICS};
 use crate::config::RunConfig;
 
 /// Name of the MCAP metadata record that describes the run.
 pub const METADATA_NAME: &str = "railvib";
+/// Name of the MCAP metadata record with the sampling of every topic: `rule` (the
+/// [`super::SAMPLING_RULE`]) and, per topic, a JSON object with its `configured_rate`,
+/// `actual_rate` [Hz], `step` [s] and `steps_per_sample`.
+pub const RATES_METADATA_NAME: &str = "railvib.sample_rates";
 /// Name of the attachment that holds the resolved config.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
 
@@ -77,8 +81,13 @@ pub fn write_options() -> mcap::WriteOptions {
 
 impl McapSink {
     /// Creates the log at `path` (written as a temporary until finished), with the resolved
-    /// config of `cfg` stored in it.
-    pub fn create(path: &Path, cfg: &RunConfig, role: Role) -> Result<Self, TelemetryError> {
+    /// config of `cfg` and the sampling of its topics (`rates`) stored in it.
+    pub fn create(
+        path: &Path,
+        cfg: &RunConfig,
+        role: Role,
+        rates: &[StreamRate],
+    ) -> Result<Self, TelemetryError> {
         let tmp = temporary_name(path);
         let file = File::create(&tmp).map_err(|e| err(&tmp, e))?;
         let mut w = write_options()
@@ -94,6 +103,22 @@ impl McapSink {
         w.write_metadata(&mcap::records::Metadata {
             name: METADATA_NAME.into(),
             metadata: meta,
+        })
+        .map_err(|e| err(&tmp, e))?;
+        let mut sampling = BTreeMap::new();
+        sampling.insert("rule".to_string(), super::SAMPLING_RULE.to_string());
+        for r in rates {
+            let v = serde_json::json!({
+                "configured_rate": r.configured_rate,
+                "actual_rate": r.actual_rate,
+                "step": r.step,
+                "steps_per_sample": r.steps_per_sample,
+            });
+            sampling.insert(r.stream.clone(), v.to_string());
+        }
+        w.write_metadata(&mcap::records::Metadata {
+            name: RATES_METADATA_NAME.into(),
+            metadata: sampling,
         })
         .map_err(|e| err(&tmp, e))?;
         w.attach(&mcap::Attachment {

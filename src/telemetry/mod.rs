@@ -220,6 +220,9 @@ pub struct TelemetryReport {
     pub merged_vehicle_messages: u64,
     /// CPU time the telemetry thread used [s] (encoding, compression, publishing).
     pub thread_cpu_time: f64,
+    /// The sampling of each topic (in `summary.json` under `sample_rates`, with the CSVs).
+    #[serde(skip)]
+    pub streams: Vec<StreamRate>,
 }
 
 /// CPU time of the calling thread [s].
@@ -237,24 +240,140 @@ fn thread_cpu_time() -> f64 {
     }
 }
 
-/// Steps between samples of each signal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Decimation {
-    /// Contact.
-    pub contact: u64,
-    /// Vehicle.
-    pub vehicle: u64,
-    /// Rail profile.
-    pub rail: u64,
-    /// Status.
-    pub status: u64,
-    /// Clock.
-    pub clock: u64,
+/// How every sampled stream chooses its steps (the run's `sample_rates` in `summary.json`
+/// and the MCAP metadata record [`mcap_sink::RATES_METADATA_NAME`] quote it).
+pub const SAMPLING_RULE: &str = "step n (at n·Δt) is a sample when floor((n + 1/2)·rate·Δt) > \
+floor((n − 1/2)·rate·Δt): the step nearest to each k/rate, k = 0, 1, … (a tie takes the \
+earlier step), every step when rate·Δt ≥ 1; the mean rate is the configured rate exactly (1/Δt \
+above it), each sample is within Δt/2 of k/rate, and samples are ⌊1/(rate·Δt)⌋ or \
+⌈1/(rate·Δt)⌉ steps apart";
+
+/// Which steps of a stepping with steps of Δt a signal sampled at a rate takes
+/// ([`SAMPLING_RULE`]): the step nearest to each sample time k/rate, so the rate is exact on
+/// average although Δt does not divide 1/rate (a whole number of steps between samples would
+/// make 10 kHz at Δt = 7.6e-7 s 9 968 Hz). Deciding costs two multiplications and no state:
+/// both processes and the in-process run take the same steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Schedule {
+    /// rate·Δt: samples per step.
+    per_step: f64,
+    rate: f64,
+    dt: f64,
 }
 
-/// Steps between samples for `rate` [Hz] at step `dt` [s] (at least 1).
-fn every(dt: f64, rate: f64) -> u64 {
-    ((1.0 / (rate * dt)).round() as u64).max(1)
+impl Default for Schedule {
+    /// [`Schedule::NEVER`].
+    fn default() -> Self {
+        Self::NEVER
+    }
+}
+
+impl Schedule {
+    /// No step is ever due.
+    pub const NEVER: Self = Self {
+        per_step: 0.0,
+        rate: 0.0,
+        dt: 0.0,
+    };
+
+    /// The schedule of `rate` [Hz] over steps of `dt` [s].
+    pub fn new(rate: f64, dt: f64) -> Self {
+        Self {
+            per_step: rate * dt,
+            rate,
+            dt,
+        }
+    }
+
+    /// True when step `n` is a sample.
+    #[inline]
+    pub fn due(self, n: u64) -> bool {
+        let p = self.per_step;
+        if p >= 1.0 {
+            return true;
+        }
+        let x = n as f64;
+        ((x + 0.5) * p).floor() > ((x - 0.5) * p).floor()
+    }
+
+    /// Samples among the steps 0 … `steps` − 1 (the same count as [`Schedule::due`] gives).
+    pub fn count(self, steps: u64) -> u64 {
+        let p = self.per_step;
+        if steps == 0 || p.is_nan() || p <= 0.0 {
+            0
+        } else if p >= 1.0 {
+            steps
+        } else {
+            // Σ over n of [floor((n+½)p) − floor((n−½)p)], each 0 or 1 for p < 1, telescopes.
+            ((((steps - 1) as f64 + 0.5) * p).floor() as u64 + 1).min(steps)
+        }
+    }
+
+    /// The configured rate [Hz].
+    pub fn rate(self) -> f64 {
+        self.rate
+    }
+
+    /// The step [s].
+    pub fn dt(self) -> f64 {
+        self.dt
+    }
+
+    /// The mean rate of the samples [Hz]: the configured rate, or 1/Δt when that is lower.
+    pub fn actual_rate(self) -> f64 {
+        if self.per_step >= 1.0 {
+            1.0 / self.dt
+        } else {
+            self.rate
+        }
+    }
+
+    /// The stream `name` sampled by this schedule, for reports.
+    pub fn stream(self, name: impl Into<String>) -> StreamRate {
+        StreamRate {
+            stream: name.into(),
+            configured_rate: self.rate,
+            actual_rate: self.actual_rate(),
+            step: self.dt,
+            steps_per_sample: if self.per_step >= 1.0 {
+                1.0
+            } else {
+                1.0 / self.per_step
+            },
+        }
+    }
+}
+
+/// The sampling of one stream (a CSV file or a topic), as `summary.json` and the MCAP
+/// metadata report it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StreamRate {
+    /// `timeseries.csv`, `vehicle.csv` or a topic name.
+    pub stream: String,
+    /// The configured rate [Hz].
+    pub configured_rate: f64,
+    /// The mean rate of the samples [Hz] ([`Schedule::actual_rate`]).
+    pub actual_rate: f64,
+    /// The step the stream is sampled over [s]: the solver step, or the communication step
+    /// for the vehicle's streams.
+    pub step: f64,
+    /// Steps per sample on average (1/(rate·step), at least 1).
+    pub steps_per_sample: f64,
+}
+
+/// The sampling of each telemetry signal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decimation {
+    /// Contact.
+    pub contact: Schedule,
+    /// Vehicle.
+    pub vehicle: Schedule,
+    /// Rail profile.
+    pub rail: Schedule,
+    /// Status.
+    pub status: Schedule,
+    /// Clock.
+    pub clock: Schedule,
 }
 
 impl Decimation {
@@ -262,13 +381,49 @@ impl Decimation {
     pub fn new(cfg: &RunConfig, dt: f64) -> Self {
         let t = &cfg.telemetry;
         Self {
-            contact: every(dt, t.contact_rate),
-            vehicle: every(dt, t.vehicle_rate),
-            rail: every(dt, t.rail_profile_rate),
-            status: every(dt, t.status_rate),
-            clock: every(dt, t.clock_rate),
+            contact: Schedule::new(t.contact_rate, dt),
+            vehicle: Schedule::new(t.vehicle_rate, dt),
+            rail: Schedule::new(t.rail_profile_rate, dt),
+            status: Schedule::new(t.status_rate, dt),
+            clock: Schedule::new(t.clock_rate, dt),
         }
     }
+
+    /// Nothing is ever due.
+    pub const NEVER: Self = Self {
+        contact: Schedule::NEVER,
+        vehicle: Schedule::NEVER,
+        rail: Schedule::NEVER,
+        status: Schedule::NEVER,
+        clock: Schedule::NEVER,
+    };
+}
+
+/// The communication step H of a run whose solver step is `dt` [s]: `m·dt` with m the
+/// sub-steps per exchange (the track takes m = ⌈H/Δt⌉ steps of H/m), `dt` itself when
+/// `coupling.communication_step` is 0 (and for the vehicle process, whose step is H).
+pub fn exchange_step(cfg: &RunConfig, dt: f64) -> f64 {
+    let h = cfg.coupling.communication_step;
+    if h > 0.0 && dt > 0.0 {
+        (h / dt).round().max(1.0) * dt
+    } else {
+        dt
+    }
+}
+
+/// The sampling of every topic `role` writes to its log (`Track` and `Combined`: all, the
+/// vehicle's state at the communication step; `Vehicle`: the vehicle's state), its solver step
+/// `dt` [s].
+pub fn topic_rates(cfg: &RunConfig, role: Role, dt: f64) -> Vec<StreamRate> {
+    let ns = &cfg.telemetry.ros.namespace;
+    let d = Decimation::new(cfg, dt);
+    let vehicle = Schedule::new(cfg.telemetry.vehicle_rate, exchange_step(cfg, dt));
+    let all = [d.contact, vehicle, d.rail, d.status, d.clock];
+    all.iter()
+        .enumerate()
+        .filter(|(i, _)| role != Role::Vehicle || *i == 1)
+        .map(|(i, s)| s.stream(topic_name(ns, i)))
+        .collect()
 }
 
 /// The solver loop's end of the telemetry: decimation, the channel, the rail-buffer pool.
@@ -285,6 +440,8 @@ pub struct Telemetry {
     pub rail_points: usize,
     /// Rail profile window length [m].
     pub rail_length: f64,
+    /// The sampling of the topics, for the report.
+    streams: Vec<StreamRate>,
 }
 
 impl Telemetry {
@@ -297,15 +454,10 @@ impl Telemetry {
             thread: None,
             records: 0,
             dropped: 0,
-            every: Decimation {
-                contact: u64::MAX,
-                vehicle: u64::MAX,
-                rail: u64::MAX,
-                status: u64::MAX,
-                clock: u64::MAX,
-            },
+            every: Decimation::NEVER,
             rail_points: 0,
             rail_length: 0.0,
+            streams: Vec::new(),
         }
     }
 
@@ -320,8 +472,11 @@ impl Telemetry {
         layout: &VehicleLayout,
     ) -> Result<Self, TelemetryError> {
         let mut sinks: Vec<Box<dyn TelemetrySink>> = Vec::new();
+        let streams = topic_rates(cfg, role, dt);
         if let (true, Some(p)) = (cfg.telemetry.mcap, mcap_path) {
-            sinks.push(Box::new(mcap_sink::McapSink::create(p, cfg, role)?));
+            sinks.push(Box::new(mcap_sink::McapSink::create(
+                p, cfg, role, &streams,
+            )?));
         }
         let view = cfg.telemetry.mcap && cfg.telemetry.rail_view && role != Role::Vehicle;
         if let (true, Some(p)) = (view, mcap_path) {
@@ -339,7 +494,9 @@ impl Telemetry {
         if sinks.is_empty() {
             return Ok(Self::off());
         }
-        Self::with_sinks(cfg, dt, sinks, layout.clone())
+        let mut t = Self::with_sinks(cfg, dt, sinks, layout.clone())?;
+        t.streams = streams;
+        Ok(t)
     }
 
     /// Starts the telemetry thread on given sinks.
@@ -370,6 +527,7 @@ impl Telemetry {
             every: Decimation::new(cfg, dt),
             rail_points: t.rail_profile_points,
             rail_length: t.rail_profile_length,
+            streams: topic_rates(cfg, Role::Combined, dt),
         })
     }
 
@@ -379,10 +537,10 @@ impl Telemetry {
         self.tx.is_some()
     }
 
-    /// True when step `n` is a sample of a signal sampled every `every` steps.
+    /// True when step `n` is a sample of a signal sampled on `every` ([`Schedule::due`]).
     #[inline]
-    pub fn due(n: u64, every: u64) -> bool {
-        n.is_multiple_of(every)
+    pub fn due(n: u64, every: Schedule) -> bool {
+        every.due(n)
     }
 
     /// Hands a record to the telemetry thread without waiting; a full channel drops it.
@@ -448,6 +606,7 @@ impl Telemetry {
             sinks,
             merged_vehicle_messages: 0,
             thread_cpu_time: cpu,
+            streams: std::mem::take(&mut self.streams),
         })
     }
 }
@@ -658,11 +817,86 @@ mod tests {
     }
 
     #[test]
-    fn decimation_follows_the_rates() {
-        let cfg = RunConfig::default();
-        let d = Decimation::new(&cfg, 7.6e-7);
-        assert_eq!(d.contact, 132);
-        assert_eq!(d.rail, 2632);
-        assert_eq!(d.clock, 1316);
+    fn the_schedule_takes_the_step_nearest_to_each_sample_time() {
+        let dt = 7.6e-7;
+        for rate in [1e4, 2e4, 500.0, 1e3, 3e5, 1e6, 2e6] {
+            let s = Schedule::new(rate, dt);
+            let steps = 400_000u64;
+            let due: Vec<u64> = (0..steps).filter(|&n| s.due(n)).collect();
+            assert_eq!(due.len() as u64, s.count(steps), "{rate}");
+            if rate * dt >= 1.0 {
+                assert_eq!(due.len() as u64, steps);
+                assert_eq!(s.actual_rate(), 1.0 / dt);
+                continue;
+            }
+            // Sample k is the step nearest to k/rate: within half a step of it.
+            for (k, &n) in due.iter().enumerate() {
+                let err = (n as f64 * dt - k as f64 / rate).abs();
+                assert!(
+                    err <= 0.5 * dt * (1.0 + 1e-9),
+                    "{rate}: sample {k} at step {n}"
+                );
+            }
+            // The mean rate over the span is the configured one (to one sample).
+            let span = (steps - 1) as f64 * dt;
+            assert!(
+                (due.len() as f64 - 1.0 - span * rate).abs() <= 1.0,
+                "{rate}"
+            );
+            assert_eq!(s.actual_rate(), rate);
+            let gaps: std::collections::BTreeSet<u64> =
+                due.windows(2).map(|w| w[1] - w[0]).collect();
+            let q = 1.0 / (rate * dt);
+            assert!(gaps
+                .iter()
+                .all(|&g| g == q.floor() as u64 || g == q.ceil() as u64));
+        }
+        // 10 kHz at the default case's step: 10 000 samples per simulated second, where a whole
+        // number of steps (132) gave 9 968.
+        let s = Schedule::new(1e4, dt);
+        let second = (1.0 / dt).round() as u64;
+        assert_eq!(s.count(second), 10_000);
+        // Where Δt divides 1/rate the samples are every 1/(rate·Δt) steps, as before.
+        let s = Schedule::new(1e4, 1e-4 / 132.0);
+        assert!((0..10_000u64).all(|n| s.due(n) == n.is_multiple_of(132)));
+        let s = Schedule::new(2e4, 1e-4 / 132.0);
+        assert!((0..10_000u64).all(|n| s.due(n) == n.is_multiple_of(66)));
+        assert!(!(0..1000).any(|n| Schedule::NEVER.due(n)));
+        assert_eq!(Schedule::NEVER.count(1000), 0);
+    }
+
+    #[test]
+    fn a_faster_rate_that_is_a_multiple_takes_every_step_of_the_slower() {
+        // Contact at 10 kHz falls on timeseries.csv rows at 20 kHz whatever the step.
+        for dt in [7.6e-7, 7.123e-7, 3.3e-6, 1e-4 / 132.0] {
+            let (a, b) = (Schedule::new(1e4, dt), Schedule::new(2e4, dt));
+            assert!((0..300_000u64).all(|n| !a.due(n) || b.due(n)), "{dt}");
+        }
+    }
+
+    #[test]
+    fn the_topic_rates_name_every_topic_and_the_vehicle_at_the_exchange() {
+        let mut cfg = RunConfig::default();
+        cfg.coupling.communication_step = 1e-4;
+        let dt = 1e-4 / 132.0;
+        let r = topic_rates(&cfg, Role::Track, dt);
+        let names: Vec<&str> = r.iter().map(|s| s.stream.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "/railvib/contact",
+                "/railvib/vehicle_state",
+                "/railvib/rail_profile",
+                "/railvib/status",
+                "/clock"
+            ]
+        );
+        assert!((r[1].step - 1e-4).abs() < 1e-18);
+        assert_eq!(r[0].actual_rate, 1e4);
+        assert!((r[0].steps_per_sample - 132.0).abs() < 1e-9);
+        let v = topic_rates(&cfg, Role::Vehicle, 1e-4);
+        assert_eq!(v.len(), 1);
+        assert_eq!(v[0].stream, "/railvib/vehicle_state");
+        assert_eq!(v[0].steps_per_sample, 1.0);
     }
 }

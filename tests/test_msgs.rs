@@ -6,7 +6,8 @@
 use std::path::Path;
 
 use railvib::telemetry::msgs::{
-    Clock, ContactState, MsgType, RailProfile, RunStatus, Time, VehicleState, PACKAGE,
+    Clock, ContactState, Header, MsgType, RailProfile, RunStatus, Time, VehicleState,
+    HEADER_DEFINITION, NO_FRAME, PACKAGE, TRACK_FRAME,
 };
 use serde::ser::{self, Serialize};
 
@@ -38,6 +39,7 @@ struct TypeOf<'a> {
 fn ros_struct(name: &str) -> String {
     match name {
         "Time" => "builtin_interfaces/Time".into(),
+        "Header" => "std_msgs/Header".into(),
         other => format!("{PACKAGE}/{other}"),
     }
 }
@@ -289,6 +291,10 @@ fn time() -> Time {
     Time { sec: 1, nanosec: 2 }
 }
 
+fn header() -> Header {
+    Header::new(time(), TRACK_FRAME)
+}
+
 fn check<M: MsgType>(sample: &M) {
     let file = msg_file(M::NAME);
     let rust = rust_fields(sample);
@@ -310,7 +316,7 @@ fn check<M: MsgType>(sample: &M) {
 #[test]
 fn contact_state_matches_its_msg_file() {
     check(&ContactState {
-        stamp: time(),
+        header: header(),
         ..ContactState::default()
     });
 }
@@ -318,7 +324,7 @@ fn contact_state_matches_its_msg_file() {
 #[test]
 fn vehicle_state_matches_its_msg_file() {
     check(&VehicleState {
-        stamp: time(),
+        header: header(),
         step: 1,
         body_names: vec!["a".into()],
         displacement: vec![1.0],
@@ -332,7 +338,7 @@ fn vehicle_state_matches_its_msg_file() {
 #[test]
 fn rail_profile_matches_its_msg_file() {
     check(&RailProfile {
-        stamp: time(),
+        header: header(),
         step: 1,
         x_start: 0.0,
         dx: 1.0,
@@ -343,7 +349,10 @@ fn rail_profile_matches_its_msg_file() {
 
 #[test]
 fn run_status_matches_its_msg_file_with_its_constants() {
-    check(&RunStatus::default());
+    check(&RunStatus {
+        header: Header::new(time(), NO_FRAME),
+        ..RunStatus::default()
+    });
     let file = msg_file("RunStatus");
     let consts: Vec<(String, String, String)> = [
         ("STATE_RUNNING", RunStatus::STATE_RUNNING),
@@ -369,6 +378,16 @@ fn standard_types_match_their_ros_definitions() {
             ("nanosec".to_string(), "uint32".to_string())
         ]
     );
+    // std_msgs/msg/Header: the stamp, then the frame as a string.
+    let h = parse_msg(HEADER_DEFINITION);
+    assert_eq!(rust_fields(&header()), h.fields);
+    assert_eq!(
+        h.fields,
+        vec![
+            ("stamp".to_string(), "builtin_interfaces/Time".to_string()),
+            ("frame_id".to_string(), "string".to_string())
+        ]
+    );
     let c = parse_msg(Clock::DEFINITION);
     assert_eq!(rust_fields(&Clock { clock: time() }), c.fields);
     assert_eq!(Clock::schema_name(), "rosgraph_msgs/msg/Clock");
@@ -382,6 +401,8 @@ fn the_ros_package_declares_every_message() {
     assert!(package.contains(&format!("<name>{PACKAGE}</name>")));
     assert!(package.contains("<member_of_group>rosidl_interface_packages</member_of_group>"));
     assert!(package.contains("<depend>builtin_interfaces</depend>"));
+    assert!(package.contains("<depend>std_msgs</depend>"));
+    assert!(cmake.contains("DEPENDENCIES builtin_interfaces std_msgs"));
     assert!(cmake.contains(&format!("project({PACKAGE})")));
     assert!(cmake.contains("rosidl_generate_interfaces("));
     let mut files: Vec<String> = std::fs::read_dir(dir.join("msg"))

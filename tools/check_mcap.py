@@ -6,7 +6,8 @@ ros2msg schemas stored in the file, so nothing of railvib's own code is used), t
   * schemas, encodings, zstd chunks, the stored config (attachment = config.toml of the folder);
   * message counts against the config's telemetry rates, sampled as railvib's SAMPLING_RULE
     says (the step nearest to each k/rate), and the metadata record railvib.sample_rates;
-  * stamps and log times (simulation time, whole nanoseconds of step * time_step);
+  * stamps and log times (simulation time, whole nanoseconds of step * time_step) and each
+    std_msgs/Header frame_id ("track", empty for the status);
   * ContactState values against timeseries.csv, VehicleState against vehicle.csv (same step,
     the vehicle's counted in exchanges,
     to the 10 significant digits of the CSV), RailProfile under the wheel against the contact's
@@ -99,7 +100,12 @@ def main():
             schemas[ch.topic] = [sc.name, sc.encoding, ch.message_encoding]
         for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
             decoded.setdefault(channel.topic, []).append(msg)
-            stamp = getattr(msg, "clock", None) or msg.stamp
+            stamp = getattr(msg, "clock", None) or msg.header.stamp
+            if not hasattr(msg, "clock"):
+                # std_msgs/Header: the frame of the spatial messages, none for the status.
+                want = "" if channel.topic.endswith("/status") else "track"
+                if msg.header.frame_id != want:
+                    failures.append(f"{channel.topic}: frame_id {msg.header.frame_id!r}, expected {want!r}")
             ns_stamp = stamp.sec * 1_000_000_000 + stamp.nanosec
             if message.log_time != ns_stamp:
                 log_times_ok = False
@@ -187,7 +193,7 @@ def main():
     matched = 0
     worst = 0.0
     for m in decoded.get(f"{ns}/contact", []):
-        check(m.stamp.sec * 1_000_000_000 + m.stamp.nanosec == round(m.step * dt * 1e9),
+        check(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec == round(m.step * dt * 1e9),
               f"contact step {m.step}: stamp is not step * time_step")
         r = by_step.get(m.step)
         if r is None:
@@ -288,7 +294,8 @@ def main():
     if tel.get("mcap", True) and tel.get("rail_view", True):
         check(view.exists(), "rail_view.mcap missing")
     if view.exists():
-        profiles = {m.stamp.sec * 1_000_000_000 + m.stamp.nanosec: m for m in decoded.get(f"{ns}/rail_profile", [])}
+        profiles = {m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec: m
+                    for m in decoded.get(f"{ns}/rail_profile", [])}
         scale = tel.get("rail_view_scale", 1000.0)
         with open(view, "rb") as f:
             vr = make_reader(f)

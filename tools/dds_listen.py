@@ -47,13 +47,19 @@ class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
 
 
 @dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
 class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time
 
 
 @dataclass
 class ContactState(IdlStruct, typename="railvib_msgs::msg::dds_::ContactState_"):
-    stamp: Time
+    header: Header
     step: uint64
     wheel_id: uint32
     position: float64
@@ -69,7 +75,7 @@ class ContactState(IdlStruct, typename="railvib_msgs::msg::dds_::ContactState_")
 
 @dataclass
 class VehicleState(IdlStruct, typename="railvib_msgs::msg::dds_::VehicleState_"):
-    stamp: Time
+    header: Header
     step: uint64
     body_names: sequence[str]
     displacement: sequence[float64]
@@ -81,7 +87,7 @@ class VehicleState(IdlStruct, typename="railvib_msgs::msg::dds_::VehicleState_")
 
 @dataclass
 class RailProfile(IdlStruct, typename="railvib_msgs::msg::dds_::RailProfile_"):
-    stamp: Time
+    header: Header
     step: uint64
     x_start: float64
     dx: float64
@@ -91,7 +97,7 @@ class RailProfile(IdlStruct, typename="railvib_msgs::msg::dds_::RailProfile_"):
 
 @dataclass
 class RunStatus(IdlStruct, typename="railvib_msgs::msg::dds_::RunStatus_"):
-    stamp: Time
+    header: Header
     step: uint64
     steps_planned: uint64
     simulation_time: float64
@@ -178,8 +184,10 @@ def main():
                       "tangential_force", "contact_length", "peak_pressure"):
                 if not same(getattr(s, f), getattr(m, f)):
                     failures.append(f"contact step {s.step} {f}: DDS {getattr(s, f)!r} MCAP {getattr(m, f)!r}")
-            if (s.stamp.sec, s.stamp.nanosec) != (m.stamp.sec, m.stamp.nanosec):
+            if (s.header.stamp.sec, s.header.stamp.nanosec) != (m.header.stamp.sec, m.header.stamp.nanosec):
                 failures.append(f"contact step {s.step}: stamp differs")
+            if s.header.frame_id != "track" or m.header.frame_id != "track":
+                failures.append(f"contact step {s.step}: frame_id DDS {s.header.frame_id!r} MCAP {m.header.frame_id!r}, expected 'track'")
         for s in got["vehicle_state"]:
             m = logged.get("vehicle_state", {}).get(s.step)
             if m is None:

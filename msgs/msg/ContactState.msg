@@ -2,8 +2,8 @@
 # one message per wheel and sample. Units SI; z is vertical, positive up, measured from the
 # unloaded rail; x is along the track from the first sleeper.
 
-# Simulation time of the sample.
-builtin_interfaces/Time stamp
+# Stamp (simulation time of the sample) and frame: frame_id "track" (x along the track, z up).
+std_msgs/Header header
 # Solver step of the sample (time = step * time_step).
 uint64 step
 # Wheel index: 0 is the front (or only) wheel.

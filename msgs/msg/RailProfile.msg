@@ -1,8 +1,8 @@
 # Rail deflection sampled over a window around the wheels at one telemetry sample. Published on
 # <namespace>/rail_profile. Sample k lies at x = x_start + k * dx.
 
-# Simulation time of the sample.
-builtin_interfaces/Time stamp
+# Stamp (simulation time of the sample) and frame: frame_id "track" (x along the track, z up).
+std_msgs/Header header
 # Solver step of the sample.
 uint64 step
 # Position of the first sample along the track [m].

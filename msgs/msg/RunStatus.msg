@@ -6,8 +6,8 @@ uint8 STATE_COMPLETE=1
 uint8 STATE_INTERRUPTED=2
 uint8 STATE_FAILED=3
 
-# Simulation time of the sample.
-builtin_interfaces/Time stamp
+# Stamp (simulation time of the sample) and frame: frame_id "" (no geometry).
+std_msgs/Header header
 # Steps taken.
 uint64 step
 # Steps planned.

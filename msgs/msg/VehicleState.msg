@@ -3,8 +3,8 @@
 # one entry per suspension element, in the order of suspension_names. Units SI; displacements
 # are vertical, positive up, from the unloaded position.
 
-# Simulation time of the sample.
-builtin_interfaces/Time stamp
+# Stamp (simulation time of the sample) and frame: frame_id "track" (x along the track, z up).
+std_msgs/Header header
 # Solver step of the sample.
 uint64 step
 # Body names, e.g. "wheel_0", "car_body".

@@ -271,10 +271,10 @@ impl FoxgloveSink {
             deletions: [],
             entities: [Entity {
                 timestamp: Stamp {
-                    sec: m.stamp.sec,
-                    nsec: m.stamp.nanosec,
+                    sec: m.header.stamp.sec,
+                    nsec: m.header.stamp.nanosec,
                 },
-                frame_id: "track",
+                frame_id: m.header.frame_id.as_str(),
                 id: "rail",
                 lifetime,
                 frame_locked: false,
@@ -349,7 +349,7 @@ impl TelemetrySink for FoxgloveSink {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::telemetry::msgs::Time;
+    use crate::telemetry::msgs::{Header, Time, TRACK_FRAME};
     use serde_json::Value;
 
     /// The scene as railvib wrote it by hand before it used serde_json (the reference of the
@@ -359,7 +359,7 @@ mod tests {
         let _ = write!(
             s,
             r#"{{"deletions":[],"entities":[{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"track","id":"rail","lifetime":{{"sec":0,"nsec":0}},"frame_locked":false,"metadata":[{{"key":"z_scale","value":"{}"}}],"arrows":[],"cubes":[],"spheres":["#,
-            m.stamp.sec, m.stamp.nanosec, scale
+            m.header.stamp.sec, m.header.stamp.nanosec, scale
         );
         let n = m.displacement.len();
         for (k, &x) in m.wheel_positions.iter().enumerate() {
@@ -420,10 +420,13 @@ mod tests {
         let scale = 1000.0;
         let mut sink = FoxgloveSink::create(&dir.join(RAIL_VIEW_MCAP), scale).unwrap();
         let m = RailProfile {
-            stamp: Time {
-                sec: 3,
-                nanosec: 141_592_653,
-            },
+            header: Header::new(
+                Time {
+                    sec: 3,
+                    nanosec: 141_592_653,
+                },
+                TRACK_FRAME,
+            ),
             step: 7,
             x_start: 22.05,
             dx: 0.01,

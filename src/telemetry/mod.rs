@@ -26,7 +26,7 @@ use serde::Serialize;
 
 use crate::config::RunConfig;
 pub use crate::coupling::sample::{VehicleLayout, VehicleSample, MAX_BODIES};
-use msgs::{Clock, ContactState, RailProfile, RunStatus, Time, VehicleState};
+use msgs::{Clock, ContactState, Header, RailProfile, RunStatus, Time, VehicleState, TRACK_FRAME};
 
 /// File name of the run's MCAP log in the run folder.
 pub const TELEMETRY_MCAP: &str = "telemetry.mcap";
@@ -162,10 +162,10 @@ impl Msg<'_> {
     /// Simulation time of the message [ns].
     pub fn stamp_nanos(&self) -> u64 {
         let t = match self {
-            Msg::Contact(m) => m.stamp,
-            Msg::Vehicle(m) => m.stamp,
-            Msg::Rail(m) => m.stamp,
-            Msg::Status(m) => m.stamp,
+            Msg::Contact(m) => m.header.stamp,
+            Msg::Vehicle(m) => m.header.stamp,
+            Msg::Rail(m) => m.header.stamp,
+            Msg::Status(m) => m.header.stamp,
             Msg::Clock(m) => m.clock,
         };
         t.sec as u64 * 1_000_000_000 + t.nanosec as u64
@@ -673,7 +673,7 @@ fn drain(
                 Record::Clock(m) => emit(Msg::Clock(&m), &mut sinks),
                 Record::Vehicle(s) => {
                     let (nb, ns) = (layout.bodies.len(), layout.suspensions.len());
-                    vehicle.stamp = Time::from_seconds(s.time);
+                    vehicle.header = Header::new(Time::from_seconds(s.time), TRACK_FRAME);
                     vehicle.step = s.step;
                     vehicle.displacement.clear();
                     vehicle
@@ -692,7 +692,7 @@ fn drain(
                     emit(Msg::Vehicle(&vehicle), &mut sinks);
                 }
                 Record::Rail(s) => {
-                    rail.stamp = Time::from_seconds(s.time);
+                    rail.header = Header::new(Time::from_seconds(s.time), TRACK_FRAME);
                     rail.step = s.step;
                     rail.x_start = s.x_start;
                     rail.dx = s.dx;
@@ -748,7 +748,7 @@ mod tests {
 
     fn contact(step: u64) -> Record {
         Record::Contact(ContactState {
-            stamp: Time::from_nanos(step),
+            header: msgs::Header::new(Time::from_nanos(step), msgs::TRACK_FRAME),
             step,
             ..ContactState::default()
         })

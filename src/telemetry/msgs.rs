@@ -1,5 +1,7 @@
-//! Rust mirrors of the ROS 2 interface package `railvib_msgs` (`msgs/msg/*.msg`) and the two
-//! standard types railvib publishes (`builtin_interfaces/Time`, `rosgraph_msgs/Clock`).
+//! Rust mirrors of the ROS 2 interface package `railvib_msgs` (`msgs/msg/*.msg`) and the
+//! standard types railvib publishes or nests (`builtin_interfaces/Time`, `std_msgs/Header`,
+//! `rosgraph_msgs/Clock`). Every railvib message starts with a `std_msgs/Header`: the stamp
+//! (simulation time) and the frame (`track`: x along the track, z up; empty for the status).
 //!
 //! CDR carries no field names: every struct lists its fields in the order of its `.msg` file,
 //! with `uint64` ↔ `u64`, `float64` ↔ `f64`, `T[]` ↔ `Vec<T>`, `string` ↔ `String`. The test
@@ -22,7 +24,8 @@ pub trait MsgType: Serialize + ros2_client::Message {
     const DEFINITION: &'static str;
     /// Nested message types as (`pkg/Type`, definition), each once, dependencies after their
     /// users (the rosbag2 schema layout).
-    const DEPENDENCIES: &'static [(&'static str, &'static str)] = &[TIME_DEPENDENCY];
+    const DEPENDENCIES: &'static [(&'static str, &'static str)] =
+        &[HEADER_DEPENDENCY, TIME_DEPENDENCY];
 
     /// `pkg/msg/Type`, the MCAP schema name.
     fn schema_name() -> String {
@@ -49,6 +52,66 @@ pub trait MsgType: Serialize + ros2_client::Message {
 /// `builtin_interfaces/msg/Time` definition.
 pub const TIME_DEFINITION: &str = "int32 sec\nuint32 nanosec\n";
 const TIME_DEPENDENCY: (&str, &str) = ("builtin_interfaces/Time", TIME_DEFINITION);
+
+/// `std_msgs/msg/Header` definition (as ROS 2 ships it, without its comments).
+pub const HEADER_DEFINITION: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
+const HEADER_DEPENDENCY: (&str, &str) = ("std_msgs/Header", HEADER_DEFINITION);
+
+/// The frame of railvib's spatial messages: x along the track from the first sleeper, z up
+/// (the rail view's frame too).
+pub const TRACK_FRAME: FrameId = FrameId("track");
+/// The frame of a message without geometry (`RunStatus`).
+pub const NO_FRAME: FrameId = FrameId("");
+
+/// A `frame_id` railvib writes: a `string` on the wire, a `&'static str` here, so a message
+/// is built in the solver loop without allocating. Decoding accepts the frames railvib
+/// writes only.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FrameId(&'static str);
+
+impl FrameId {
+    /// The frame's name.
+    pub fn as_str(self) -> &'static str {
+        self.0
+    }
+}
+
+impl Serialize for FrameId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for FrameId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        [TRACK_FRAME, NO_FRAME]
+            .into_iter()
+            .find(|f| f.0 == s)
+            .ok_or_else(|| {
+                serde::de::Error::custom(format!("frame_id `{s}` is not one railvib writes"))
+            })
+    }
+}
+
+/// `std_msgs/Header`: the stamp and the frame of a message.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Header {
+    /// Simulation time of the sample.
+    pub stamp: Time,
+    /// Coordinate frame ([`TRACK_FRAME`], or [`NO_FRAME`] for the status).
+    pub frame_id: FrameId,
+}
+
+impl Header {
+    /// A header at `stamp` in `frame`.
+    pub fn new(stamp: Time, frame: FrameId) -> Self {
+        Self {
+            stamp,
+            frame_id: frame,
+        }
+    }
+}
 
 /// `builtin_interfaces/Time`: seconds and nanoseconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,8 +162,8 @@ impl MsgType for Clock {
 /// `railvib_msgs/ContactState`: one wheel's contact at one sample.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactState {
-    /// Simulation time of the sample.
-    pub stamp: Time,
+    /// Stamp (simulation time of the sample) and frame.
+    pub header: Header,
     /// Solver step.
     pub step: u64,
     /// Wheel index (0 = front or only wheel).
@@ -139,8 +202,8 @@ impl MsgType for ContactState {
 /// `railvib_msgs/VehicleState`: every body's motion and every suspension force.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
-    /// Simulation time of the sample.
-    pub stamp: Time,
+    /// Stamp (simulation time of the sample) and frame.
+    pub header: Header,
     /// Solver step.
     pub step: u64,
     /// Body names.
@@ -168,8 +231,8 @@ impl MsgType for VehicleState {
 /// `railvib_msgs/RailProfile`: rail deflection over a window around the wheels.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RailProfile {
-    /// Simulation time of the sample.
-    pub stamp: Time,
+    /// Stamp (simulation time of the sample) and frame.
+    pub header: Header,
     /// Solver step.
     pub step: u64,
     /// Position of the first sample [m].
@@ -193,8 +256,8 @@ impl MsgType for RailProfile {
 /// `railvib_msgs/RunStatus`: progress of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunStatus {
-    /// Simulation time of the sample.
-    pub stamp: Time,
+    /// Stamp (simulation time of the sample) and frame.
+    pub header: Header,
     /// Steps taken.
     pub step: u64,
     /// Steps planned.
@@ -248,8 +311,9 @@ mod tests {
         let s = ContactState::schema_text();
         assert!(s.starts_with("# Wheel-rail contact"));
         let sep = format!(
-            "\n{}\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n",
-            "=".repeat(80)
+            "\n{eq}\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n\
+             {eq}\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n",
+            eq = "=".repeat(80)
         );
         assert!(s.ends_with(&sep), "{s}");
         assert_eq!(ContactState::schema_name(), "railvib_msgs/msg/ContactState");
@@ -259,7 +323,7 @@ mod tests {
     #[test]
     fn cdr_layout_of_contact_state() {
         let m = ContactState {
-            stamp: Time { sec: 1, nanosec: 2 },
+            header: Header::new(Time { sec: 1, nanosec: 2 }, TRACK_FRAME),
             step: 3,
             wheel_id: 4,
             position: 5.0,
@@ -274,17 +338,27 @@ mod tests {
         };
         let mut b = Vec::new();
         encode_cdr(&m, &mut b).unwrap();
-        // header 4 + Time 8 + u64 8 + u32 4 + pad 4 + 5 f64 40 + bool 1 + pad 7 + 3 f64 24
-        // (CDR aligns each f64 to 8 bytes of the body, which starts after the header).
-        assert_eq!(b.len(), 4 + 8 + 8 + 4 + 4 + 40 + 1 + 7 + 24);
+        // encapsulation 4, then the body: Header = Time 8 + string (u32 length 6, "track\0")
+        // 10, pad 6; u64 8; u32 4, pad 4; 5 f64 40; bool 1, pad 7; 3 f64 24 (CDR aligns each
+        // value to its size from the start of the body, which follows the 4 bytes).
+        assert_eq!(b.len(), 4 + 8 + 10 + 6 + 8 + 4 + 4 + 40 + 1 + 7 + 24);
         assert_eq!(&b[..4], &[0, 1, 0, 0]);
         assert_eq!(&b[4..8], &1i32.to_le_bytes());
-        assert_eq!(&b[12..20], &3u64.to_le_bytes());
-        assert_eq!(&b[28..36], &5.0f64.to_le_bytes());
-        assert_eq!(b[68], 1);
-        assert_eq!(&b[76..84], &10.0f64.to_le_bytes());
-        assert_eq!(&b[84..92], &11.0f64.to_le_bytes());
-        assert_eq!(&b[92..100], &12.0f64.to_le_bytes());
+        assert_eq!(&b[8..12], &2u32.to_le_bytes());
+        assert_eq!(&b[12..16], &6u32.to_le_bytes());
+        assert_eq!(&b[16..22], b"track\0");
+        assert_eq!(&b[28..36], &3u64.to_le_bytes());
+        assert_eq!(&b[36..40], &4u32.to_le_bytes());
+        assert_eq!(&b[44..52], &5.0f64.to_le_bytes());
+        assert_eq!(b[84], 1);
+        assert_eq!(&b[92..100], &10.0f64.to_le_bytes());
+        assert_eq!(&b[100..108], &11.0f64.to_le_bytes());
+        assert_eq!(&b[108..116], &12.0f64.to_le_bytes());
+        let back: ContactState =
+            cdr_encoding::from_bytes::<ContactState, byteorder::LittleEndian>(&b[4..])
+                .unwrap()
+                .0;
+        assert_eq!(back, m);
     }
 
     #[test]

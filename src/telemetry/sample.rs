@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use super::msgs::{Clock, ContactState, RunStatus, Time};
+use super::msgs::{Clock, ContactState, Header, RunStatus, Time, NO_FRAME, TRACK_FRAME};
 use super::{RailSample, Record, Telemetry};
 use crate::config::MAX_WHEELS;
 use crate::coupling::messages::{InterfaceForce, WheelState};
@@ -46,14 +46,14 @@ impl TrackSampler {
         let n = ws.step;
         let every = tel.every;
         if Telemetry::due(n, every.contact) {
-            let stamp = Time::from_seconds(ws.time);
+            let header = Header::new(Time::from_seconds(ws.time), TRACK_FRAME);
             for (i, c) in contacts
                 .iter()
                 .enumerate()
                 .take((ws.n_wheels as usize).min(MAX_WHEELS))
             {
                 tel.send(Record::Contact(ContactState {
-                    stamp,
+                    header,
                     step: n,
                     wheel_id: i as u32,
                     position: ws.x[i],
@@ -146,7 +146,7 @@ impl TrackSampler {
         let sim = done as f64 * self.dt;
         let wall = self.t0.elapsed().as_secs_f64();
         RunStatus {
-            stamp: Time::from_seconds(sim),
+            header: Header::new(Time::from_seconds(sim), NO_FRAME),
             step: done,
             steps_planned: self.n_steps,
             simulation_time: sim,

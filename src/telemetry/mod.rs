@@ -243,8 +243,9 @@ fn thread_cpu_time() -> f64 {
 /// How every sampled stream chooses its steps (the run's `sample_rates` in `summary.json`
 /// and the MCAP metadata record [`mcap_sink::RATES_METADATA_NAME`] quote it).
 pub const SAMPLING_RULE: &str = "step n (at n·Δt) is a sample when floor((n + 1/2)·rate·Δt) > \
-floor((n − 1/2)·rate·Δt): the step nearest to each k/rate, k = 0, 1, … (a tie takes the \
-earlier step), every step when rate·Δt ≥ 1; the mean rate is the configured rate exactly (1/Δt \
+floor((n − 1/2)·rate·Δt), in double precision as written: the step nearest to each k/rate, \
+k = 0, 1, … (where k/rate falls halfway between two steps, the rounding of rate·Δt picks \
+one), every step when rate·Δt ≥ 1; the mean rate is the configured rate exactly (1/Δt \
 above it), each sample is within Δt/2 of k/rate, and samples are ⌊1/(rate·Δt)⌋ or \
 ⌈1/(rate·Δt)⌉ steps apart";
 

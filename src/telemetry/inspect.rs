@@ -218,7 +218,7 @@ impl fmt::Display for McapInfo {
 
 /// Copies every message of `part` (with its channels and schemas) into `target`, rewriting
 /// `target` atomically; metadata and attachments of `target` are kept. `part` is removed
-/// afterwards. Used to fold the vehicle process's log into the run's `telemetry.mcap`.
+/// afterwards, and the rosbag2 `metadata.yaml` beside `target` is written again. Used to fold the vehicle process's log into the run's `telemetry.mcap`.
 pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
     let a = std::fs::read(target).map_err(|e| err(target, e))?;
     let b = std::fs::read(part).map_err(|e| err(part, e))?;
@@ -288,5 +288,115 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
     }
     finish_file(w, &tmp, target)?;
     std::fs::remove_file(part).map_err(|e| err(part, e))?;
+    // The bag's metadata lists the merged channels and counts.
+    write_bag_metadata(target)?;
     Ok(copied)
+}
+
+/// File name of the rosbag2 metadata beside `telemetry.mcap`: with it the run folder is a
+/// rosbag2 bag (`ros2 bag info RUN`, `ros2 bag play RUN`, rosbag2 readers) of that one file.
+pub const BAG_METADATA: &str = "metadata.yaml";
+
+/// The QoS railvib's publishers offer, as rosbag2 stores `offered_qos_profiles` (a YAML list
+/// of one profile; the enum values of rmw: history 1 = keep last, reliability 1 = reliable,
+/// 2 = best effort, durability 2 = volatile, liveliness 1 = automatic; infinite durations as
+/// Jazzy writes them).
+pub fn offered_qos_yaml(ros: &crate::config::RosConfig) -> String {
+    let reliability = match ros.reliability {
+        crate::config::RosReliability::Reliable => 1,
+        crate::config::RosReliability::BestEffort => 2,
+    };
+    let never = "\n    sec: 9223372036\n    nsec: 854775807";
+    format!(
+        "- history: 1\n  depth: {}\n  reliability: {reliability}\n  durability: 2\n  deadline:{never}\n  \
+         lifespan:{never}\n  liveliness: 1\n  liveliness_lease_duration:{never}\n  \
+         avoid_ros_namespace_conventions: false",
+        ros.depth
+    )
+}
+
+/// `s` as a YAML double-quoted scalar.
+fn yaml_string(s: &str) -> String {
+    let mut q = String::with_capacity(s.len() + 2);
+    q.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            c if (c as u32) < 0x20 => q.push_str(&format!("\\x{:02x}", c as u32)),
+            c => q.push(c),
+        }
+    }
+    q.push('"');
+    q
+}
+
+/// Writes [`BAG_METADATA`] beside the finished MCAP log `mcap` (rosbag2 format version 8,
+/// storage `mcap`, distro `jazzy`): every channel with its type, `cdr`, its
+/// `offered_qos_profiles` (the channel's metadata key of that name) and message count, from the
+/// log's summary section; the time range of the messages. Written under a temporary name and
+/// renamed, like the log.
+pub fn write_bag_metadata(mcap: &Path) -> Result<(), TelemetryError> {
+    let buf = std::fs::read(mcap).map_err(|e| err(mcap, e))?;
+    let summary = mcap::Summary::read(&buf)
+        .map_err(|e| err(mcap, e))?
+        .ok_or_else(|| err(mcap, "no summary section"))?;
+    let stats = summary
+        .stats
+        .clone()
+        .ok_or_else(|| err(mcap, "no statistics record"))?;
+    let (start, end) = if stats.message_count > 0 {
+        (stats.message_start_time, stats.message_end_time)
+    } else {
+        (0, 0)
+    };
+    let file = mcap
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
+    channels.sort_by(|a, b| a.topic.cmp(&b.topic));
+    let mut topics = String::new();
+    for c in &channels {
+        let ty = c
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        let n = stats
+            .channel_message_counts
+            .get(&c.id)
+            .copied()
+            .unwrap_or(0);
+        let qos = c
+            .metadata
+            .get("offered_qos_profiles")
+            .cloned()
+            .unwrap_or_default();
+        topics.push_str(&format!(
+            "    - topic_metadata:\n        name: {}\n        type: {}\n        \
+             serialization_format: {}\n        offered_qos_profiles: {}\n        \
+             type_description_hash: \"\"\n      message_count: {n}\n",
+            yaml_string(&c.topic),
+            yaml_string(&ty),
+            yaml_string(&c.message_encoding),
+            yaml_string(&qos),
+        ));
+    }
+    let text = format!(
+        "rosbag2_bagfile_information:\n  version: 8\n  storage_identifier: mcap\n  duration:\n    \
+         nanoseconds: {d}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  \
+         message_count: {m}\n  topics_with_message_count:\n{topics}  compression_format: \"\"\n  \
+         compression_mode: \"\"\n  relative_file_paths:\n    - {f}\n  files:\n    - path: {f}\n      \
+         starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        \
+         nanoseconds: {d}\n      message_count: {m}\n  custom_data: {{}}\n  ros_distro: jazzy\n",
+        d = end - start,
+        m = stats.message_count,
+        f = yaml_string(&file),
+    );
+    let path = mcap.with_file_name(BAG_METADATA);
+    let tmp = temporary_name(&path);
+    std::fs::write(&tmp, text).map_err(|e| err(&tmp, e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| err(&path, e))
 }

@@ -2,7 +2,9 @@
 //! and the resolved config stored in the file (attachment `config.toml` and metadata
 //! `railvib`). The log is written to a hidden temporary name and renamed into place by
 //! [`TelemetrySink::finish`], so an interrupted run's log is finalised and a killed run
-//! leaves no file that looks complete.
+//! leaves no file that looks complete. Each channel carries rosbag2's
+//! `offered_qos_profiles`, and the finished `telemetry.mcap` gets the rosbag2 `metadata.yaml`
+//! beside it ([`super::inspect::write_bag_metadata`]): the run folder is a bag.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -31,6 +33,11 @@ pub struct McapSink {
     channels: [Option<u16>; TOPICS.len()],
     sequence: [u32; TOPICS.len()],
     buf: Vec<u8>,
+    /// Channel metadata: `offered_qos_profiles`, as rosbag2 writes it.
+    channel_meta: BTreeMap<String, String>,
+    /// Whether the log is the run's `telemetry.mcap` (not the vehicle process's part), which
+    /// gets the rosbag2 `metadata.yaml` beside it when it is finished.
+    bag: bool,
 }
 
 /// An MCAP error about `path`.
@@ -137,6 +144,11 @@ impl McapSink {
             channels: [None; TOPICS.len()],
             sequence: [0; TOPICS.len()],
             buf: Vec::with_capacity(4096),
+            channel_meta: BTreeMap::from([(
+                "offered_qos_profiles".to_string(),
+                super::inspect::offered_qos_yaml(&cfg.telemetry.ros),
+            )]),
+            bag: role != Role::Vehicle,
         })
     }
 
@@ -156,7 +168,7 @@ impl McapSink {
                 sid,
                 &topic_name(&self.namespace, k),
                 "cdr",
-                &BTreeMap::new(),
+                &self.channel_meta,
             )
             .map_err(|e| err(&self.tmp, e))?;
         self.channels[k] = Some(c);
@@ -201,7 +213,13 @@ impl TelemetrySink for McapSink {
 
     fn finish(&mut self) -> Result<(), TelemetryError> {
         match self.writer.take() {
-            Some(w) => finish_file(w, &self.tmp, &self.path),
+            Some(w) => {
+                finish_file(w, &self.tmp, &self.path)?;
+                if self.bag {
+                    super::inspect::write_bag_metadata(&self.path)?;
+                }
+                Ok(())
+            }
             None => Ok(()),
         }
     }

@@ -2,7 +2,9 @@
 //! and the resolved config stored in the file (attachment `config.toml` and metadata
 //! `railvib`). The log is written to a hidden temporary name and renamed into place by
 //! [`TelemetrySink::finish`], so an interrupted run's log is finalised and a killed run
-//! leaves no file that looks complete.
+//! leaves no file that looks complete. Each channel carries rosbag2's
+//! `offered_qos_profiles`, and the finished `telemetry.mcap` gets the rosbag2 `metadata.yaml`
+//! beside it ([`super::inspect::write_bag_metadata`]): the run folder is a bag.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -10,11 +12,15 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use super::msgs::{encode_cdr, Clock, ContactState, MsgType, RailProfile, RunStatus, VehicleState};
-use super::{topic_name, Msg, Role, TelemetryError, TelemetrySink, TOPICS};
+use super::{topic_name, Msg, Role, StreamRate, TelemetryError, TelemetrySink, TOPICS};
 use crate::config::RunConfig;
 
 /// Name of the MCAP metadata record that describes the run.
 pub const METADATA_NAME: &str = "railvib";
+/// Name of the MCAP metadata record with the sampling of every topic: `rule` (the
+/// [`super::SAMPLING_RULE`]) and, per topic, a JSON object with its `configured_rate`,
+/// `actual_rate` [Hz], `step` [s] and `steps_per_sample`.
+pub const RATES_METADATA_NAME: &str = "railvib.sample_rates";
 /// Name of the attachment that holds the resolved config.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
 
@@ -27,6 +33,11 @@ pub struct McapSink {
     channels: [Option<u16>; TOPICS.len()],
     sequence: [u32; TOPICS.len()],
     buf: Vec<u8>,
+    /// Channel metadata: `offered_qos_profiles`, as rosbag2 writes it.
+    channel_meta: BTreeMap<String, String>,
+    /// Whether the log is the run's `telemetry.mcap` (not the vehicle process's part), which
+    /// gets the rosbag2 `metadata.yaml` beside it when it is finished.
+    bag: bool,
 }
 
 /// An MCAP error about `path`.
@@ -77,8 +88,13 @@ pub fn write_options() -> mcap::WriteOptions {
 
 impl McapSink {
     /// Creates the log at `path` (written as a temporary until finished), with the resolved
-    /// config of `cfg` stored in it.
-    pub fn create(path: &Path, cfg: &RunConfig, role: Role) -> Result<Self, TelemetryError> {
+    /// config of `cfg` and the sampling of its topics (`rates`) stored in it.
+    pub fn create(
+        path: &Path,
+        cfg: &RunConfig,
+        role: Role,
+        rates: &[StreamRate],
+    ) -> Result<Self, TelemetryError> {
         let tmp = temporary_name(path);
         let file = File::create(&tmp).map_err(|e| err(&tmp, e))?;
         let mut w = write_options()
@@ -94,6 +110,22 @@ impl McapSink {
         w.write_metadata(&mcap::records::Metadata {
             name: METADATA_NAME.into(),
             metadata: meta,
+        })
+        .map_err(|e| err(&tmp, e))?;
+        let mut sampling = BTreeMap::new();
+        sampling.insert("rule".to_string(), super::SAMPLING_RULE.to_string());
+        for r in rates {
+            let v = serde_json::json!({
+                "configured_rate": r.configured_rate,
+                "actual_rate": r.actual_rate,
+                "step": r.step,
+                "steps_per_sample": r.steps_per_sample,
+            });
+            sampling.insert(r.stream.clone(), v.to_string());
+        }
+        w.write_metadata(&mcap::records::Metadata {
+            name: RATES_METADATA_NAME.into(),
+            metadata: sampling,
         })
         .map_err(|e| err(&tmp, e))?;
         w.attach(&mcap::Attachment {
@@ -112,6 +144,11 @@ impl McapSink {
             channels: [None; TOPICS.len()],
             sequence: [0; TOPICS.len()],
             buf: Vec::with_capacity(4096),
+            channel_meta: BTreeMap::from([(
+                "offered_qos_profiles".to_string(),
+                super::inspect::offered_qos_yaml(&cfg.telemetry.ros),
+            )]),
+            bag: role != Role::Vehicle,
         })
     }
 
@@ -131,7 +168,7 @@ impl McapSink {
                 sid,
                 &topic_name(&self.namespace, k),
                 "cdr",
-                &BTreeMap::new(),
+                &self.channel_meta,
             )
             .map_err(|e| err(&self.tmp, e))?;
         self.channels[k] = Some(c);
@@ -176,7 +213,13 @@ impl TelemetrySink for McapSink {
 
     fn finish(&mut self) -> Result<(), TelemetryError> {
         match self.writer.take() {
-            Some(w) => finish_file(w, &self.tmp, &self.path),
+            Some(w) => {
+                finish_file(w, &self.tmp, &self.path)?;
+                if self.bag {
+                    super::inspect::write_bag_metadata(&self.path)?;
+                }
+                Ok(())
+            }
             None => Ok(()),
         }
     }

@@ -115,6 +115,23 @@ fn railvib_receptance_with_the_plane_model_writes_curves_shapes_and_vtk() {
         .unwrap();
     // 100 kN at 100 Hz: a fraction of a millimetre to a few millimetres.
     assert!(max > 1e-5 && max < 1e-2, "{max}");
+    // The shapes' ParaView collection: every .vtu written, in frequency order, each readable.
+    let pvd = common::check_vtu(&dir.join("shapes_track.pvd"));
+    let vtus: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".vtu"))
+        .collect();
+    assert_eq!(pvd["datasets"].as_u64(), Some(vtus.len() as u64), "{pvd}");
+    assert!(!vtus.is_empty(), "{vtus:?}");
+    let times: Vec<f64> = pvd["timesteps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_f64().unwrap())
+        .collect();
+    assert!(times.contains(&100.0), "{times:?}");
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["frequencies"], 13);

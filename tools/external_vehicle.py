@@ -34,9 +34,9 @@ one row per recorded exchange k, in Rust's ``{:.9e}`` format, with the header
 ``time [s],wheel_z [m],sprung_mass_z [m],primary_force [N],contact_force [N]``: the state at the
 start of the last interval integrated (its time in the first column; "contact": T_k, "axle":
 T_{k+1}, one ahead), the primary force (positive in compression) from that state, and the last
-interface force received. Rows are decimated as railvib decimates its CSVs (every
-max(1, round(1/(output.timeseries_rate*H))) exchanges, from exchange 0, H the communication
-step), or written for every exchange with ``--csv-every-step``. After an error or an
+interface force received. Rows are sampled as railvib samples its CSVs (the exchange
+nearest to each k/output.timeseries_rate, every exchange when timeseries_rate*H >= 1, H the
+communication step), or written for every exchange with ``--csv-every-step``. After an error or an
 interruption the file holds the exchanges done.
 
 Exit status: 0 finished (the track confirmed the finish), 1 run error (refusal, protocol error,
@@ -901,11 +901,19 @@ def run(args, cfg, iox2, stop) -> int:
         )
         if csv is not None:
             rate = cfg["output"]["timeseries_rate"]
-            # VehicleRecorder::new(n_exchanges, H, rate): decimation over exchanges
-            decimation = 1 if args.csv_every_step else max(int(round_half_away(1.0 / (rate * h))), 1)
+            # VehicleRecorder::new(n_exchanges, H, rate): telemetry::Schedule over exchanges,
+            # the exchange nearest to each k/rate (every exchange when rate*H >= 1).
+            per_step = 1.0 if args.csv_every_step else rate * h
             csv.write(CSV_HEADER + "\n")
         else:
-            decimation = 0
+            per_step = 0.0
+
+        def due(n: int) -> bool:
+            if per_step >= 1.0:
+                return True
+            if per_step <= 0.0:
+                return False
+            return math.floor((n + 0.5) * per_step) > math.floor((n - 0.5) * per_step)
 
         ws_pub, force_sub, notifier = tr.ws_pub, tr.force_sub, tr.notifier
         notify = tr.notify_peer
@@ -980,7 +988,7 @@ def run(args, cfg, iox2, stop) -> int:
                     raise RunError(f"step mismatch: expected the interface force of step {n}, got step {f_step}")
                 if not isfinite(contact) or not isfinite(u0):
                     raise RunError(f"the contact force diverged at step {n} (t = {t:.6e} s): force {contact!r}, wheel z {u0!r}")
-                if decimation and n % decimation == 0:
+                if per_step and due(n):
                     primary = -(k1 * (u1 - u0) + c1 * (v1 - v0))
                     csv.write(f"{fmt_e9(t)},{fmt_e9(u0)},{fmt_e9(u1)},{fmt_e9(primary)},{fmt_e9(contact)}\n")
                 # advance(): integrate_interval(n) under the contact force
@@ -1023,7 +1031,7 @@ def run(args, cfg, iox2, stop) -> int:
                 node.advance(f_step, force, z_body, vz_body)
                 # The next message goes out before the bookkeeping: the track waits for it.
                 send_due()
-                if decimation and k % decimation == 0:
+                if per_step and due(k):
                     csv.write(node.csv_row())
         step = n_steps
         wall = time.perf_counter() - t_start

@@ -450,6 +450,8 @@ fn plane_shapes(
         .map(|&(_, i)| sw.frequencies[i])
         .collect();
     let mut solver = plane_harmonic::HarmonicSolver::new(&plane.operator);
+    // The shapes written as .vtu, for their ParaView collection (frequency as its time).
+    let mut collection: Vec<(f64, String)> = Vec::new();
     for (k, &f) in frequencies.iter().enumerate() {
         let omega = 2.0 * std::f64::consts::PI * f;
         let x = solver.solve(omega, &load, attached(cs.wheel, omega))?;
@@ -579,7 +581,16 @@ fn plane_shapes(
                     w,
                 )
             })?;
+            collection.push((f, format!("{name}.vtu")));
         }
+    }
+    if !collection.is_empty() {
+        // In frequency order: ParaView's time slider steps through the shapes.
+        collection.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let entries: Vec<(f64, &str)> = collection.iter().map(|(f, n)| (*f, n.as_str())).collect();
+        folder.write_with(&format!("shapes_{tag}.pvd"), |w| {
+            crate::output::vtk::write_pvd(&entries, w)
+        })?;
     }
     Ok(())
 }

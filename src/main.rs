@@ -47,7 +47,9 @@ macro_rules! usage {
 /// the config must change), 1 for a runtime failure (the same command may work on another
 /// machine, folder or day). An interruption returns 130 as an `Ok` status, not as an error.
 fn exit_code(e: &anyhow::Error) -> i32 {
-    use railvib::error::TrackError;
+    use railvib::error::{StaticSolveError, TrackError};
+    // A stiffness that cannot be factorised (not the assembly itself) is the config's doing.
+    let from_config = |e: &StaticSolveError| !matches!(e, StaticSolveError::Assembly(_));
     let config = |c: &(dyn std::error::Error + 'static)| {
         c.is::<Usage>()
             || c.is::<railvib::config::ConfigError>()
@@ -62,6 +64,14 @@ fn exit_code(e: &anyhow::Error) -> i32 {
             )
             || c.downcast_ref::<OutputError>()
                 .is_some_and(OutputError::is_usage)
+            // An indefinite stiffness comes from the config's values (the message names them).
+            || c.downcast_ref::<StaticSolveError>().is_some_and(from_config)
+            || matches!(c.downcast_ref::<RunError>(), Some(RunError::Static(e)) if from_config(e))
+            || matches!(c.downcast_ref::<TrackError>(), Some(TrackError::Static(e)) if from_config(e))
+            || matches!(
+                c.downcast_ref::<CouplingError>(),
+                Some(CouplingError::Model(TrackError::Static(e))) if from_config(e)
+            )
             || matches!(
                 c.downcast_ref::<CouplingError>(),
                 Some(CouplingError::Model(TrackError::Config(_)))
@@ -1073,4 +1083,25 @@ fn cmd_study(args: StudyArgs) -> Result<i32> {
         matches!(&r.state, railvib::study::PartState::Missing { reason } if reason.starts_with("failed"))
     });
     Ok(if failed { 1 } else { 0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use railvib::error::StaticSolveError;
+
+    #[test]
+    fn an_indefinite_stiffness_is_a_config_error_and_a_failed_assembly_a_runtime_one() {
+        let through_layers = |e: StaticSolveError| {
+            anyhow::Error::from(RunError::from(e)).context("case `x` did not run")
+        };
+        let indefinite = through_layers(StaticSolveError::Factorisation("pivot 3".into()));
+        assert_eq!(exit_code(&indefinite), 2);
+        let vehicle = through_layers(StaticSolveError::Vehicle("singular".into()));
+        assert_eq!(exit_code(&vehicle), 2);
+        let assembly = through_layers(StaticSolveError::Assembly("out of memory".into()));
+        assert_eq!(exit_code(&assembly), 1);
+        let folder = anyhow::Error::from(OutputError::NotAFolder { path: "x".into() });
+        assert_eq!(exit_code(&folder), 2);
+    }
 }

@@ -92,13 +92,15 @@ fn non_positive_masses_stiffnesses_and_lengths_are_errors() {
 }
 
 #[test]
-fn shear_coefficient_outside_zero_one_is_an_error() {
-    for v in ["0.0", "1.5", "-0.4"] {
+fn shear_coefficient_outside_its_physical_range_is_an_error() {
+    // 4e-31 was accepted once and failed the static solve (the fuzzed configs found it).
+    for v in ["0.0", "1.5", "-0.4", "0.01", "4e-31"] {
         let m = err(&[&format!("track.rail.shear_coefficient={v}")]);
-        assert_names(&m, &["track.rail.shear_coefficient", "(0, 1]"]);
+        assert_names(&m, &["track.rail.shear_coefficient", "[0.05, 1]"]);
     }
     // The ends of the range that are allowed.
     RunConfig::default_case(&["track.rail.shear_coefficient=1.0".into()]).unwrap();
+    RunConfig::default_case(&["track.rail.shear_coefficient=0.05".into()]).unwrap();
 }
 
 #[test]

@@ -10,7 +10,7 @@ are those of the resolved config (`railvib config`), so every field is reachable
 
 Usage:
   tools/fuzz_configs.py RAILVIB_BINARY [--seed N] [--per-config N] [--runs-per-config N]
-                        [--configs a,b] [--jobs N] [--out DIR]
+                        [--configs a,b] [--jobs N] [--out DIR] [--end-time S]
 Prints the counts and writes DIR/findings.json; exits 1 on any finding.
 """
 
@@ -29,8 +29,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG_OK = {0, 2}
 RUN_OK = {0, 1, 2}
-# A short run: 5 ms of simulated time (the mutation wins where it sets the same key).
-SHORT = ["motion.end_time=0.005", "motion.ramp_time=0.0025", "output.plots=false"]
+# A short run: 5 ms of simulated time by default (--end-time; the mutation wins where it sets
+# the same key).
+def short_run(end_time):
+    return [f"motion.end_time={end_time!r}", f"motion.ramp_time={end_time / 2!r}",
+            "output.plots=false"]
 # Keys whose mutation says nothing about the physics and only slows the corpus down or
 # touches the machine outside the run folder.
 SKIP = ("telemetry.ros.", "coupling.placement", "name", "description")
@@ -119,6 +122,9 @@ def main():
     ap.add_argument("--out", default="")
     ap.add_argument("--config-timeout", type=float, default=120.0)
     ap.add_argument("--run-timeout", type=float, default=300.0)
+    ap.add_argument("--end-time", type=float, default=0.005,
+                    help="simulated time of the short runs [s] (the plane's step is 0.15 us: "
+                         "2e-4 s there is 1400 steps)")
     a = ap.parse_args()
     binary = str(Path(a.binary).resolve())
     rng = random.Random(a.seed)
@@ -174,7 +180,7 @@ def main():
             transport = '"in_process"' if i % 2 else '"processes"'
             cmd = [binary, "run", str(path), "--quiet", "--no-ros", "--out",
                    str(out / f"{name}-{i}")]
-            for s in SHORT + [f"coupling.transport={transport}"] + sets:
+            for s in short_run(a.end_time) + [f"coupling.transport={transport}"] + sets:
                 cmd += ["--set", s]
             code, err = run(cmd, a.run_timeout)
             return sets, code, err

@@ -370,8 +370,11 @@ pub struct RailConfig {
     pub area: f64,
     /// Second moment of area for vertical bending I [m⁴], in [1e-9, 0.01] (default 3.155e-5).
     pub second_moment: f64,
-    /// Timoshenko shear coefficient κ [-], in (0, 1] (default 0.4, the value the railway
+    /// Timoshenko shear coefficient κ [-], in [0.05, 1] (default 0.4, the value the railway
     /// literature uses for UIC60 in vertical bending; the study does not state its value).
+    /// Sections range from about 0.2 (thin-walled I) to 0.9 (solid); below 0.05 the shear
+    /// stiffness κGA is no longer a rail's, and near 1e-20 the stiffness matrix turns
+    /// indefinite in double precision.
     pub shear_coefficient: f64,
     /// Mass-proportional rail damping α [1/s] (force −α·m·v on every rail DOF), in [0, 10000] (default 0:
     /// the rail has no material damping).

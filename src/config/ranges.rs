@@ -128,7 +128,7 @@ bounds! {
     /// `track.rail.second_moment` [m⁴] (UIC60: 3.06e-5).
     RAIL_SECOND_MOMENT = "track.rail.second_moment", closed 1e-9, 1e-2, "m⁴";
     /// `track.rail.shear_coefficient` [-].
-    RAIL_SHEAR_COEFFICIENT = "track.rail.shear_coefficient", open 0.0, 1.0, "";
+    RAIL_SHEAR_COEFFICIENT = "track.rail.shear_coefficient", closed 0.05, 1.0, "";
     /// `track.rail.mass_damping` [1/s].
     RAIL_MASS_DAMPING = "track.rail.mass_damping", closed 0.0, 1e4, "1/s";
     /// `track.support.sleeper_spacing` [m].

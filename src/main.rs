@@ -48,13 +48,39 @@ macro_rules! usage {
 /// machine, folder or day). An interruption returns 130 as an `Ok` status, not as an error.
 fn exit_code(e: &anyhow::Error) -> i32 {
     use railvib::error::{StaticSolveError, TrackError};
-    // A stiffness that cannot be factorised (not the assembly itself) is the config's doing.
-    let from_config = |e: &StaticSolveError| !matches!(e, StaticSolveError::Assembly(_));
+    use railvib::track::plane::track::PlaneError;
+    // A stiffness that cannot be factorised (not the assembly itself) is the config's doing,
+    // as are a plane geometry that cannot be meshed or folds an element and a pad that cannot
+    // reach its stiffness: each message names the fields to change.
+    let static_cfg = |e: &StaticSolveError| !matches!(e, StaticSolveError::Assembly(_));
+    let plane_cfg = |e: &PlaneError| {
+        matches!(
+            e,
+            PlaneError::Mesh(_) | PlaneError::Element(_) | PlaneError::PadStiffness { .. }
+        )
+    };
+    let track_cfg = |e: &TrackError| match e {
+        TrackError::Config(_) => true,
+        TrackError::Static(s) => static_cfg(s),
+        TrackError::Plane(p) => plane_cfg(p),
+        _ => false,
+    };
     let config = |c: &(dyn std::error::Error + 'static)| {
         c.is::<Usage>()
             || c.is::<railvib::config::ConfigError>()
-            || matches!(c.downcast_ref::<RunError>(), Some(RunError::Config(_)))
-            || matches!(c.downcast_ref::<TrackError>(), Some(TrackError::Config(_)))
+            || c.downcast_ref::<RunError>().is_some_and(|e| match e {
+                RunError::Config(_) => true,
+                RunError::Static(s) => static_cfg(s),
+                RunError::Plane(p) => plane_cfg(p),
+                _ => false,
+            })
+            || c.downcast_ref::<TrackError>().is_some_and(track_cfg)
+            || c.downcast_ref::<StaticSolveError>().is_some_and(static_cfg)
+            || c.downcast_ref::<PlaneError>().is_some_and(plane_cfg)
+            || matches!(
+                c.downcast_ref::<CouplingError>(),
+                Some(CouplingError::Model(t)) if track_cfg(t)
+            )
             || matches!(
                 c.downcast_ref::<railvib::study::StudyError>(),
                 Some(
@@ -64,18 +90,6 @@ fn exit_code(e: &anyhow::Error) -> i32 {
             )
             || c.downcast_ref::<OutputError>()
                 .is_some_and(OutputError::is_usage)
-            // An indefinite stiffness comes from the config's values (the message names them).
-            || c.downcast_ref::<StaticSolveError>().is_some_and(from_config)
-            || matches!(c.downcast_ref::<RunError>(), Some(RunError::Static(e)) if from_config(e))
-            || matches!(c.downcast_ref::<TrackError>(), Some(TrackError::Static(e)) if from_config(e))
-            || matches!(
-                c.downcast_ref::<CouplingError>(),
-                Some(CouplingError::Model(TrackError::Static(e))) if from_config(e)
-            )
-            || matches!(
-                c.downcast_ref::<CouplingError>(),
-                Some(CouplingError::Model(TrackError::Config(_)))
-            )
     };
     if e.chain().any(config) {
         2
@@ -1091,7 +1105,8 @@ mod tests {
     use railvib::error::StaticSolveError;
 
     #[test]
-    fn an_indefinite_stiffness_is_a_config_error_and_a_failed_assembly_a_runtime_one() {
+    fn an_indefinite_stiffness_or_an_unreachable_pad_is_a_config_error_and_a_failed_assembly_a_runtime_one(
+    ) {
         let through_layers = |e: StaticSolveError| {
             anyhow::Error::from(RunError::from(e)).context("case `x` did not run")
         };
@@ -1101,6 +1116,14 @@ mod tests {
         assert_eq!(exit_code(&vehicle), 2);
         let assembly = through_layers(StaticSolveError::Assembly("out of memory".into()));
         assert_eq!(exit_code(&assembly), 1);
+        let pad = anyhow::Error::from(RunError::from(
+            railvib::track::plane::track::PlaneError::PadStiffness {
+                target: 2e8,
+                hi: 1.0,
+                lo: 0.5,
+            },
+        ));
+        assert_eq!(exit_code(&pad), 2);
         let folder = anyhow::Error::from(OutputError::NotAFolder { path: "x".into() });
         assert_eq!(exit_code(&folder), 2);
     }

@@ -105,6 +105,11 @@ def run(cmd, timeout):
         return "timeout", ""
 
 
+def last_line(text):
+    lines = text.strip().splitlines()
+    return lines[-1][:300] if lines else ""
+
+
 def bad(code, stderr, allowed):
     return code != "timeout" and (code not in allowed or "panicked" in stderr
                                   or "RUST_BACKTRACE" in stderr)
@@ -168,6 +173,7 @@ def main():
                 counts["findings"] += 1
                 findings.append({"case": name, "command": "config", "set": sets,
                                  "status": code, "stderr": err[-2000:]})
+                print(f"  finding: config {sets} -> {code}: {last_line(err)}", flush=True)
             elif code == 0:
                 counts["config_accepted"] += 1
                 accepted.append(sets)
@@ -194,6 +200,7 @@ def main():
                     counts["findings"] += 1
                     findings.append({"case": name, "command": "run", "set": sets,
                                      "status": code, "stderr": err[-2000:]})
+                    print(f"  finding: run {sets} -> {code}: {last_line(err)}", flush=True)
                 elif code == 0:
                     counts["run_ok"] += 1
                 elif code == 2:

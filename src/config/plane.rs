@@ -39,23 +39,23 @@ pub struct PlaneConfig {
     pub rail_element_size: f64,
     /// Poisson's ratio of rail and wheel steel [-], in (−1, 0.5) (default 0.3).
     pub steel_poisson_ratio: f64,
-    /// Railhead band height [m], in (0, 0.5] (default 0.0487).
+    /// Railhead band height [m], in [0.001, 0.5] (default 0.0487).
     pub head_height: f64,
-    /// Railhead band thickness (width of the head) [m], in (0, 0.5] (default 0.072).
+    /// Railhead band thickness (width of the head) [m], in [0.001, 0.5] (default 0.072).
     pub head_width: f64,
-    /// Web band height [m], in (0, 0.5] (default 0.1062).
+    /// Web band height [m], in [0.001, 0.5] (default 0.1062).
     pub web_height: f64,
-    /// Web band thickness [m], in (0, 0.5] (default 0.0165).
+    /// Web band thickness [m], in [0.001, 0.5] (default 0.0165).
     pub web_width: f64,
-    /// Foot band height [m], in (0, 0.5] (default 0.0171).
+    /// Foot band height [m], in [0.001, 0.5] (default 0.0171).
     pub foot_height: f64,
-    /// Foot band thickness (width of the foot) [m], in (0, 0.5] (default 0.150).
+    /// Foot band thickness (width of the foot) [m], in [0.001, 0.5] (default 0.150).
     pub foot_width: f64,
     /// Pad height [m], in [1e-3, 0.05], or absent (default) to size it so that the bonded
     /// pad's static vertical stiffness, computed by the FE model, is `track.support.
     /// pad_stiffness`.
     pub pad_height: Option<f64>,
-    /// Pad depth (out of plane) [m], in (0, 1] (default 0.15).
+    /// Pad depth (out of plane) [m], in [0.001, 1] (default 0.15).
     pub pad_depth: f64,
     /// Pad Young's modulus [Pa], in [1e5, 1e12] (default 6.0e7).
     pub pad_youngs_modulus: f64,
@@ -65,9 +65,9 @@ pub struct PlaneConfig {
     pub pad_density: f64,
     /// Sleeper (and pad) width along the rail [m], in (0, sleeper spacing) (default 0.22).
     pub sleeper_width: f64,
-    /// Sleeper height [m], in (0, 1] (default 0.198).
+    /// Sleeper height [m], in [0.001, 1] (default 0.198).
     pub sleeper_height: f64,
-    /// Sleeper depth (out of plane) [m], in (0, 5] (default 1.25; with the defaults a sleeper
+    /// Sleeper depth (out of plane) [m], in [0.001, 5] (default 1.25; with the defaults a sleeper
     /// weighs 2753 · 0.22 · 0.198 · 1.25 = 149.9 kg).
     pub sleeper_depth: f64,
     /// Sleeper Young's modulus [Pa], in [1e6, 1e12] (default 4.3e10).
@@ -124,18 +124,18 @@ impl Default for PlaneConfig {
 pub struct PlaneWheelConfig {
     /// Rolling radius [m], in [0.2, 0.7] (default 0.46).
     pub radius: f64,
-    /// Radial depth of the rim band [m], in (0, 0.5] (default 0.06).
+    /// Radial depth of the rim band [m], in [0.001, 0.5] (default 0.06).
     pub rim_depth: f64,
-    /// Rim band thickness [m], in (0, 0.5] (default 0.072, the railhead width, so that the contact
+    /// Rim band thickness [m], in [0.001, 0.5] (default 0.072, the railhead width, so that the contact
     /// elements of wheel and rail share one thickness).
     pub rim_thickness: f64,
-    /// Web band thickness [m], in (0, 0.5] (default 0.038).
+    /// Web band thickness [m], in [0.001, 0.5] (default 0.038).
     pub web_thickness: f64,
     /// Outer radius of the hub band [m], in (axle_radius, radius − rim_depth) (default 0.16).
     pub hub_radius: f64,
-    /// Hub band thickness [m], in (0, 0.5] (default 0.18).
+    /// Hub band thickness [m], in [0.001, 0.5] (default 0.18).
     pub hub_thickness: f64,
-    /// Radius of the rigid axle circle [m], in (0, 0.5] and below hub_radius (default 0.095).
+    /// Radius of the rigid axle circle [m], in [0.001, 0.5] and below hub_radius (default 0.095).
     pub axle_radius: f64,
     /// Mass carried by the rigid axle (half an axle) [kg], in [0, 10000] (default 270).
     pub axle_mass: f64,

@@ -189,42 +189,44 @@ bounds! {
     SPECTRUM_MAX_FREQUENCY = "output.spectrum_max_frequency", open 0.0, 1e7, "Hz";
     /// `receptance.force_amplitude` [N].
     FORCE_AMPLITUDE = "receptance.force_amplitude", open 0.0, 1e7, "N";
-    /// `track.plane.head_height` [m].
-    PLANE_HEAD_HEIGHT = "track.plane.head_height", open 0.0, 0.5, "m";
+    /// `track.plane.head_height` [m]. The plane's lengths start at 1 mm: thinner parts are
+    /// not a rail, pad, sleeper or wheel, and below ~1e-13 m the fuzzed configs made the
+    /// static stiffness singular.
+    PLANE_HEAD_HEIGHT = "track.plane.head_height", closed 1e-3, 0.5, "m";
     /// `track.plane.head_width` [m].
-    PLANE_HEAD_WIDTH = "track.plane.head_width", open 0.0, 0.5, "m";
+    PLANE_HEAD_WIDTH = "track.plane.head_width", closed 1e-3, 0.5, "m";
     /// `track.plane.web_height` [m].
-    PLANE_WEB_HEIGHT = "track.plane.web_height", open 0.0, 0.5, "m";
+    PLANE_WEB_HEIGHT = "track.plane.web_height", closed 1e-3, 0.5, "m";
     /// `track.plane.web_width` [m].
-    PLANE_WEB_WIDTH = "track.plane.web_width", open 0.0, 0.5, "m";
+    PLANE_WEB_WIDTH = "track.plane.web_width", closed 1e-3, 0.5, "m";
     /// `track.plane.foot_height` [m].
-    PLANE_FOOT_HEIGHT = "track.plane.foot_height", open 0.0, 0.5, "m";
+    PLANE_FOOT_HEIGHT = "track.plane.foot_height", closed 1e-3, 0.5, "m";
     /// `track.plane.foot_width` [m].
-    PLANE_FOOT_WIDTH = "track.plane.foot_width", open 0.0, 0.5, "m";
+    PLANE_FOOT_WIDTH = "track.plane.foot_width", closed 1e-3, 0.5, "m";
     /// `track.plane.pad_depth` [m].
-    PLANE_PAD_DEPTH = "track.plane.pad_depth", open 0.0, 1.0, "m";
+    PLANE_PAD_DEPTH = "track.plane.pad_depth", closed 1e-3, 1.0, "m";
     /// `track.plane.pad_youngs_modulus` [Pa].
     PLANE_PAD_YOUNGS_MODULUS = "track.plane.pad_youngs_modulus", closed 1e5, 1e12, "Pa";
     /// `track.plane.pad_density` [kg/m³].
     PLANE_PAD_DENSITY = "track.plane.pad_density", closed 10.0, 3e4, "kg/m³";
     /// `track.plane.sleeper_height` [m].
-    PLANE_SLEEPER_HEIGHT = "track.plane.sleeper_height", open 0.0, 1.0, "m";
+    PLANE_SLEEPER_HEIGHT = "track.plane.sleeper_height", closed 1e-3, 1.0, "m";
     /// `track.plane.sleeper_depth` [m].
-    PLANE_SLEEPER_DEPTH = "track.plane.sleeper_depth", open 0.0, 5.0, "m";
+    PLANE_SLEEPER_DEPTH = "track.plane.sleeper_depth", closed 1e-3, 5.0, "m";
     /// `track.plane.sleeper_youngs_modulus` [Pa].
     PLANE_SLEEPER_YOUNGS_MODULUS = "track.plane.sleeper_youngs_modulus", closed 1e6, 1e12, "Pa";
     /// `track.plane.sleeper_density` [kg/m³].
     PLANE_SLEEPER_DENSITY = "track.plane.sleeper_density", closed 100.0, 3e4, "kg/m³";
     /// `track.plane.wheel.rim_depth` [m].
-    WHEEL_RIM_DEPTH = "track.plane.wheel.rim_depth", open 0.0, 0.5, "m";
+    WHEEL_RIM_DEPTH = "track.plane.wheel.rim_depth", closed 1e-3, 0.5, "m";
     /// `track.plane.wheel.rim_thickness` [m].
-    WHEEL_RIM_THICKNESS = "track.plane.wheel.rim_thickness", open 0.0, 0.5, "m";
+    WHEEL_RIM_THICKNESS = "track.plane.wheel.rim_thickness", closed 1e-3, 0.5, "m";
     /// `track.plane.wheel.web_thickness` [m].
-    WHEEL_WEB_THICKNESS = "track.plane.wheel.web_thickness", open 0.0, 0.5, "m";
+    WHEEL_WEB_THICKNESS = "track.plane.wheel.web_thickness", closed 1e-3, 0.5, "m";
     /// `track.plane.wheel.hub_thickness` [m].
-    WHEEL_HUB_THICKNESS = "track.plane.wheel.hub_thickness", open 0.0, 0.5, "m";
+    WHEEL_HUB_THICKNESS = "track.plane.wheel.hub_thickness", closed 1e-3, 0.5, "m";
     /// `track.plane.wheel.axle_radius` [m].
-    WHEEL_AXLE_RADIUS = "track.plane.wheel.axle_radius", open 0.0, 0.5, "m";
+    WHEEL_AXLE_RADIUS = "track.plane.wheel.axle_radius", closed 1e-3, 0.5, "m";
     /// `track.plane.wheel.axle_mass` [kg].
     WHEEL_AXLE_MASS = "track.plane.wheel.axle_mass", closed 0.0, 1e4, "kg";
 }

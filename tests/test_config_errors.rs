@@ -250,3 +250,13 @@ fn bad_analysis_bands_are_errors_naming_field_value_and_range() {
     let m = err(&["analysis.band=[600.0]"]);
     assert_names(&m, &["band"]);
 }
+
+#[test]
+fn a_sleeper_width_below_a_millimetre_or_above_the_spacing_is_an_error() {
+    // 2.2e-13 m was accepted once and made the plane's static stiffness singular (the fuzzed
+    // configs found it).
+    for v in ["0.0", "2.2e-13", "0.0009", "0.7", "0.8"] {
+        let m = err(&[&format!("track.plane.sleeper_width={v}")]);
+        assert_names(&m, &["track.plane.sleeper_width", "[0.001, 0.7)"]);
+    }
+}

@@ -63,7 +63,7 @@ pub struct PlaneConfig {
     pub pad_poisson_ratio: f64,
     /// Pad density [kg/m³], in [10, 30000] (default 1200).
     pub pad_density: f64,
-    /// Sleeper (and pad) width along the rail [m], in (0, sleeper spacing) (default 0.22).
+    /// Sleeper (and pad) width along the rail [m], in [0.001, sleeper spacing) (default 0.22).
     pub sleeper_width: f64,
     /// Sleeper height [m], in [0.001, 1] (default 0.198).
     pub sleeper_height: f64,
@@ -271,11 +271,13 @@ impl PlaneConfig {
             in_range(&f("pad_height"), h, 1e-3, 0.05)?;
         }
         in_range(&f("pad_poisson_ratio"), self.pad_poisson_ratio, 0.0, 0.5)?;
-        if !(self.sleeper_width > 0.0 && self.sleeper_width < sleeper_spacing) {
+        // From 1 mm, as the plane's other lengths (2.2e-13 m made the static stiffness
+        // singular), to below the sleeper spacing.
+        if !(self.sleeper_width >= 1e-3 && self.sleeper_width < sleeper_spacing) {
             return Err(ConfigError::range(
                 &f("sleeper_width"),
                 self.sleeper_width,
-                format!("a value in (0, {sleeper_spacing}) (the sleeper spacing)"),
+                format!("a value in [0.001, {sleeper_spacing}) (the sleeper spacing)"),
             ));
         }
         poisson(&f("sleeper_poisson_ratio"), self.sleeper_poisson_ratio)?;

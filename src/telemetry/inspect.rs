@@ -10,6 +10,45 @@ use super::mcap_sink::{
 };
 use super::TelemetryError;
 
+/// Writes message `m` into `w` (writing to `tmp`), adding its schema and channel the first
+/// time its source channel id appears in `ids` (source channel id → id in `w`).
+fn copy_message(
+    w: &mut mcap::Writer<std::io::BufWriter<std::fs::File>>,
+    ids: &mut BTreeMap<u16, u16>,
+    m: &mcap::Message<'_>,
+    tmp: &Path,
+) -> Result<(), TelemetryError> {
+    let id = match ids.get(&m.channel.id) {
+        Some(&id) => id,
+        None => {
+            let sid = match &m.channel.schema {
+                Some(s) => w
+                    .add_schema(&s.name, &s.encoding, &s.data)
+                    .map_err(|e| err(tmp, e))?,
+                None => 0,
+            };
+            let id = w
+                .add_channel(
+                    sid,
+                    &m.channel.topic,
+                    &m.channel.message_encoding,
+                    &m.channel.metadata,
+                )
+                .map_err(|e| err(tmp, e))?;
+            ids.insert(m.channel.id, id);
+            id
+        }
+    };
+    let header = mcap::records::MessageHeader {
+        channel_id: id,
+        sequence: m.sequence,
+        log_time: m.log_time,
+        publish_time: m.publish_time,
+    };
+    w.write_to_known_channel(&header, &m.data)
+        .map_err(|e| err(tmp, e))
+}
+
 /// Rewrites the MCAP log `src` of a process that died while writing it (no footer, the last
 /// chunk cut off; `src` is then usually the log's temporary name) as the complete file `dst`
 /// holding every record up to the damage: metadata, attachments, schemas, channels and the
@@ -64,35 +103,7 @@ pub fn recover_truncated(src: &Path, dst: &Path) -> Result<Option<u64>, Telemetr
     let stream =
         mcap::MessageStream::new_with_options(&buf, lenient()).map_err(|e| err(path, e))?;
     for m in stream.map_while(Result::ok) {
-        let id = match ids.get(&m.channel.id) {
-            Some(&id) => id,
-            None => {
-                let sid = match &m.channel.schema {
-                    Some(s) => w
-                        .add_schema(&s.name, &s.encoding, &s.data)
-                        .map_err(|e| err(&tmp, e))?,
-                    None => 0,
-                };
-                let id = w
-                    .add_channel(
-                        sid,
-                        &m.channel.topic,
-                        &m.channel.message_encoding,
-                        &m.channel.metadata,
-                    )
-                    .map_err(|e| err(&tmp, e))?;
-                ids.insert(m.channel.id, id);
-                id
-            }
-        };
-        let header = mcap::records::MessageHeader {
-            channel_id: id,
-            sequence: m.sequence,
-            log_time: m.log_time,
-            publish_time: m.publish_time,
-        };
-        w.write_to_known_channel(&header, &m.data)
-            .map_err(|e| err(&tmp, e))?;
+        copy_message(&mut w, &mut ids, &m, &tmp)?;
         kept += 1;
     }
     finish_file(w, &tmp, dst)?;
@@ -344,35 +355,7 @@ pub fn merge_into(target: &Path, part: &Path) -> Result<u64, TelemetryError> {
         let mut ids: BTreeMap<u16, u16> = BTreeMap::new();
         for m in mcap::MessageStream::new(buf).map_err(|e| err(src, e))? {
             let m = m.map_err(|e| err(src, e))?;
-            let id = match ids.get(&m.channel.id) {
-                Some(&id) => id,
-                None => {
-                    let sid = match &m.channel.schema {
-                        Some(s) => w
-                            .add_schema(&s.name, &s.encoding, &s.data)
-                            .map_err(|e| err(&tmp, e))?,
-                        None => 0,
-                    };
-                    let id = w
-                        .add_channel(
-                            sid,
-                            &m.channel.topic,
-                            &m.channel.message_encoding,
-                            &m.channel.metadata,
-                        )
-                        .map_err(|e| err(&tmp, e))?;
-                    ids.insert(m.channel.id, id);
-                    id
-                }
-            };
-            let header = mcap::records::MessageHeader {
-                channel_id: id,
-                sequence: m.sequence,
-                log_time: m.log_time,
-                publish_time: m.publish_time,
-            };
-            w.write_to_known_channel(&header, &m.data)
-                .map_err(|e| err(&tmp, e))?;
+            copy_message(&mut w, &mut ids, &m, &tmp)?;
             if src == part {
                 copied += 1;
             }

@@ -36,19 +36,48 @@ fn two_runs_and_any_thread_count_are_bit_identical() {
     assert_eq!(bits(&a), bits(&c), "1 and 2 threads differ");
 }
 
+/// The rail kernels this CPU can run, best first, detected here independently of the library.
+fn kernels_of_this_cpu() -> Vec<&'static str> {
+    let mut k = Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            k.push("avx512f");
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            k.push("avx2");
+        }
+    }
+    k.push("portable");
+    k
+}
+
 #[test]
 fn cli_outputs_are_byte_identical_for_every_kernel() {
-    // Run 0 uses the best kernel of this CPU; runs 1 and 2 force the AVX2 and the portable
-    // kernel (`RAILVIB_KERNEL`), which must give the same bits (no FMA contraction, same
-    // operation order).
+    // Run 0 uses the default (the best kernel of this CPU); the others force each kernel the CPU
+    // has (`RAILVIB_KERNEL`), which must give the same bits (no FMA contraction, same operation
+    // order). The kernel that actually ran is read from each run's summary: the library falls
+    // back silently when the CPU lacks a requested ISA, so the request alone proves nothing.
     let dir = common::temp_dir("det");
-    let mut outs = Vec::new();
-    for (k, kernel) in [(0, ""), (1, "avx2"), (2, "portable")] {
-        let out = dir.join(format!("run{k}"));
-        let st = common::railvib()
-            .env("RAILVIB_KERNEL", kernel)
+    let have = kernels_of_this_cpu();
+    let missing: Vec<&str> = ["avx512f", "avx2", "portable"]
+        .into_iter()
+        .filter(|k| !have.contains(k))
+        .collect();
+    if !missing.is_empty() {
+        eprintln!("kernels this CPU cannot run, not exercised: {missing:?}");
+    }
+    let mut runs: Vec<(Option<&str>, std::path::PathBuf)> = vec![(None, dir.join("default"))];
+    runs.extend(have.iter().map(|k| (Some(*k), dir.join(k))));
+    for (kernel, out) in &runs {
+        let mut cmd = common::railvib();
+        match kernel {
+            Some(k) => cmd.env("RAILVIB_KERNEL", k),
+            None => cmd.env_remove("RAILVIB_KERNEL"),
+        };
+        let st = cmd
             .args(["run", "--quiet", "--out"])
-            .arg(&out)
+            .arg(out)
             .args([
                 "--set",
                 "track.mesh.element_size=0.00875",
@@ -64,8 +93,19 @@ fn cli_outputs_are_byte_identical_for_every_kernel() {
             .status()
             .unwrap();
         assert!(st.success());
-        outs.push(out);
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        let ran = summary["track"]["kernel"]
+            .as_str()
+            .expect("summary names the kernel");
+        assert_eq!(
+            ran,
+            kernel.unwrap_or(have[0]),
+            "{}: the kernel that ran is not the one asked for (or, by default, the best)",
+            out.display()
+        );
     }
+    let outs: Vec<_> = runs.iter().map(|(_, o)| o).collect();
     for f in ["timeseries.csv", "vehicle.csv", "spectrum.csv"] {
         let a = std::fs::read(outs[0].join(f)).unwrap();
         assert!(!a.is_empty());

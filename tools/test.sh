@@ -20,11 +20,14 @@ need ip "iproute2, to bring up lo in that namespace"
 source tools/python_env.sh || { echo "tools/test.sh: cannot set up the Python venv" >&2; exit 1; }
 echo "tools/test.sh: Python for the tests: $RAILVIB_PYTHON" >&2
 # Build (and fetch) with the network; the tests themselves run without it.
-# The physics tests step 10^5..10^6 explicit steps: the test profile is optimised (Cargo.toml).
-cargo test --all-targets --no-run "$@"
+# The tests run on the release profile, what the README's first command builds and ships: every
+# dependency and the railvib library built by `cargo run --release` are reused, and only the
+# test binaries are compiled (Cargo.toml, [profile.release]). The physics tests step 10^5..10^6
+# explicit steps, so they want optimised code anyway.
+cargo test --release --all-targets --no-run "$@"
 # The FMU library (a cdylib, which cargo test does not link) for tests/test_fmu.rs, beside the
-# test build's railvib binary.
-cargo build --profile test -p railvib-fmu
+# release railvib binary that the tests run.
+cargo build --release -p railvib-fmu
 netns=(unshare -n)
 if [ "$(id -u)" != 0 ]; then
     netns=(unshare -r -n)
@@ -36,4 +39,4 @@ fi
 export RAILVIB_PYTHON
 exec "${netns[@]}" bash -c 'set -euo pipefail
 ip link set lo up
-cargo test --offline --all-targets --no-fail-fast "$@"' railvib-tests "$@"
+cargo test --release --offline --all-targets --no-fail-fast "$@"' railvib-tests "$@"

@@ -248,12 +248,47 @@ fn the_plane_smoke_case_writes_contact_length_peak_pressure_and_tangential_force
         "{n} of {} rows in contact",
         rows.len()
     );
-    // The contact force itself is the static load (the smoke case never loses contact).
-    let f = index(&header, "contact_force [N]");
-    assert!(rows.iter().all(|r| (r[f] - LOAD).abs() < 0.5 * LOAD));
-
     let s = summary(&dir);
     let (w0, w1) = window(&s);
+    // The contact force: the run starts from the static equilibrium under the static load, so
+    // over the window the force averages to that load (the dynamic part is a few per cent
+    // p-p about it; 1 % is 3x the mean offset a 6 ms run shows). The CSV samples a subset of
+    // the steps the summary's statistics see, so its window p-p lies within the summary's and
+    // is most of it (the sampled 20 kHz resolves the 4 kHz line that dominates).
+    let f = index(&header, "contact_force [N]");
+    let in_window: Vec<f64> = rows
+        .iter()
+        .filter(|r| r[0] >= w0 && r[0] < w1)
+        .map(|r| r[f])
+        .collect();
+    assert!(
+        in_window.len() > 10,
+        "{} rows in the window",
+        in_window.len()
+    );
+    let mean = in_window.iter().sum::<f64>() / in_window.len() as f64;
+    let cf = &s["wheels"][0]["contact_force"];
+    let (s_mean, s_pp) = (
+        cf["mean"].as_f64().unwrap(),
+        cf["peak_to_peak"].as_f64().unwrap(),
+    );
+    assert!(
+        (mean - LOAD).abs() < 0.01 * LOAD,
+        "window mean of the contact force {mean} N, static load {LOAD} N"
+    );
+    assert!(
+        (s_mean - LOAD).abs() < 0.01 * LOAD,
+        "summary mean {s_mean} N, static load {LOAD} N"
+    );
+    let (lo, hi) = in_window
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let pp = hi - lo;
+    assert!(
+        pp <= s_pp * (1.0 + 1e-12) && pp >= 0.7 * s_pp,
+        "CSV window p-p {pp} N against the summary's {s_pp} N"
+    );
+    assert!(s_pp > 0.0 && s_pp < 0.2 * LOAD, "summary p-p {s_pp} N");
     let p = index(&header, "peak_pressure [Pa]");
     let csv_max = rows
         .iter()
@@ -425,6 +460,66 @@ fn a_beam_run_keeps_its_columns_and_publishes_nan_geometry() {
     let rep = check_mcap(&dir);
     assert_eq!(rep["contact_geometry_rows_checked"].as_u64(), Some(0));
     assert!(rep["contact_rows_matched"].as_u64().unwrap() > 10);
+    check_mcap_rejects_altered_copies(&dir);
+}
+
+/// The negative controls of tools/check_mcap.py: copies of the good run folder `good`, each
+/// altered in one way, must fail, and say why.
+fn check_mcap_rejects_altered_copies(good: &Path) {
+    let copy = |tag: &str| {
+        let d = common::temp_dir(tag);
+        for e in std::fs::read_dir(good).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, d.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+        d
+    };
+    let fails = |d: &Path, why: &str| {
+        let o = common::python_run("check_mcap.py", d, &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success(),
+            "check_mcap.py passed an altered folder ({why})"
+        );
+        err.to_string()
+    };
+    // A contact force of the CSV changed in its 7th digit, on the first row of contact data:
+    // the MCAP's message of that step no longer matches.
+    let d = copy("mcap-neg-csv");
+    let ts = std::fs::read_to_string(d.join("timeseries.csv")).unwrap();
+    let mut lines: Vec<String> = ts.lines().map(str::to_string).collect();
+    let row = lines
+        .iter()
+        .position(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .expect("a data row");
+    let mut cells: Vec<String> = lines[row].split(',').map(str::to_string).collect();
+    let f: f64 = cells[2].parse().unwrap();
+    cells[2] = format!("{:.9e}", f * (1.0 + 1e-6));
+    lines[row] = cells.join(",");
+    std::fs::write(d.join("timeseries.csv"), lines.join("\n") + "\n").unwrap();
+    let err = fails(&d, "a contact force changed");
+    assert!(err.contains("contact_force"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+    // The folder's config.toml no longer the one stored in the log.
+    let d = copy("mcap-neg-config");
+    let mut cfg = std::fs::read_to_string(d.join("config.toml")).unwrap();
+    cfg.push_str("# edited\n");
+    std::fs::write(d.join("config.toml"), cfg).unwrap();
+    let err = fails(&d, "config.toml edited");
+    assert!(err.contains("config.toml differs"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+    // Bytes of the log itself overwritten in the middle (a compressed chunk).
+    let d = copy("mcap-neg-bytes");
+    let mut log = std::fs::read(d.join("telemetry.mcap")).unwrap();
+    let mid = log.len() / 2;
+    for b in &mut log[mid..mid + 64] {
+        *b ^= 0x5a;
+    }
+    std::fs::write(d.join("telemetry.mcap"), log).unwrap();
+    fails(&d, "telemetry.mcap corrupted");
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]

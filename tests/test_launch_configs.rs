@@ -143,21 +143,29 @@ fn receptance_command_writes_csv_shapes_plots_and_summary() {
     );
     let track = &s["cases"][0];
     assert_eq!(track["case"], "track");
-    // The track alone: the rail bounces on the ballast below 100 Hz (a peak of |a|), and the
-    // sleepers move in antiphase on the pads at a few hundred Hz (a minimum of Re a).
+    // The track alone, above a sleeper: the rail and sleepers bounce on the ballast (a peak of
+    // |a| at 80 Hz, and a minimum of Re a at 64 Hz, the study's 65 Hz feature), and the
+    // sleepers move in antiphase on the pads (a minimum of Re a at 328 Hz; 343 Hz at mid-span,
+    // README "Shear coefficient"). The figures are this receptance's own at 1 Hz steps, the
+    // same on the default 4.375 mm mesh as on this 8.75 mm one; the margins (±4 Hz, ±10 Hz)
+    // allow a change of the frequency grid's alignment and the mesh, not of the physics.
+    let near = |list: &[serde_json::Value], f: f64, tol: f64| {
+        list.iter()
+            .any(|p| (p["frequency"].as_f64().unwrap() - f).abs() <= tol)
+    };
     let peaks = track["magnitude_peaks"].as_array().unwrap();
     assert!(
-        peaks
-            .iter()
-            .any(|p| (40.0..100.0).contains(&p["frequency"].as_f64().unwrap())),
-        "{peaks:?}"
+        near(peaks, 80.0, 4.0),
+        "|a| peaks {peaks:?}, expected 80 ± 4 Hz"
     );
     let re_min = track["real_minima"].as_array().unwrap();
     assert!(
-        re_min
-            .iter()
-            .any(|p| (250.0..450.0).contains(&p["frequency"].as_f64().unwrap())),
-        "{re_min:?}"
+        near(re_min, 64.0, 4.0),
+        "Re a minima {re_min:?}, expected 64 ± 4 Hz"
+    );
+    assert!(
+        near(re_min, 328.0, 10.0),
+        "Re a minima {re_min:?}, expected 328 ± 10 Hz"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -52,6 +52,25 @@ fn run(h: f64) -> Stats {
     }
 }
 
+/// The order p for which (8.75ᵖ − 0.875ᵖ)/(4.375ᵖ − 0.875ᵖ) equals `ratio` (the ratio rises
+/// with p from ln 10/ln 5 = 1.43 at p → 0), by bisection on [0, 8]; 0 below the range.
+fn observed_order(ratio: f64) -> f64 {
+    let r = |p: f64| (8.75f64.powf(p) - 0.875f64.powf(p)) / (4.375f64.powf(p) - 0.875f64.powf(p));
+    if !(ratio > r(1e-9)) {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (1e-9, 8.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if r(mid) < ratio {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[test]
 fn contact_force_converges_from_8_75_to_4_375_to_0_875_mm() {
     let coarse = run(8.75e-3);
@@ -103,6 +122,35 @@ fn contact_force_converges_from_8_75_to_4_375_to_0_875_mm() {
             (d - f).abs() < (c - f).abs(),
             "{what}: {c} {d} {f} does not converge"
         );
+    }
+    // And at a rate: with the finest mesh as the reference, an error C·hᵖ gives
+    // (c − f)/(d − f) = (8.75ᵖ − 0.875ᵖ)/(4.375ᵖ − 0.875ᵖ). The discretisation error is of
+    // first order (the kink under a point load), so each statistic must show p ≥ 0.8 (measured:
+    // p-p 1.2, RMS dynamic 2.4, wheel z mean 1.1). The mean force is left out: it moves by
+    // under 1 N in 10⁵, where the window's own sampling competes with the mesh.
+    for (what, c, d, f) in [
+        (
+            "peak-to-peak",
+            coarse.peak_to_peak,
+            default.peak_to_peak,
+            fine.peak_to_peak,
+        ),
+        (
+            "RMS dynamic",
+            coarse.rms_dynamic,
+            default.rms_dynamic,
+            fine.rms_dynamic,
+        ),
+        (
+            "wheel z mean",
+            coarse.wheel_mean,
+            default.wheel_mean,
+            fine.wheel_mean,
+        ),
+    ] {
+        let p = observed_order((c - f) / (d - f));
+        println!("{what}: observed order {p:.2}");
+        assert!(p >= 0.8, "{what}: {c} {d} {f}, observed order {p:.2}");
     }
     // The mean force is mesh-independent to 1e-5 of the load, the wheel position to 0.1 %.
     assert!(

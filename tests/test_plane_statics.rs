@@ -204,17 +204,47 @@ fn bonded_pad_stiffness(h: f64, nx: usize, nz: usize) -> f64 {
     railvib::track::plane::track::bonded_pad_stiffness(pad, 0.22, 0.15, h, nx, nz).unwrap()
 }
 
+/// The Rayleigh–Ritz bounds of a pad's static stiffness, from its two limiting cases, both of
+/// which the Q4 mesh represents exactly (uniform strain): a frictionless pad (free to bulge:
+/// uniaxial stress, E·A/t) is softer than the bonded one, and a pad held from any lateral
+/// strain (plane stress, E/(1 − ν²)·A/t) is stiffer. Each case adds or removes constraints on
+/// the same displacement space, so the FE value lies between them on every mesh.
+fn pad_bounds(h: f64) -> (f64, f64) {
+    let (e, nu, a) = (60.0e6, 0.5, 0.22 * 0.15);
+    (e * a / h, e * a / ((1.0 - nu * nu) * h))
+}
+
 #[test]
 fn a_bonded_pad_is_stiffer_than_ea_over_t_and_13_mm_gives_200_mn_per_m() {
-    // 10 mm: bonding stops the bulge, ≈ 258 MN/m rather than E·A/t = 198 MN/m.
-    let k10 = bonded_pad_stiffness(0.010, 88, 8);
-    let ea_t = 60.0e6 * 0.22 * 0.15 / 0.010;
-    eprintln!(
-        "bonded pad 0.22 m × 10 mm: {:.1} MN/m (E·A/t {:.1} MN/m)",
-        k10 * 1e-6,
-        ea_t * 1e-6
-    );
-    assert!((k10 / 258.0e6 - 1.0).abs() < 0.03, "{k10}");
+    // Two heights and three meshes each: within the bounds, and softening on refinement (the
+    // displacement model is too stiff and converges from above).
+    for h in [0.010, 0.013] {
+        let (lower, upper) = pad_bounds(h);
+        let ks: Vec<f64> = [(22, 2), (88, 8), (176, 16)]
+            .iter()
+            .map(|&(nx, nz)| bonded_pad_stiffness(h, nx, nz))
+            .collect();
+        eprintln!(
+            "bonded pad 0.22 m × {:.0} mm: {:.1?} MN/m on 3 meshes; bounds E·A/t {:.1}, \
+             E·A/((1 − ν²)t) {:.1} MN/m",
+            h * 1e3,
+            ks.iter().map(|k| k * 1e-6).collect::<Vec<_>>(),
+            lower * 1e-6,
+            upper * 1e-6
+        );
+        for &k in &ks {
+            assert!(
+                k > lower && k < upper,
+                "{h} m pad: {k} N/m outside [{lower}, {upper}]"
+            );
+        }
+        assert!(
+            ks[0] > ks[1] && ks[1] > ks[2],
+            "{h} m pad: {ks:?} not softening"
+        );
+        // Bonding matters: a thin wide pad sits well above the frictionless value.
+        assert!(ks[2] > lower + 0.5 * (upper - lower), "{h} m: {ks:?}");
+    }
     // The height that gives 200 MN/m: bisection on the model, then mesh-converged.
     let (mut lo, mut hi) = (0.010, 0.020);
     for _ in 0..30 {

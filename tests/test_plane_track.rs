@@ -51,6 +51,19 @@ fn the_default_plane_track_has_150_kg_sleepers_200_mn_pads_and_sound_elements() 
         / sleepers as f64;
     assert!((sleeper_mass / 150.0 - 1.0).abs() < 0.01, "{sleeper_mass}");
     assert!((track.pad_stiffness / 2.0e8 - 1.0).abs() < 1e-6);
+    // That the bisection hit its target says nothing of the pad model. Independently: a bonded
+    // pad lies between the frictionless one (uniaxial stress, E·A/t) and one held from any
+    // lateral strain (plane stress, E·A/((1 − ν²)t)); both are exact on the Q4 mesh, so the FE
+    // stiffness at the height found must lie between them.
+    let p = &cfg.track.plane;
+    let ea_t = p.pad_youngs_modulus * p.sleeper_width * p.pad_depth / track.pad_height;
+    let upper = ea_t / (1.0 - p.pad_poisson_ratio * p.pad_poisson_ratio);
+    assert!(
+        track.pad_stiffness > ea_t && track.pad_stiffness < upper,
+        "pad {} mm: {} N/m outside [{ea_t}, {upper}]",
+        track.pad_height * 1e3,
+        track.pad_stiffness
+    );
 }
 
 #[test]

@@ -282,8 +282,8 @@ fn every_graded_mesh_passes_the_patch_test() {
 /// Tip errors (bottom corner, relative) of the three schemes at refinements 1, 2, 4 on the
 /// meshes of `mesh` (the solves of `railvib cantilever`, `railvib::run::cantilever`), printed
 /// as a table (with the study's Table 4 beside the unrefined rows if `with_study`). Checks
-/// that no mesh is inverted, every error is negative (too stiff), under 50 % and falls with
-/// refinement.
+/// that no mesh is inverted, every error is negative (too stiff) and falls with refinement at
+/// the element's order.
 fn scheme_table(
     title: &str,
     mesh: impl Fn(TransitionScheme, usize) -> Result<PlaneMesh, railvib::error::RunError> + Copy,
@@ -340,11 +340,24 @@ fn scheme_table(
     eprint!("{table}");
     for (s, e) in errors.iter().enumerate() {
         let scheme = SCHEMES[s];
-        // All too stiff (low), within 50 %, and converging.
-        assert!(e.iter().all(|&x| x < 0.0 && x > -0.5), "{scheme:?}: {e:?}");
+        // All too stiff (low): the displacement model's tip deflection is below the exact one.
+        assert!(e.iter().all(|&x| x < 0.0), "{scheme:?}: {e:?}");
+        // Convergence at the order the element promises: displacements of a bilinear element
+        // converge as h², so halving h divides the error by ≥ 4 once asymptotic. The finest
+        // pair (refinements 2 → 4) must show an observed order ≥ 2 (measured 2.6–2.9; the
+        // incompatible modes make the rectangles exact in bending, which leaves the distorted
+        // transition elements' error); the coarse pair is pre-asymptotic on the study's
+        // meshes (measured 1.6) and must still show ≥ 1.
+        let order = |a: f64, b: f64| (a / b).abs().log2();
+        let (p1, p2) = (order(e[0], e[1]), order(e[1], e[2]));
+        eprintln!("  {scheme:?}: observed order {p1:.2} (1 → 2), {p2:.2} (2 → 4)");
         assert!(
-            e[1].abs() < e[0].abs() && e[2].abs() < e[1].abs(),
-            "{scheme:?}: {e:?}"
+            p1 >= 1.0,
+            "{scheme:?}: order {p1} from refinement 1 to 2: {e:?}"
+        );
+        assert!(
+            (2.0..=3.5).contains(&p2),
+            "{scheme:?}: order {p2} from refinement 2 to 4: {e:?}"
         );
     }
     errors
@@ -357,6 +370,12 @@ fn on_the_studys_cantilever_meshes_all_schemes_are_too_stiff_scheme_1_most_and_a
         cantilever::study_mesh,
         true,
     );
+    // The study's Table 4 percentages (38.2, 15.5, 7.1 % too stiff) are printed beside the
+    // unrefined rows but cannot be asserted: they belong to the study's own cantilever, whose
+    // load, dimensions and node positions it does not give (its analytical tip deflection is
+    // 10.23 against 102.625 here, and its meshes have 21, 22 and 23 nodes against 20, 22 and
+    // 24), so the same schemes on this problem give other numbers. What carries over is the
+    // kind of result: all too stiff, scheme 1 the worst, all converging (docs/transition_schemes.md).
     // Scheme 1 (trapezoids of aspect ratio 3, the study's 38 %) is the stiffest at every
     // refinement. Scheme 2 beats scheme 3 on these meshes, unlike the study: its 2:1 step
     // leaves three coarse elements above the transition, not two, and its triangles sit
@@ -376,9 +395,11 @@ fn in_the_rails_orientation_scheme_3_is_the_most_accurate_and_scheme_2_the_least
         cantilever::rail_like_mesh,
         false,
     );
+    // With margins: scheme 3's error is ≤ 0.9 of scheme 1's (measured 0.78–0.80 at every
+    // refinement) and scheme 1's ≤ 0.5 of scheme 2's (measured 0.34–0.36).
     for k in 0..3 {
         assert!(
-            e[2][k].abs() < e[0][k].abs() && e[0][k].abs() < e[1][k].abs(),
+            e[2][k].abs() < 0.9 * e[0][k].abs() && e[0][k].abs() < 0.5 * e[1][k].abs(),
             "refinement {k}: {e:?}"
         );
     }

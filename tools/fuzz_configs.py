@@ -11,7 +11,8 @@ are those of the resolved config (`railvib config`), so every field is reachable
 Usage:
   tools/fuzz_configs.py RAILVIB_BINARY [--seed N] [--per-config N] [--runs-per-config N]
                         [--configs a,b] [--jobs N] [--out DIR] [--end-time S]
-Prints the counts and writes DIR/findings.json; exits 1 on any finding.
+Prints the counts and writes DIR/findings.json (the findings, and the mutants that ran past
+--config-timeout or --run-timeout, with their settings); exits 1 on any finding.
 """
 
 import argparse
@@ -142,6 +143,7 @@ def main():
               "runs": 0, "run_ok": 0, "run_failed_cleanly": 0, "run_refused": 0,
               "run_timeouts": 0, "findings": 0}
     findings = []
+    timeouts = []  # slow, not wrong: kept with their mutation so that they can be timed again
     for name in names:
         path = ROOT / "launch_configs" / f"{name}.toml"
         code, _ = run([binary, "config", str(path)], a.config_timeout)
@@ -169,6 +171,9 @@ def main():
             counts["mutants"] += 1
             if code == "timeout":
                 counts["config_timeouts"] += 1
+                timeouts.append({"case": name, "command": "config", "set": sets,
+                                 "limit_s": a.config_timeout})
+                print(f"  timeout: config {sets} took over {a.config_timeout} s", flush=True)
             elif bad(code, err, CONFIG_OK):
                 counts["findings"] += 1
                 findings.append({"case": name, "command": "config", "set": sets,
@@ -196,6 +201,9 @@ def main():
                 counts["runs"] += 1
                 if code == "timeout":
                     counts["run_timeouts"] += 1
+                    timeouts.append({"case": name, "command": "run", "set": sets,
+                                     "limit_s": a.run_timeout})
+                    print(f"  timeout: run {sets} took over {a.run_timeout} s", flush=True)
                 elif bad(code, err, RUN_OK):
                     counts["findings"] += 1
                     findings.append({"case": name, "command": "run", "set": sets,
@@ -211,7 +219,8 @@ def main():
         print(f"{name}: {len(results)} mutants, {len(accepted)} runs; totals {counts}",
               flush=True)
     (out / "findings.json").write_text(json.dumps({"seed": a.seed, "counts": counts,
-                                                   "findings": findings}, indent=1))
+                                                   "findings": findings,
+                                                   "timeouts": timeouts}, indent=1))
     print(json.dumps(counts))
     for f in findings[:20]:
         print(f"FINDING {f['case']} {f['command']} {f['set']}: status {f['status']}\n"

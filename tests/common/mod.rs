@@ -93,9 +93,10 @@ pub fn python() -> std::path::PathBuf {
 }
 
 /// Runs the independent reader `tools/<script>` on `path` (with `args` after it) in the test
-/// venv; fails with its output unless it succeeds; its JSON report.
-pub fn python_check(script: &str, path: &std::path::Path, args: &[&str]) -> serde_json::Value {
-    let out = std::process::Command::new(python())
+/// venv; its whole output, whatever its status (for the negative controls: a bad file must fail).
+#[allow(dead_code)]
+pub fn python_run(script: &str, path: &std::path::Path, args: &[&str]) -> std::process::Output {
+    std::process::Command::new(python())
         .arg(
             std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("tools")
@@ -104,7 +105,13 @@ pub fn python_check(script: &str, path: &std::path::Path, args: &[&str]) -> serd
         .arg(path)
         .args(args)
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// Runs the independent reader `tools/<script>` on `path` (with `args` after it) in the test
+/// venv; fails with its output unless it succeeds; its JSON report.
+pub fn python_check(script: &str, path: &std::path::Path, args: &[&str]) -> serde_json::Value {
+    let out = python_run(script, path, args);
     assert!(
         out.status.success(),
         "{script} failed on {}:\n{}\n{}",

@@ -56,7 +56,7 @@ fn run(h: f64) -> Stats {
 /// with p from ln 10/ln 5 = 1.43 at p → 0), by bisection on [0, 8]; 0 below the range.
 fn observed_order(ratio: f64) -> f64 {
     let r = |p: f64| (8.75f64.powf(p) - 0.875f64.powf(p)) / (4.375f64.powf(p) - 0.875f64.powf(p));
-    if !(ratio > r(1e-9)) {
+    if ratio.is_nan() || ratio <= r(1e-9) {
         return 0.0;
     }
     let (mut lo, mut hi) = (1e-9, 8.0);

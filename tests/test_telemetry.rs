@@ -270,16 +270,35 @@ fn physics_is_identical_with_telemetry_on_and_off() {
 
 #[test]
 fn a_cyclone_dds_subscriber_receives_the_live_topics() {
+    dds_listener_matches_the_log(None, "dds", 1);
+}
+
+#[test]
+fn a_cyclone_dds_subscriber_receives_both_wheels_of_the_bogie() {
+    // Two wheels publish on one contact topic at the same steps: the listener must tell them
+    // apart by wheel_id (keyed by step alone, the second wheel's message would be compared
+    // with the first's and fail).
+    dds_listener_matches_the_log(Some("beam_bogie_21.toml"), "dds-bogie", 2);
+}
+
+/// Runs `config` (the default case if None) with a Cyclone DDS subscriber (tools/dds_listen.py)
+/// listening, and checks that what it received equals the run's MCAP log, message for
+/// message, for every one of `wheels` wheels.
+fn dds_listener_matches_the_log(config: Option<&str>, tag: &str, wheels: u64) {
     let _serial = serial();
     assert_loopback_only();
-    let dir = common::temp_dir("dds");
-    let ns = format!("/rv_dds_{}", std::process::id());
+    let dir = common::temp_dir(tag);
+    let ns = format!("/rv_{}_{}", tag.replace('-', "_"), std::process::id());
+    let dump_dir = common::temp_dir(&format!("{tag}-dump"));
+    let dump = dump_dir.join("received.json");
     let domain = "42";
     let mut listener = Command::new(python())
         .arg(tool("dds_listen.py"))
         .args(["--namespace", &ns, "--domain", domain, "--timeout", "120"])
         .arg("--run-dir")
         .arg(&dir)
+        .arg("--dump")
+        .arg(&dump)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -290,21 +309,31 @@ fn a_cyclone_dds_subscriber_receives_the_live_topics() {
     assert_eq!(line.trim(), "ready", "listener did not start");
     // Long enough for discovery to settle while it runs (0.1 s of simulation).
     let t0 = Instant::now();
-    common::run_ok(
-        &[
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.end_time=0.1",
-            "--set",
-            "output.plots=false",
-            "--set",
-            &format!("telemetry.ros.namespace=\"{ns}\""),
-            "--set",
-            &format!("telemetry.ros.domain_id={domain}"),
-        ],
-        &dir,
+    let config_path = config.map(|c| {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("launch_configs")
+            .join(c)
+            .to_string_lossy()
+            .into_owned()
+    });
+    let (ns_set, domain_set) = (
+        format!("telemetry.ros.namespace=\"{ns}\""),
+        format!("telemetry.ros.domain_id={domain}"),
     );
+    let mut args: Vec<&str> = config_path.as_deref().into_iter().collect();
+    args.extend([
+        "--set",
+        "motion.profile=\"constant\"",
+        "--set",
+        "motion.end_time=0.1",
+        "--set",
+        "output.plots=false",
+        "--set",
+        &ns_set,
+        "--set",
+        &domain_set,
+    ]);
+    common::run_ok(&args, &dir);
     let run_time = t0.elapsed();
     let mut report = String::new();
     out.read_line(&mut report).unwrap();
@@ -332,11 +361,74 @@ fn a_cyclone_dds_subscriber_receives_the_live_topics() {
             "{topic}: {report}"
         );
     }
+    assert_eq!(
+        rep["contact_wheels"].as_array().map(|w| w.len() as u64),
+        Some(wheels),
+        "contacts of every wheel received: {report}"
+    );
     assert!(rep["status"].as_u64().unwrap() >= 2);
     assert_eq!(
         rep["final_state"], 1,
         "the last status says complete: {report}"
     );
+    // The negative control: the same comparison on the received samples as dumped passes, and
+    // fails once one contact sample of the last wheel is altered (its force in the 10th digit,
+    // or its wheel id).
+    let offline = |file: &std::path::Path| {
+        Command::new(python())
+            .arg(tool("dds_listen.py"))
+            .args(["--namespace", &ns, "--received"])
+            .arg(file)
+            .arg("--run-dir")
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
+    let o = offline(&dump);
+    assert!(
+        o.status.success(),
+        "the dump as received fails: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let received: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&dump).unwrap()).unwrap();
+    let last = wheels - 1;
+    let k = received["contact"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|c| c["wheel_id"] == last)
+        .expect("a contact sample of the last wheel");
+    type Alter = fn(&mut serde_json::Value);
+    let alterations: [(&str, Alter, &str); 2] = [
+        (
+            "force",
+            |c| {
+                let f = c["contact_force"].as_f64().unwrap();
+                c["contact_force"] = (f * (1.0 + 1e-9)).into();
+            },
+            "contact_force",
+        ),
+        (
+            "wheel",
+            |c| {
+                let w = c["wheel_id"].as_u64().unwrap();
+                c["wheel_id"] = (if w == 0 { 1 } else { 0 }).into();
+            },
+            "contact step",
+        ),
+    ];
+    for (what, alter, expect) in alterations {
+        let mut bad = received.clone();
+        alter(&mut bad["contact"][k]);
+        let file = dump_dir.join(format!("altered-{what}.json"));
+        std::fs::write(&file, serde_json::to_vec(&bad).unwrap()).unwrap();
+        let o = offline(&file);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(!o.status.success(), "an altered {what} passed: {text}");
+        assert!(text.contains(expect), "altered {what}: {text}");
+    }
+    let _ = std::fs::remove_dir_all(&dump_dir);
 }
 
 #[test]

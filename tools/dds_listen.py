@@ -12,7 +12,12 @@ DDS stays on loopback: Cyclone is pinned to 127.0.0.1 without multicast (unicast
 of the peers on 127.0.0.1). Run it inside a loopback-only network namespace
 (`unshare -n`, `ip link set lo up`), as the tests do.
 
+With --dump FILE the received samples are also written to FILE (JSON); with --received FILE
+no DDS participant is made and the samples of FILE are checked instead, the same way (the
+negative control of the tests: an altered dump must fail).
+
 Usage: dds_listen.py --namespace /railvib --domain 0 [--run-dir DIR] [--timeout 120]
+                     [--dump FILE | --received FILE]
 """
 
 import argparse
@@ -23,6 +28,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 LOOPBACK = (
     "<CycloneDDS><Domain><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
@@ -114,24 +120,33 @@ def same(a, b):
     return a == b
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--namespace", default="/railvib")
-    ap.add_argument("--domain", type=int, default=0)
-    ap.add_argument("--run-dir", type=Path)
-    ap.add_argument("--timeout", type=float, default=120.0)
-    args = ap.parse_args()
-    ns = args.namespace.rstrip("/")
+def to_plain(x):
+    """A received sample as strict JSON data (dataclasses to dicts, sequences to lists, NaN to
+    null: no sample field is ever None)."""
+    if hasattr(x, "__dataclass_fields__"):
+        return {k: to_plain(getattr(x, k)) for k in x.__dataclass_fields__}
+    if isinstance(x, (list, tuple)):
+        return [to_plain(v) for v in x]
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    return x
 
+
+def from_plain(x):
+    """The inverse of to_plain, as attribute objects (what the checks read)."""
+    if isinstance(x, dict):
+        return SimpleNamespace(**{k: from_plain(v) for k, v in x.items()})
+    if isinstance(x, list):
+        return [from_plain(v) for v in x]
+    if x is None:
+        return math.nan
+    return x
+
+
+def listen(args, ns, topics):
+    """Collects samples over DDS until a final RunStatus or the timeout; (samples, done)."""
     dp = DomainParticipant(args.domain)
     qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(100000))
-    topics = {
-        "contact": (f"rt{ns}/contact", ContactState),
-        "vehicle_state": (f"rt{ns}/vehicle_state", VehicleState),
-        "rail_profile": (f"rt{ns}/rail_profile", RailProfile),
-        "status": (f"rt{ns}/status", RunStatus),
-        "clock": ("rt/clock", Clock),
-    }
     readers = {k: DataReader(dp, Topic(dp, name, t), qos=qos) for k, (name, t) in topics.items()}
     got = {k: [] for k in topics}
     print("ready", flush=True)
@@ -149,9 +164,41 @@ def main():
     # Whatever is still queued after the final status.
     for k, r in readers.items():
         got[k].extend(s for s in r.take(N=100000) if isinstance(s, topics[k][1]))
+    return got, done
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--namespace", default="/railvib")
+    ap.add_argument("--domain", type=int, default=0)
+    ap.add_argument("--run-dir", type=Path)
+    ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--dump", type=Path)
+    ap.add_argument("--received", type=Path)
+    args = ap.parse_args()
+    ns = args.namespace.rstrip("/")
+
+    topics = {
+        "contact": (f"rt{ns}/contact", ContactState),
+        "vehicle_state": (f"rt{ns}/vehicle_state", VehicleState),
+        "rail_profile": (f"rt{ns}/rail_profile", RailProfile),
+        "status": (f"rt{ns}/status", RunStatus),
+        "clock": ("rt/clock", Clock),
+    }
+    if args.received is not None:
+        got = {k: [from_plain(v) for v in vs]
+               for k, vs in json.loads(args.received.read_text()).items()}
+        done = any(s.state != 0 for s in got.get("status", []))
+        got = {k: got.get(k, []) for k in topics}
+    else:
+        got, done = listen(args, ns, topics)
+    if args.dump is not None:
+        args.dump.write_text(json.dumps({k: [to_plain(v) for v in vs] for k, vs in got.items()},
+                                        allow_nan=False))
 
     failures = []
     report = {k: len(v) for k, v in got.items()}
+    report["contact_wheels"] = sorted({s.wheel_id for s in got["contact"]})
     report["final_state"] = next((s.state for s in reversed(got["status"]) if s.state != 0), None)
     if not done:
         failures.append(f"no final RunStatus within {args.timeout} s")
@@ -171,13 +218,17 @@ def main():
                 key = channel.topic.rsplit("/", 1)[-1]
                 if key == "clock":
                     logged.setdefault(key, {})[m.clock.sec * 10**9 + m.clock.nanosec] = m
+                elif key == "contact":
+                    # One message per wheel at each step: the wheel's id is part of the key.
+                    logged.setdefault(key, {})[(m.step, m.wheel_id)] = m
                 elif key != "status":
                     logged.setdefault(key, {})[m.step] = m
         compared = {k: 0 for k in topics}
         for s in got["contact"]:
-            m = logged.get("contact", {}).get(s.step)
+            m = logged.get("contact", {}).get((s.step, s.wheel_id))
             if m is None:
-                failures.append(f"contact step {s.step} received over DDS but not in the MCAP log")
+                failures.append(f"contact step {s.step} wheel {s.wheel_id} received over DDS but "
+                                f"not in the MCAP log")
                 continue
             compared["contact"] += 1
             for f in ("position", "contact_force", "penetration", "rail_z", "wheel_z", "in_contact",

@@ -405,10 +405,11 @@ fn report(cfg: &RunConfig, dir: &Path, sim: &Simulated, quiet: bool) -> i32 {
     }
     if sim.end == RunEnd::Interrupted {
         eprintln!(
-            "railvib: interrupted after {} of {} steps; outputs in {} are marked incomplete",
+            "railvib: interrupted after {} of {} steps; outputs in {} are marked incomplete; {}",
             s.run.steps,
             s.run.steps_planned,
-            dir.display()
+            dir.display(),
+            railvib::run::window_note(&s.run)
         );
         return 130;
     }

@@ -67,3 +67,33 @@ fn runtime_failures_exit_1_and_print_each_cause_once() {
     assert_eq!(os, 1, "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn a_pad_stiffness_no_pad_height_reaches_is_a_config_error_naming_what_to_set() {
+    // 50 GN/m is in the field's range, but a bonded 60 MPa pad reaches only ≈ 2.6 GN/m at
+    // the thinnest allowed height (1 mm): the pad-height search fails before any stepping,
+    // in one process and in two.
+    let dir = common::temp_dir("pad-search");
+    for transport in ["in_process", "processes"] {
+        let out = dir.join(transport);
+        let (code, err) = status_and_stderr(&[
+            "run",
+            "launch_configs/plane_smoke_single.toml",
+            "--quiet",
+            "--no-ros",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "track.support.pad_stiffness=5e10",
+            "--set",
+            &format!("coupling.transport=\"{transport}\""),
+        ]);
+        assert_eq!(code, Some(2), "{transport}: {err}");
+        assert!(
+            err.contains("no pad height in [1, 50] mm") && err.contains("track.plane.pad_height"),
+            "{transport}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{transport}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

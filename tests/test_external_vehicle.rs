@@ -143,3 +143,23 @@ fn python_vehicle_matches_railvibs_own_vehicle() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_python_vehicle_refuses_the_bogie_and_says_why() {
+    // tools/external_vehicle.py models the single wheel only (the bogie's Timoshenko frame is
+    // not mirrored in Python): given the bogie case it must stop with a usage error that names
+    // the field, before it opens any shared memory, rather than couple a wrong vehicle.
+    let o = std::process::Command::new(python())
+        .arg(repo().join("tools/external_vehicle.py"))
+        .arg("--config")
+        .arg(repo().join("launch_configs/beam_bogie_21.toml"))
+        .args(["--run-id", &format!("ext-bogie-{}", std::process::id())])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("vehicle.model = 'bogie'") && err.contains("\"single_wheel\" only"),
+        "{err}"
+    );
+}

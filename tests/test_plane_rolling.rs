@@ -347,3 +347,32 @@ fn a_plane_run_whose_fine_part_misses_the_path_or_with_gravity_is_refused_naming
         .to_string();
     assert!(e.contains("integration.gravity"), "{e}");
 }
+
+#[test]
+fn the_contact_stops_with_a_reason_when_a_wheel_leaves_the_middle_part_or_diverges() {
+    // The config check keeps the path inside the fine middle part, so these failures come
+    // from the solver itself: an axle driven past the middle part's end, and a non-finite
+    // axle position (a diverged solution). Each stops the contact with its reason, which
+    // the run reports as a runtime failure; the solver does not panic.
+    let c = cfg(&[]);
+    let (mut r, x0, z) = solver(&c, 1);
+    let (_, m1) = r.track().middle;
+    r.forces(&[x0], &[z]);
+    r.advance();
+    assert!(r.take_error().is_none(), "the start holds");
+    r.forces(&[m1 + 0.2], &[z]);
+    r.advance();
+    let e = r
+        .take_error()
+        .expect("an axle beyond the middle part stops the contact");
+    assert!(e.contains("has left the rail's middle part"), "{e}");
+
+    let (mut r, x0, _) = solver(&c, 1);
+    r.forces(&[x0], &[f64::NAN]);
+    r.advance();
+    let e = r.take_error().expect("a non-finite axle stops the contact");
+    assert!(
+        e.contains("non-finite position") && e.contains("diverged"),
+        "{e}"
+    );
+}

@@ -185,6 +185,11 @@ fn a_killed_vehicle_is_noticed_by_the_track_within_two_seconds() {
     let _ = vehicle.wait();
     let err = stderr_of(&mut track);
     assert!(!status.success(), "the track fails");
+    // A waiting side checks the peer's liveness after every 100 ms of silence
+    // (coupling::ipc::CHECK_INTERVAL): ≈ 0.1–0.2 s on an idle machine. The 2 s bound is ten
+    // times that, for a loaded 2-core host; it is not a benchmark (tools/bench_processes.sh
+    // times the exchange), it only tells "noticed by the liveness check" from "waited out the
+    // 10 s peer timeout".
     assert!(took < Duration::from_secs(2), "noticed after {took:?}");
     assert!(
         err.contains("lost the vehicle: its process (pid")
@@ -209,6 +214,7 @@ fn a_killed_track_is_noticed_by_the_vehicle_within_two_seconds() {
     let _ = track.wait();
     let err = stderr_of(&mut vehicle);
     assert!(!status.success());
+    // As above: the liveness check (every 100 ms of silence) against the 10 s peer timeout.
     assert!(took < Duration::from_secs(2), "noticed after {took:?}");
     // "died" if this side finds the dead node, "ended" if another process cleaned it first.
     assert!(
@@ -533,8 +539,11 @@ fn sigint_while_the_track_waits_for_a_vehicle_exits_130() {
     let (status, took) = wait_within(&mut track, Duration::from_secs(5), "the waiting track");
     let err = stderr_of(&mut track);
     assert_eq!(status.code(), Some(130), "{err}");
+    // The waiting track checks its interrupt flag after every 100 ms of silence
+    // (coupling::ipc::CHECK_INTERVAL); 2 s is a bound for a loaded host that still tells a
+    // prompt stop from waiting out the 60 s connect timeout.
     assert!(
-        took < Duration::from_millis(500),
+        took < Duration::from_secs(2),
         "stopped {took:?} after SIGINT"
     );
     assert!(

@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use railvib::config::{RunConfig, WaitStrategy};
+use railvib::config::{RunConfig, WaitStrategy, MAX_WHEELS};
 use railvib::coupling::in_process::{connect, InProcess};
 use railvib::coupling::ipc::{Flavour, IpcOptions, IpcTrack, IpcVehicle};
 use railvib::coupling::lockstep::{finish_vehicle, run_track, run_vehicle, RunEnd};
@@ -52,6 +52,15 @@ fn case() -> RunConfig {
         "coupling.communication_step=0.0",
         "coupling.interface=\"contact\"",
     ])
+}
+
+/// The plane smoke case (single wheel, the axle interface), for the refusals only the plane
+/// track makes.
+fn plane_case() -> RunConfig {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("launch_configs/plane_smoke_single.toml");
+    RunConfig::from_file_with_overrides(&path, &["output.plots=false".to_string()])
+        .expect("the plane smoke case")
 }
 
 /// Which side a script acts on.
@@ -475,7 +484,12 @@ mod conformance {
     /// The track refuses a hello changed by `tamper` for `why`: the track side has the error,
     /// the vehicle side the refusal with the reason.
     fn refused<H: Harness>(tamper: fn(&mut VehicleHello), why: &str) {
-        let h = H::handshake(&case(), tamper);
+        refused_on::<H>(&case(), tamper, why)
+    }
+
+    /// As [`refused`], on the case `cfg`.
+    fn refused_on<H: Harness>(cfg: &RunConfig, tamper: fn(&mut VehicleHello), why: &str) {
+        let h = H::handshake(cfg, tamper);
         match h.track {
             Err(CouplingError::Handshake(reason)) => assert!(reason.contains(why), "{reason}"),
             other => panic!("the track accepted or failed otherwise: {other:?}"),
@@ -508,6 +522,52 @@ mod conformance {
         refused::<H>(
             |h| h.interface_kind = InterfaceKind::Axle as u32,
             "interface: vehicle `axle`, track `contact` (coupling.interface)",
+        );
+    }
+
+    pub fn wrong_interface_force_size_is_refused<H: Harness>() {
+        let ours = std::mem::size_of::<InterfaceForce>();
+        refused::<H>(
+            |h| h.interface_force_size += 8,
+            &format!(
+                "InterfaceForce is {} bytes on the vehicle, {ours} on the track",
+                ours + 8
+            ),
+        );
+    }
+
+    pub fn zero_wheels_are_refused<H: Harness>() {
+        refused::<H>(
+            |h| h.n_wheels = 0,
+            &format!("0 wheels (1 ..= {MAX_WHEELS})"),
+        );
+    }
+
+    pub fn more_wheels_than_the_maximum_are_refused<H: Harness>() {
+        refused::<H>(
+            |h| h.n_wheels = MAX_WHEELS as u32 + 1,
+            &format!("{} wheels (1 ..= {MAX_WHEELS})", MAX_WHEELS + 1),
+        );
+    }
+
+    pub fn a_contact_point_vehicle_is_refused_by_the_plane_track<H: Harness>() {
+        // The beam case's vehicle announces its own wheel (contact point) as the interface
+        // body; the plane track carries the deformable wheel and needs the axle body.
+        refused_on::<H>(
+            &plane_case(),
+            |h| {
+                let beam = VehicleNode::new(&case()).hello();
+                h.interface_mass = beam.interface_mass;
+            },
+            "wheel 0's axle body is",
+        );
+    }
+
+    pub fn an_axle_mass_other_than_the_plane_wheels_is_refused<H: Harness>() {
+        refused_on::<H>(
+            &plane_case(),
+            |h| h.interface_mass[0] *= 1.01,
+            "the plane track needs",
         );
     }
 
@@ -667,6 +727,26 @@ macro_rules! conformance_tests {
         #[test]
         fn wrong_interface_kind_is_refused() {
             conformance::wrong_interface_kind_is_refused::<$h>();
+        }
+        #[test]
+        fn wrong_interface_force_size_is_refused() {
+            conformance::wrong_interface_force_size_is_refused::<$h>();
+        }
+        #[test]
+        fn zero_wheels_are_refused() {
+            conformance::zero_wheels_are_refused::<$h>();
+        }
+        #[test]
+        fn more_wheels_than_the_maximum_are_refused() {
+            conformance::more_wheels_than_the_maximum_are_refused::<$h>();
+        }
+        #[test]
+        fn a_contact_point_vehicle_is_refused_by_the_plane_track() {
+            conformance::a_contact_point_vehicle_is_refused_by_the_plane_track::<$h>();
+        }
+        #[test]
+        fn an_axle_mass_other_than_the_plane_wheels_is_refused() {
+            conformance::an_axle_mass_other_than_the_plane_wheels_is_refused::<$h>();
         }
         #[test]
         fn both_sides_finish_every_step() {

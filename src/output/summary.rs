@@ -231,6 +231,10 @@ pub struct RunFigures {
     pub track: TrackFigures,
     /// Analysis window [s].
     pub analysis_window: [f64; 2],
+    /// The part of `analysis_window` the run reached [s]: all of it for a complete run,
+    /// [start, stop time] for a run interrupted inside it, `null` for one interrupted before
+    /// it began. The window's figures (statistics, spectrum) are of this part only.
+    pub analysis_window_covered: Option<[f64; 2]>,
     /// Mean speed in the window [m/s].
     pub speed_in_window: f64,
     /// Sleeper-passing frequency V/d in the window [Hz].

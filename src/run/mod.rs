@@ -153,6 +153,27 @@ pub(crate) struct RunContext {
     pub(crate) transport_wait: f64,
 }
 
+/// The part of the analysis window [w0, w1] that a run which stopped at `t_end` reached
+/// (`RunFigures::analysis_window_covered`).
+fn window_covered(w0: f64, w1: f64, t_end: f64) -> Option<[f64; 2]> {
+    (t_end > w0).then(|| [w0, w1.min(t_end)])
+}
+
+/// What the window's figures of an interrupted run are (for `INCOMPLETE` and the console).
+pub fn window_note(run: &crate::output::summary::RunFigures) -> String {
+    let [w0, w1] = run.analysis_window;
+    match run.analysis_window_covered {
+        Some([_, b]) if b >= w1 => format!("the analysis window {w0} … {w1} s was complete"),
+        Some([_, b]) => format!(
+            "the analysis window {w0} … {w1} s is covered only to {b:.6} s: its statistics and \
+             spectrum are partial figures of that part"
+        ),
+        None => format!(
+            "it stopped before the analysis window {w0} … {w1} s: the window has no figures"
+        ),
+    }
+}
+
 /// Spectrum and summary of a track-side recording.
 pub(crate) fn summarise(
     cfg: &RunConfig,
@@ -200,6 +221,7 @@ pub(crate) fn summarise(
         },
         track,
         analysis_window: [w0, w1],
+        analysis_window_covered: window_covered(w0, w1, steps as f64 * dt),
         speed_in_window: speed,
         sleeper_passing_frequency: speed / d,
         mesh_passing_frequency: speed / h,
@@ -395,10 +417,11 @@ impl Simulated {
         let incomplete = match self.end {
             RunEnd::Completed => None,
             RunEnd::Interrupted => Some(format!(
-                "interrupted after {} of {} steps; outputs cover t = 0 … {:.6} s",
+                "interrupted after {} of {} steps; outputs cover t = 0 … {:.6} s; {}",
                 self.summary.run.steps,
                 self.summary.run.steps_planned,
-                self.summary.run.simulated_time
+                self.summary.run.simulated_time,
+                window_note(&self.summary.run)
             )),
         };
         // The surfaces are rebuilt from the config; a CSV changed since the run costs

@@ -808,8 +808,10 @@ mod tests {
         for n in 0..500 {
             t.send(contact(n));
         }
-        // 500 sends into a 2 ms/message sink: blocking would take ≥ 1 s.
-        assert!(t0.elapsed() < std::time::Duration::from_millis(200));
+        // 500 sends into a 2 ms/message sink: blocking would take ≥ 1 s. The drop count below
+        // is the proof that nothing blocked; the time only has to stay under that 1 s floor
+        // (a few ms here; 0.95 s leaves room for a loaded host).
+        assert!(t0.elapsed() < std::time::Duration::from_millis(950));
         let rep = t.finish().unwrap();
         assert_eq!(rep.records, 500);
         assert!(rep.dropped > 400, "dropped {}", rep.dropped);

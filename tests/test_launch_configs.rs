@@ -137,6 +137,9 @@ fn receptance_command_writes_csv_shapes_plots_and_summary() {
     }
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    // The build's identity leads, as in a time-domain run's summary.
+    assert_eq!(s["schema_version"], 1);
+    assert!(s["railvib_version"].is_string() && s["git_commit"].is_string());
     assert!(
         (s["load_x"].as_f64().unwrap() - 24.5).abs() < 1e-12,
         "above sleeper 35"

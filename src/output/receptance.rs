@@ -84,6 +84,17 @@ pub struct ReceptanceSummary {
     pub cases: Vec<CaseSummary>,
 }
 
+/// `summary.json` of a receptance run as written: the build's identity first, as the
+/// time-domain runs' summary has it (`schema_version`, `railvib_version`, `git_commit`).
+#[derive(Serialize)]
+struct ReceptanceSummaryFile<'a> {
+    schema_version: u32,
+    railvib_version: &'a str,
+    git_commit: &'a str,
+    #[serde(flatten)]
+    summary: &'a ReceptanceSummary,
+}
+
 /// Local extrema of `y` over `x` (interior points; plateaus count once).
 fn extrema(x: &[f64], y: &[f64], maxima: bool) -> Vec<Extremum> {
     let mut out = Vec::new();
@@ -239,7 +250,13 @@ acceleration_re [m/s^2],acceleration_im [m/s^2],acceleration_abs [m/s^2]"
         }
         write_shapes(cfg, sw, cs, &fs, &folder)?;
     }
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Serialise {
+    let file = ReceptanceSummaryFile {
+        schema_version: crate::output::summary::SCHEMA_VERSION,
+        railvib_version: crate::output::summary::RAILVIB_VERSION,
+        git_commit: crate::output::summary::GIT_COMMIT,
+        summary: &summary,
+    };
+    let json = serde_json::to_string_pretty(&file).map_err(|e| OutputError::Serialise {
         path: folder.path("summary.json"),
         message: e.to_string(),
     })?;

@@ -97,3 +97,32 @@ fn a_pad_stiffness_no_pad_height_reaches_is_a_config_error_naming_what_to_set() 
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_plane_mesh_beyond_the_set_up_limit_is_refused_before_it_is_assembled() {
+    // The finest contact element (0.1 mm, in range) makes 667 112 elements with the default
+    // sizes: ≈ 7 GB and half a minute of set-up before the limit; refused from the mesh's
+    // element count instead, by `config` and by `run`, naming the sizes to coarsen.
+    for cmd in ["config", "run"] {
+        let dir = common::temp_dir("plane-limit");
+        let out = dir.join("run");
+        let mut args = vec![
+            cmd,
+            "launch_configs/plane_single_21.toml",
+            "--set",
+            "track.plane.contact_element_size=1e-4",
+        ];
+        if cmd == "run" {
+            args.extend(["--quiet", "--no-ros", "--out", out.to_str().unwrap()]);
+        }
+        let (code, err) = status_and_stderr(&args);
+        assert_eq!(code, Some(2), "{cmd}: {err}");
+        assert!(
+            err.contains("667112 elements")
+                && err.contains(&railvib::config::ranges::MAX_PLANE_ELEMENTS.to_string())
+                && err.contains("track.plane.contact_element_size"),
+            "{cmd}: {err}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -235,6 +235,12 @@ bounds! {
 /// plane's (a beam run of this length takes about ten minutes, a plane run days).
 pub const MAX_SOLVER_STEPS: u64 = 200_000_000;
 
+/// Most elements of the plane model, track and wheels together: 500 000, 5.5 times the
+/// study's single-wheel model (91 119). Its set-up (assembly, static solve) takes about 11 kB
+/// and 30–45 µs per element on the 2-core machine, so this is ≈ 5.5 GB and 20 s before the
+/// first step; a finer mesh is refused, naming the element sizes, before it is assembled.
+pub const MAX_PLANE_ELEMENTS: usize = 500_000;
+
 /// Most memory a run's recorders may reserve up front [bytes]: 4 GiB.
 pub const MAX_RECORDER_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 

@@ -40,6 +40,7 @@ use std::sync::Arc;
 
 use super::contact::solve_static;
 use super::kernel::{ElementTable, ElementTableBuilder, ForcePool, SplitPtr};
+use super::mesh::MeshError;
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::excitation::ExcitationContext;
@@ -326,6 +327,28 @@ impl PlaneRolling {
         threads: usize,
     ) -> Result<Self, PlaneError> {
         let track = PlaneTrack::build(cfg)?;
+        // Track and wheels together within the set-up's element limit, checked before either
+        // is assembled (the wheels are built again below, where their place is used).
+        let limit = crate::config::ranges::MAX_PLANE_ELEMENTS;
+        let wheel_elements = match x_start.first() {
+            Some(&x) => PlaneWheel::build(cfg, [x, cfg.track.plane.wheel.radius])?
+                .mesh
+                .elements
+                .len(),
+            None => 0,
+        };
+        let total = track.mesh.elements.len() + x_start.len() * wheel_elements;
+        if total > limit {
+            return Err(MeshError::Layout(format!(
+                "the plane model has {total} elements ({} of the track, {wheel_elements} per \
+                 wheel), more than the {limit} a set-up can hold (≈ 11 kB each); coarsen \
+                 track.plane.contact_element_size (now {} m), which sets the wheel's tread too, \
+                 or the wheel's and the rail's element sizes",
+                track.mesh.elements.len(),
+                cfg.track.plane.contact_element_size
+            ))
+            .into());
+        }
         let sys = track.assemble()?;
         let red = &sys.reduction;
         let nt = red.n_free();

@@ -404,6 +404,22 @@ impl PlaneTrack {
             mid_bottom,
             side_bottom(right_off, nr),
         ];
+        // What the mesh costs is known now, before its ties and its assembly.
+        let limit = crate::config::ranges::MAX_PLANE_ELEMENTS;
+        if mesh.elements.len() > limit {
+            return Err(MeshError::Layout(format!(
+                "the plane track's mesh has {} elements, more than the {limit} a set-up can \
+                 hold (≈ 11 kB each); coarsen track.plane.contact_element_size (now {} m), \
+                 track.plane.rail_element_size ({} m) or track.plane.support_element_size \
+                 ({} m), or shorten the fine middle part (track.plane.middle_length, or the \
+                 wheels' path) or the track (track.support.bays)",
+                mesh.elements.len(),
+                p.contact_element_size,
+                p.rail_element_size,
+                p.support_element_size
+            ))
+            .into());
+        }
         let mut springs = Vec::new();
         let (kb, cb) = (s.ballast_stiffness, s.ballast_damping);
         for (k, (&po, &so)) in pads.iter().zip(&sleepers).enumerate() {

@@ -11,8 +11,9 @@ are those of the resolved config (`railvib config`), so every field is reachable
 Usage:
   tools/fuzz_configs.py RAILVIB_BINARY [--seed N] [--per-config N] [--runs-per-config N]
                         [--configs a,b] [--jobs N] [--out DIR] [--end-time S]
-Prints the counts and writes DIR/findings.json (the findings, and the mutants that ran past
---config-timeout or --run-timeout, with their settings); exits 1 on any finding.
+Prints the counts and writes DIR/findings.json (the findings, the mutants that ran past
+--config-timeout or --run-timeout, and the runs that failed cleanly with exit 1, each with its
+settings); exits 1 on any finding.
 """
 
 import argparse
@@ -144,6 +145,7 @@ def main():
               "run_timeouts": 0, "findings": 0}
     findings = []
     timeouts = []  # slow, not wrong: kept with their mutation so that they can be timed again
+    failed_cleanly = []  # runtime failures (exit 1) with their cause: allowed, but worth a look
     for name in names:
         path = ROOT / "launch_configs" / f"{name}.toml"
         code, _ = run([binary, "config", str(path)], a.config_timeout)
@@ -215,12 +217,16 @@ def main():
                     counts["run_refused"] += 1
                 else:
                     counts["run_failed_cleanly"] += 1
+                    failed_cleanly.append({"case": name, "set": sets, "status": code,
+                                           "error": last_line(err)})
+                    print(f"  failed cleanly: run {sets} -> {code}: {last_line(err)}", flush=True)
         subprocess.run(["rm", "-rf", *[str(p) for p in out.glob(f"{name}-*")]])
         print(f"{name}: {len(results)} mutants, {len(accepted)} runs; totals {counts}",
               flush=True)
     (out / "findings.json").write_text(json.dumps({"seed": a.seed, "counts": counts,
                                                    "findings": findings,
-                                                   "timeouts": timeouts}, indent=1))
+                                                   "timeouts": timeouts,
+                                                   "failed_cleanly": failed_cleanly}, indent=1))
     print(json.dumps(counts))
     for f in findings[:20]:
         print(f"FINDING {f['case']} {f['command']} {f['set']}: status {f['status']}\n"

@@ -125,4 +125,17 @@ fn a_plane_mesh_beyond_the_set_up_limit_is_refused_before_it_is_assembled() {
         );
         let _ = std::fs::remove_dir_all(&dir);
     }
+    // A wheel without coarsening steps (the fuzzer's `config` that ran past 120 s): 2.7 M
+    // wheel elements, refused from the count, naming the field.
+    let (code, err) = status_and_stderr(&[
+        "config",
+        "launch_configs/plane_wheel_flat_21.toml",
+        "--set",
+        "track.plane.wheel.transitions=0",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("track.plane.wheel.transitions, now 0"),
+        "{err}"
+    );
 }

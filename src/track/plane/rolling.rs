@@ -343,9 +343,11 @@ impl PlaneRolling {
                 "the plane model has {total} elements ({} of the track, {wheel_elements} per \
                  wheel), more than the {limit} a set-up can hold (≈ 11 kB each); coarsen \
                  track.plane.contact_element_size (now {} m), which sets the wheel's tread too, \
-                 or the wheel's and the rail's element sizes",
+                 give the wheel more coarsening steps (track.plane.wheel.transitions, now {}), \
+                 or coarsen the rail (track.plane.rail_element_size)",
                 track.mesh.elements.len(),
-                cfg.track.plane.contact_element_size
+                cfg.track.plane.contact_element_size,
+                cfg.track.plane.wheel.transitions
             ))
             .into());
         }

@@ -351,7 +351,7 @@ fn a_plane_run_whose_fine_part_misses_the_path_or_with_gravity_is_refused_naming
 #[test]
 fn the_contact_stops_with_a_reason_when_a_wheel_leaves_the_middle_part_or_diverges() {
     // The config check keeps the path inside the fine middle part, so these failures come
-    // from the solver itself: an axle driven past the middle part's end, and a non-finite
+    // from the solver itself: a wheel moved past the middle part's end, and a non-finite
     // axle position (a diverged solution). Each stops the contact with its reason, which
     // the run reports as a runtime failure; the solver does not panic.
     let c = cfg(&[]);
@@ -360,7 +360,13 @@ fn the_contact_stops_with_a_reason_when_a_wheel_leaves_the_middle_part_or_diverg
     r.forces(&[x0], &[z]);
     r.advance();
     assert!(r.take_error().is_none(), "the start holds");
-    r.forces(&[m1 + 0.2], &[z]);
+    // The whole wheel moved past the end of the fine part (an axle alone, pulled there, would
+    // take many steps to drag its disc along) by one whole turn of rolling, so that the tread
+    // nodes the contact looks at are again the ones at the bottom.
+    let dx = 2.0 * std::f64::consts::PI * c.track.plane.wheel.radius;
+    assert!(x0 + dx > m1 + 0.05, "one turn must leave the middle part");
+    r.shift_wheel(0, dx);
+    r.forces(&[x0 + dx], &[z]);
     r.advance();
     let e = r
         .take_error()

@@ -634,6 +634,17 @@ impl PlaneRolling {
         }
     }
 
+    /// Moves wheel `i` and its axle along the track by `dx` [m] as a rigid body (as
+    /// [`lift_wheel`](Self::lift_wheel) does vertically; e.g. off the fine middle part, for a
+    /// test of the contact's failure path).
+    pub fn shift_wheel(&mut self, i: usize, dx: f64) {
+        let w = &mut self.wheels[i];
+        w.a[0] += dx;
+        for k in 0..w.xref.len() {
+            w.d[2 * k] += dx;
+        }
+    }
+
     /// Places the axles and computes the internal forces of step n: `x` [m] the axle centres
     /// along the track, `z` [m] their vertical displacements (z up) from the reference height
     /// (the radius above the undeformed running surface).

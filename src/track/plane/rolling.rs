@@ -327,33 +327,6 @@ impl PlaneRolling {
         threads: usize,
     ) -> Result<Self, PlaneError> {
         let track = PlaneTrack::build(cfg)?;
-        // Track and wheels together within the set-up's element limit, checked before either
-        // is assembled (the wheels are built again below, where their place is used).
-        let limit = crate::config::ranges::MAX_PLANE_ELEMENTS;
-        let wheel_elements = match x_start.first() {
-            Some(&x) => PlaneWheel::build(cfg, [x, cfg.track.plane.wheel.radius])?
-                .mesh
-                .elements
-                .len(),
-            None => 0,
-        };
-        let total = track.mesh.elements.len() + x_start.len() * wheel_elements;
-        if total > limit {
-            return Err(MeshError::Layout(format!(
-                "the plane model has {total} elements ({} of the track, {wheel_elements} per \
-                 wheel), more than the {limit} a set-up can hold (≈ 11 kB each); coarsen \
-                 track.plane.contact_element_size (now {} m), which sets the wheel's tread too, \
-                 give the wheel more coarsening steps (track.plane.wheel.transitions, now {}), \
-                 or coarsen the rail (track.plane.rail_element_size)",
-                track.mesh.elements.len(),
-                cfg.track.plane.contact_element_size,
-                cfg.track.plane.wheel.transitions
-            ))
-            .into());
-        }
-        let sys = track.assemble()?;
-        let red = &sys.reduction;
-        let nt = red.n_free();
         let radius = cfg.track.plane.wheel.radius;
         let h = track.contact_element_size;
         for &x in x_start {
@@ -370,6 +343,28 @@ impl PlaneRolling {
             .iter()
             .map(|&x| PlaneWheel::build(cfg, [x, radius]))
             .collect::<Result<_, _>>()?;
+        // Track and wheels together within the set-up's element limit, checked on the meshes
+        // before anything is assembled.
+        let limit = crate::config::ranges::MAX_PLANE_ELEMENTS;
+        let wheel_elements = built.first().map_or(0, |w| w.mesh.elements.len());
+        let total =
+            track.mesh.elements.len() + built.iter().map(|w| w.mesh.elements.len()).sum::<usize>();
+        if total > limit {
+            return Err(MeshError::Layout(format!(
+                "the plane model has {total} elements ({} of the track, {wheel_elements} per \
+                 wheel), more than the {limit} a set-up can hold (≈ 11 kB each); coarsen \
+                 track.plane.contact_element_size (now {} m), which sets the wheel's tread too, \
+                 give the wheel more coarsening steps (track.plane.wheel.transitions, now {}), \
+                 or coarsen the rail (track.plane.rail_element_size)",
+                track.mesh.elements.len(),
+                cfg.track.plane.contact_element_size,
+                cfg.track.plane.wheel.transitions
+            ))
+            .into());
+        }
+        let sys = track.assemble()?;
+        let red = &sys.reduction;
+        let nt = red.n_free();
         let mu = cfg.track.plane.friction_coefficient;
         let b = cfg.track.plane.wheel.rim_thickness;
         let (a_hertz, _) = super::contact::hertz_line(

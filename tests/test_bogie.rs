@@ -182,42 +182,18 @@ fn symmetric_and_antisymmetric_wheel_forces_give_mirrored_motion() {
 }
 
 /// RMS of the difference of two signals relative to the RMS of `b`'s fluctuation.
-fn relative_rms_difference(a: &[f64], b: &[f64]) -> f64 {
-    let n = b.len() as f64;
-    let mean = b.iter().sum::<f64>() / n;
-    let dyn_rms = (b.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
-    let diff = (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt();
-    diff / dyn_rms
-}
-
 #[test]
 fn a_stiff_two_mass_frame_on_a_soft_secondary_runs_like_two_independent_wheels() {
     // A rigid frame whose pitch inertia is m·a² (a = half the wheel base) moves as two point
     // masses m/2 over the wheels; on a vanishing secondary it is two independent single wheels
     // with sprung masses m/2. The frame length that makes J = m·a² on 16 elements:
     let a = 1.25;
-    let length_for = |len: f64| {
-        let c = bogie(&[
+    let (length, mass) = common::two_mass_frame(a, |len: f64| {
+        bogie(&[
             "vehicle.bogie.frame_elements=16",
             &format!("vehicle.bogie.frame_length={len}"),
-        ]);
-        let v = BogieVehicle::new(&c.vehicle, 0.0);
-        (
-            v.frame().pitch_inertia() / v.frame().mass() - a * a,
-            v.frame().mass(),
-        )
-    };
-    let (mut lo, mut hi) = (2.5, 5.0);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if length_for(mid).0 > 0.0 {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    let length = 0.5 * (lo + hi);
-    let mass = length_for(length).1;
+        ])
+    });
     let frame = |scale: f64| -> Vec<String> {
         let mut o: Vec<String> = STEADY.iter().map(|s| s.to_string()).collect();
         o.extend([
@@ -247,7 +223,7 @@ fn a_stiff_two_mass_frame_on_a_soft_secondary_runs_like_two_independent_wheels()
         let b = run(frame(scale));
         let e: Vec<f64> = (0..2)
             .map(|i| {
-                relative_rms_difference(
+                common::relative_rms_difference(
                     &b.recorders[i].window_force,
                     &two.recorders[i].window_force,
                 )

@@ -12,6 +12,19 @@ use std::time::{Duration, Instant};
 
 use common::processes::{signal, stderr_of, wait_within};
 
+/// A beam run far longer than any test waits: 5 s at 1 m/s (6.6 M steps), every step sampled
+/// on the contact topic, so that the log fills its first chunk within a few hundred steps.
+const LONG_BEAM: &[&str] = &[
+    "--set",
+    "motion.profile=\"constant\"",
+    "--set",
+    "motion.end_time=5.0",
+    "--set",
+    "motion.speed=1.0",
+    "--set",
+    "telemetry.contact_rate=1e7",
+];
+
 /// What an interrupted run left.
 struct Interrupted {
     out: PathBuf,
@@ -154,20 +167,15 @@ fn an_in_process_run_interrupted_inside_the_window_gives_partial_figures_and_say
     let r = interrupt(
         "int-inproc",
         &[
-            "--set",
-            "coupling.transport=\"in_process\"",
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.end_time=5.0",
-            "--set",
-            "motion.speed=1.0",
-            "--set",
-            "analysis.window_start=0.001",
-            // Every step sampled: the log fills its first chunk within a few hundred steps.
-            "--set",
-            "telemetry.contact_rate=1e7",
-        ],
+            &[
+                "--set",
+                "coupling.transport=\"in_process\"",
+                "--set",
+                "analysis.window_start=0.001",
+            ],
+            LONG_BEAM,
+        ]
+        .concat(),
     );
     assert_eq!(r.summary["transport"], "in_process");
     check_partial_window(&r, "in-process", 1);
@@ -179,19 +187,15 @@ fn a_run_interrupted_before_the_window_says_it_has_no_window_figures() {
     let r = interrupt(
         "int-before",
         &[
-            "--set",
-            "coupling.transport=\"in_process\"",
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.end_time=5.0",
-            "--set",
-            "motion.speed=1.0",
-            "--set",
-            "analysis.window_start=4.5",
-            "--set",
-            "telemetry.contact_rate=1e7",
-        ],
+            &[
+                "--set",
+                "coupling.transport=\"in_process\"",
+                "--set",
+                "analysis.window_start=4.5",
+            ],
+            LONG_BEAM,
+        ]
+        .concat(),
     );
     assert!(
         r.summary["analysis_window_covered"].is_null(),
@@ -213,20 +217,16 @@ fn a_bogie_run_interrupted_in_two_processes_finalises_both_wheels() {
     let r = interrupt(
         "int-bogie",
         &[
-            cfg.to_str().unwrap(),
-            "--set",
-            "coupling.transport=\"processes\"",
-            "--set",
-            "motion.profile=\"constant\"",
-            "--set",
-            "motion.end_time=5.0",
-            "--set",
-            "motion.speed=1.0",
-            "--set",
-            "analysis.window_start=0.001",
-            "--set",
-            "telemetry.contact_rate=1e7",
-        ],
+            &[
+                cfg.to_str().unwrap(),
+                "--set",
+                "coupling.transport=\"processes\"",
+                "--set",
+                "analysis.window_start=0.001",
+            ],
+            LONG_BEAM,
+        ]
+        .concat(),
     );
     check_partial_window(&r, "bogie", 2);
     let _ = std::fs::remove_dir_all(r.out.parent().unwrap());

@@ -96,61 +96,45 @@ fn contact_force_converges_from_8_75_to_4_375_to_0_875_mm() {
         default.mesh_ripple
     );
 
-    // Statistics converge towards the finest mesh.
-    for (what, c, d, f) in [
+    // Statistics converge towards the finest mesh, and at a rate: with the finest mesh as the
+    // reference, an error C·hᵖ gives (c − f)/(d − f) = (8.75ᵖ − 0.875ᵖ)/(4.375ᵖ − 0.875ᵖ). The
+    // discretisation error is of first order (the kink under a point load), so each statistic
+    // must show p ≥ 0.8 (measured: p-p 1.2, RMS dynamic 2.4, wheel z mean 1.1). The mean force
+    // is checked for its direction only: it moves by under 1 N in 10⁵, where the window's own
+    // sampling competes with the mesh.
+    for (what, c, d, f, rate) in [
         (
             "peak-to-peak",
             coarse.peak_to_peak,
             default.peak_to_peak,
             fine.peak_to_peak,
+            true,
         ),
         (
             "RMS dynamic",
             coarse.rms_dynamic,
             default.rms_dynamic,
             fine.rms_dynamic,
+            true,
         ),
-        ("mean", coarse.mean, default.mean, fine.mean),
+        ("mean", coarse.mean, default.mean, fine.mean, false),
         (
             "wheel z mean",
             coarse.wheel_mean,
             default.wheel_mean,
             fine.wheel_mean,
+            true,
         ),
     ] {
         assert!(
             (d - f).abs() < (c - f).abs(),
             "{what}: {c} {d} {f} does not converge"
         );
-    }
-    // And at a rate: with the finest mesh as the reference, an error C·hᵖ gives
-    // (c − f)/(d − f) = (8.75ᵖ − 0.875ᵖ)/(4.375ᵖ − 0.875ᵖ). The discretisation error is of
-    // first order (the kink under a point load), so each statistic must show p ≥ 0.8 (measured:
-    // p-p 1.2, RMS dynamic 2.4, wheel z mean 1.1). The mean force is left out: it moves by
-    // under 1 N in 10⁵, where the window's own sampling competes with the mesh.
-    for (what, c, d, f) in [
-        (
-            "peak-to-peak",
-            coarse.peak_to_peak,
-            default.peak_to_peak,
-            fine.peak_to_peak,
-        ),
-        (
-            "RMS dynamic",
-            coarse.rms_dynamic,
-            default.rms_dynamic,
-            fine.rms_dynamic,
-        ),
-        (
-            "wheel z mean",
-            coarse.wheel_mean,
-            default.wheel_mean,
-            fine.wheel_mean,
-        ),
-    ] {
-        let p = observed_order((c - f) / (d - f));
-        println!("{what}: observed order {p:.2}");
-        assert!(p >= 0.8, "{what}: {c} {d} {f}, observed order {p:.2}");
+        if rate {
+            let p = observed_order((c - f) / (d - f));
+            println!("{what}: observed order {p:.2}");
+            assert!(p >= 0.8, "{what}: {c} {d} {f}, observed order {p:.2}");
+        }
     }
     // The mean force is mesh-independent to 1e-5 of the load, the wheel position to 0.1 %.
     assert!(

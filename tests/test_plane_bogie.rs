@@ -7,7 +7,6 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use railvib::config::RunConfig;
-use railvib::vehicle::BogieVehicle;
 
 fn launch(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -70,42 +69,18 @@ fn each_plane_wheel_carries_half_the_vehicle_and_the_start_is_mirror_symmetric()
     assert!((col("secondary_force [N]") / 2.0e5 - 1.0).abs() < 1e-12);
 }
 
-fn relative_rms_difference(a: &[f64], b: &[f64]) -> f64 {
-    let n = b.len() as f64;
-    let mean = b.iter().sum::<f64>() / n;
-    let dyn_rms = (b.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
-    let diff = (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt();
-    diff / dyn_rms
-}
-
 #[test]
 fn a_stiff_two_mass_frame_on_a_soft_secondary_runs_like_two_single_plane_wheels() {
     // As on the beam (test_bogie.rs): a rigid frame whose pitch inertia is m·a² moves as two
     // point masses m/2 over the wheels, and on a vanishing secondary the bogie is two
     // independent single wheels with sprung masses m/2, here on the plane track.
     let a = 1.25;
-    let length_for = |len: f64| {
-        let c = plane_bogie(&[
+    let (length, mass) = common::two_mass_frame(a, |len: f64| {
+        plane_bogie(&[
             "vehicle.bogie.frame_elements=16".into(),
             format!("vehicle.bogie.frame_length={len}"),
-        ]);
-        let v = BogieVehicle::new(&c.vehicle, 0.0);
-        (
-            v.frame().pitch_inertia() / v.frame().mass() - a * a,
-            v.frame().mass(),
-        )
-    };
-    let (mut lo, mut hi) = (2.5, 5.0);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if length_for(mid).0 > 0.0 {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    let length = 0.5 * (lo + hi);
-    let mass = length_for(length).1;
+        ])
+    });
     let frame = |scale: f64| -> Vec<String> {
         vec![
             "motion.end_time=1e-3".into(),
@@ -129,7 +104,7 @@ fn a_stiff_two_mass_frame_on_a_soft_secondary_runs_like_two_single_plane_wheels(
         let b = common::simulate(&plane_bogie(&frame(scale)));
         let e: Vec<f64> = (0..2)
             .map(|i| {
-                relative_rms_difference(
+                common::relative_rms_difference(
                     &b.recorders[i].window_force,
                     &two.recorders[i].window_force,
                 )

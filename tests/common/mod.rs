@@ -131,3 +131,37 @@ pub fn check_vtu(path: &std::path::Path) -> serde_json::Value {
 pub fn is_png(path: &std::path::Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.len() > 100 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
 }
+
+/// The bogie frame length [m] at which the frame of `cfg_for(length)` has the pitch inertia
+/// m·a² of two point masses m/2 at ±`a` [m] (bisection on [2.5, 5] m), and the frame's mass
+/// [kg]: the rigid frame that, on a vanishing secondary, makes the bogie two single wheels.
+pub fn two_mass_frame(a: f64, cfg_for: impl Fn(f64) -> RunConfig) -> (f64, f64) {
+    let length_for = |len: f64| {
+        let c = cfg_for(len);
+        let v = railvib::vehicle::BogieVehicle::new(&c.vehicle, 0.0);
+        (
+            v.frame().pitch_inertia() / v.frame().mass() - a * a,
+            v.frame().mass(),
+        )
+    };
+    let (mut lo, mut hi) = (2.5, 5.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if length_for(mid).0 > 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    let length = 0.5 * (lo + hi);
+    (length, length_for(length).1)
+}
+
+/// RMS of `a − b` over the RMS of `b`'s fluctuation about its mean.
+pub fn relative_rms_difference(a: &[f64], b: &[f64]) -> f64 {
+    let n = b.len() as f64;
+    let mean = b.iter().sum::<f64>() / n;
+    let dyn_rms = (b.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let diff = (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt();
+    diff / dyn_rms
+}

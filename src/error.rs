@@ -47,6 +47,9 @@ pub enum RunError {
     /// The plane model could not be built or solved.
     #[error(transparent)]
     Plane(#[from] crate::track::plane::track::PlaneError),
+    /// The beam track's modal basis cannot be built.
+    #[error("the modal basis of the beam track cannot be built: {0}")]
+    Modal(#[from] crate::integrate::modal::ModalError),
     /// The cantilever check of `railvib cantilever` could not be built or solved.
     #[error("{0}")]
     Cantilever(String),
@@ -67,6 +70,7 @@ impl From<TrackError> for RunError {
             TrackError::Config(e) => RunError::Config(e),
             TrackError::Static(e) => RunError::Static(e),
             TrackError::Plane(e) => RunError::Plane(e),
+            TrackError::Modal(e) => RunError::Modal(e),
             TrackError::Excitation(e) => RunError::Excitation(e),
             TrackError::SweepInterrupted { done, total } => {
                 RunError::SweepInterrupted { done, total }

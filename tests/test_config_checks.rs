@@ -10,7 +10,8 @@ const PLANE: &str = "plane_receptance_mid_span.toml";
 const BOGIE: &str = "beam_bogie_21.toml";
 const RECEPTANCE: &str = "beam_receptance_mid_span.toml";
 
-/// (launch config, or the default case; `key=value`; the field named; the allowed range).
+/// (launch config, or the default case; `key=value` (lines of them: the last is the value
+/// checked); the field named; the allowed range).
 const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     (
         None,
@@ -119,6 +120,24 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
         "integration.threads=0",
         "integration.threads",
         "1 ..= 64",
+    ),
+    (
+        Some(PLANE),
+        "integration.scheme=\"modal\"",
+        "integration.scheme",
+        "\"central_difference\" with track.model = \"plane\"",
+    ),
+    (
+        Some("beam_single_21_stationary.toml"),
+        "integration.scheme=\"modal\"",
+        "integration.scheme",
+        "\"central_difference\" with contact.load = \"stationary\"",
+    ),
+    (
+        None,
+        "integration.scheme=\"modal\"\nintegration.time_step=6e-5",
+        "integration.time_step",
+        "(0, 5e-5] s with integration.scheme = \"modal\"",
     ),
     (
         None,
@@ -346,8 +365,9 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     ),
 ];
 
+/// The error of `set` (one override, or several on separate lines) on `config`.
 fn error_of(config: Option<&str>, set: &str) -> String {
-    let o = vec![set.to_string()];
+    let o: Vec<String> = set.lines().map(str::to_string).collect();
     let r = match config {
         Some(name) => {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -367,7 +387,8 @@ fn error_of(config: Option<&str>, set: &str) -> String {
 fn every_hand_written_check_refuses_naming_field_value_and_range() {
     for &(config, set, field, range) in ROWS {
         let e = error_of(config, set);
-        let value = set.split_once('=').unwrap().1;
+        // The value shown is the last override's.
+        let value = set.lines().last().unwrap().split_once('=').unwrap().1;
         assert!(
             e.contains(&format!("config field `{field}` = ")) && e.contains(range),
             "{set}: the error must name `{field}` and the range {range:?}: {e}"

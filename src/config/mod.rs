@@ -740,14 +740,23 @@ impl Default for MotionConfig {
 pub enum SchemeKind {
     /// Explicit central differences with lumped masses.
     CentralDifference,
+    /// The beam track on its reduced modal basis: modes to `integration.modal_max_frequency`,
+    /// stepped exactly as complex modes, with a static correction and the contact solved
+    /// implicitly at each step (the vehicle stays explicit). Beam track only.
+    Modal,
 }
 
 /// Time integration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegrationConfig {
-    /// Scheme, `"central_difference"` (default).
+    /// Scheme, `"central_difference"` (default) or `"modal"` (beam track only; its step is at
+    /// most `integration.time_step`'s modal limit, 50 µs, default 20 µs).
     pub scheme: SchemeKind,
+    /// Highest undamped frequency the `"modal"` scheme keeps [Hz], in [2000, 20000] (default
+    /// 5000). The modes above it answer quasi-statically (the static correction). Unused by
+    /// the other schemes.
+    pub modal_max_frequency: f64,
     /// Fraction of the stable step used when `time_step` is not given, in (0, 1] (default 0.9).
     pub safety_factor: f64,
     /// Fixed time step Δt [s], in [1e-9, 0.001] and ≤ the stable limit the model reports. Default: the stable
@@ -766,6 +775,7 @@ impl Default for IntegrationConfig {
     fn default() -> Self {
         Self {
             scheme: SchemeKind::CentralDifference,
+            modal_max_frequency: 5000.0,
             safety_factor: 0.9,
             time_step: None,
             gravity: false,

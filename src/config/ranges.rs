@@ -180,6 +180,9 @@ bounds! {
     END_TIME = "motion.end_time", open 0.0, 100.0, "s";
     /// `integration.time_step` [s] (and at most the model's stable limit).
     TIME_STEP = "integration.time_step", closed 1e-9, 1e-3, "s";
+    /// `integration.modal_max_frequency` [Hz]: from 2 kHz, above the 600–1200 Hz band the
+    /// analysis reports (with room for the contact resonance), to 20 kHz.
+    MODAL_MAX_FREQUENCY = "integration.modal_max_frequency", closed 2000.0, 20000.0, "Hz";
     /// `integration.gravity_acceleration` [m/s²].
     GRAVITY_ACCELERATION = "integration.gravity_acceleration", open 0.0, 100.0, "m/s²";
     /// `output.timeseries_rate` [Hz]: any rate above 1/Δt records every step (the recorders'
@@ -321,3 +324,10 @@ pub fn check_run_size(
     }
     Ok(())
 }
+
+/// The longest step of the `"modal"` scheme [s]: its accuracy limit (the accuracy study in the
+/// README: at 50 µs the contact force's figures are within its targets of the explicit run).
+pub const MODAL_MAX_TIME_STEP: f64 = 50e-6;
+
+/// The `"modal"` scheme's step when `integration.time_step` is not given [s].
+pub const MODAL_DEFAULT_TIME_STEP: f64 = 20e-6;

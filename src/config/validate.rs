@@ -37,7 +37,7 @@ mod track;
 mod vehicle;
 
 use super::excitation::{validate_excitations, ExcitationContext};
-use super::{RunConfig, TrackModelKind};
+use super::{ContactLoad, RunConfig, SchemeKind, TrackModelKind};
 use crate::config::ConfigError;
 
 /// Wheel radius of the beam track's wheel entries without their own [m]: the wheel of the
@@ -94,6 +94,7 @@ impl RunConfig {
         self.motion.validate()?;
         self.validate_start_position()?;
         self.integration.validate()?;
+        self.validate_scheme()?;
         self.coupling.validate()?;
         self.telemetry.validate()?;
         self.analysis.validate(&self.motion)?;
@@ -101,6 +102,29 @@ impl RunConfig {
             .validate(support.supported_length(), support.overhang)?;
         self.output.validate()?;
         self.validate_excitation()
+    }
+
+    /// `integration.scheme` against the track model and its load: the modal scheme is the
+    /// moving-load beam track's.
+    fn validate_scheme(&self) -> Result<(), ConfigError> {
+        if self.integration.scheme != SchemeKind::Modal {
+            return Ok(());
+        }
+        if self.track.model == TrackModelKind::Plane {
+            return Err(ConfigError::range(
+                "integration.scheme",
+                "\"modal\"",
+                "\"central_difference\" with track.model = \"plane\" (the modal scheme is the beam track's)",
+            ));
+        }
+        if self.contact.load == ContactLoad::Stationary {
+            return Err(ConfigError::range(
+                "integration.scheme",
+                "\"modal\"",
+                "\"central_difference\" with contact.load = \"stationary\" (the modal scheme moves the load)",
+            ));
+        }
+        Ok(())
     }
 
     /// `[[excitation]]`, against the contact mesh, the track and the wheels' paths.

@@ -275,6 +275,14 @@ impl TrackNode {
             self.cfg.integration.safety_factor,
             self.cfg.integration.time_step,
         )?;
+        // The modal scheme's own default: its accuracy step, unless stability asks for less.
+        let dt = if self.cfg.integration.scheme == crate::config::SchemeKind::Modal
+            && self.cfg.integration.time_step.is_none()
+        {
+            dt.min(crate::config::ranges::MODAL_DEFAULT_TIME_STEP)
+        } else {
+            dt
+        };
         self.plan = ExchangePlan::new(self.communication_step_ns, dt, self.cfg.motion.end_time);
         // What the run costs, now that its step is known: refused before any stepping or any
         // recorder reserves its buffers.

@@ -223,7 +223,9 @@ impl VehicleNode {
             self.h / f64::from(s)
         };
         self.scheme = match self.scheme_kind {
-            SchemeKind::CentralDifference => CentralDifference { dt },
+            // The modal scheme is the beam track's; the vehicle stays explicit, so that its
+            // wheels' positions are known before the track solves the contact forces.
+            SchemeKind::CentralDifference | SchemeKind::Modal => CentralDifference { dt },
         };
         self.workspace = Some(self.scheme.workspace(self.vehicle.as_ref()));
         let s = self

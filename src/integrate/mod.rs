@@ -17,6 +17,7 @@
 //! [`SecondOrderSystem`], and a new arm of `track::time_track`.
 
 pub mod central_difference;
+pub mod modal;
 pub mod stability;
 pub mod static_solve;
 

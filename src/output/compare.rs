@@ -561,7 +561,8 @@ impl RunData {
                     k.map(|(k, a)| [spectrum.frequency(k), a])
                         .unwrap_or([f64::NAN; 2])
                 };
-                let hf = HighFrequencySummary::of(force, dt, spectrum, &self.analysis);
+                // The comparison reports the figures with the ripple; no mesh frequency.
+                let hf = HighFrequencySummary::of(force, dt, spectrum, &self.analysis, f64::NAN);
                 let z = SignalStats::of(&w.wheel_z[r.clone()]);
                 WheelFigures {
                     wheel: i,

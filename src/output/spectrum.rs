@@ -108,6 +108,14 @@ impl AmplitudeSpectrum {
 /// a distance d from either end it is about `J / (2π² · cutoff · d)`, so callers read the
 /// result away from the ends.
 pub fn high_pass(x: &[f64], dt: f64, cutoff: f64) -> Vec<f64> {
+    band_pass(x, dt, Some(cutoff), None)
+}
+
+/// `x` (sampled every `dt` [s]) without its components at and below `lo` [Hz] and at and
+/// above `hi` [Hz] (either bound may be absent), by the FFT filter of [`high_pass`]: the
+/// line through the first and last samples is subtracted first, and added back when there is
+/// no lower bound (a low-pass keeps the signal's trend). Empty for fewer than two samples.
+pub fn band_pass(x: &[f64], dt: f64, lo: Option<f64>, hi: Option<f64>) -> Vec<f64> {
     let n = x.len();
     if n < 2 {
         return Vec::new();
@@ -122,17 +130,37 @@ pub fn high_pass(x: &[f64], dt: f64, cutoff: f64) -> Vec<f64> {
     let mut planner = FftPlanner::new();
     planner.plan_fft_forward(n).process(&mut buf);
     let df = 1.0 / (n as f64 * dt);
+    let zero = Complex::new(0.0, 0.0);
     // Bin k and its mirror n − k carry frequency k·df.
-    let kc = ((cutoff / df).floor() as usize).min(n / 2);
-    for k in 0..=kc {
-        buf[k] = Complex::new(0.0, 0.0);
-        if k > 0 {
-            buf[n - k] = Complex::new(0.0, 0.0);
+    if let Some(cutoff) = lo {
+        let kc = ((cutoff / df).floor() as usize).min(n / 2);
+        for k in 0..=kc {
+            buf[k] = zero;
+            if k > 0 {
+                buf[n - k] = zero;
+            }
+        }
+    }
+    if let Some(top) = hi {
+        let kh = ((top / df).ceil() as usize).max(1);
+        for k in kh..=n / 2 {
+            buf[k] = zero;
+            buf[n - k] = zero;
         }
     }
     planner.plan_fft_inverse(n).process(&mut buf);
     let scale = 1.0 / n as f64;
-    buf.iter().map(|c| c.re * scale).collect()
+    let trend = lo.is_none();
+    buf.iter()
+        .enumerate()
+        .map(|(i, c)| {
+            if trend {
+                c.re * scale + a + slope * i as f64
+            } else {
+                c.re * scale
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

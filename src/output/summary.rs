@@ -5,7 +5,7 @@ use serde::{Serialize, Serializer};
 
 use super::excitation::{band_levels, BandLevels, ImpactSummary};
 use super::recorder::{Recorder, Schedule};
-use super::spectrum::{high_pass, AmplitudeSpectrum};
+use super::spectrum::{band_pass, high_pass, AmplitudeSpectrum};
 use crate::config::AnalysisConfig;
 pub use crate::track::TrackFigures;
 
@@ -122,6 +122,26 @@ pub struct HighFrequencySummary {
     pub band: [f64; 2],
     /// Largest spectral line in the band; absent when the band holds no bin.
     pub band_peak: Option<BandPeak>,
+    /// The same figures without the mesh-passing ripple: everything at and above half the
+    /// mesh-passing frequency V/h removed as well (the ripple is an artefact of the rail's
+    /// element size, and the schemes compared differ in it). Absent when half the
+    /// mesh-passing frequency is not above the cut-off.
+    pub below_mesh_passing: Option<RippleFree>,
+}
+
+/// Contact-force figures with the mesh-passing ripple removed (every component at and above
+/// half the mesh-passing frequency).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RippleFree {
+    /// The band kept for the high-frequency figures [Hz]: (cut-off, V/(2h)).
+    pub band: [f64; 2],
+    /// Half the peak-to-peak of the force in `band` [N], over the span of `amplitude` above.
+    pub amplitude: f64,
+    /// RMS of the force in `band` [N].
+    pub rms: f64,
+    /// RMS of the dynamic part below V/(2h) [N]: the force low-passed, less its mean, over
+    /// the whole window.
+    pub rms_dynamic: f64,
 }
 
 /// The largest line of a band.
@@ -140,6 +160,7 @@ impl HighFrequencySummary {
         dt: f64,
         spectrum: &AmplitudeSpectrum,
         analysis: &AnalysisConfig,
+        mesh_frequency: f64,
     ) -> Self {
         let cutoff = analysis.high_pass_frequency;
         let y = high_pass(force, dt, cutoff);
@@ -149,7 +170,22 @@ impl HighFrequencySummary {
         let inner = &y[edge..y.len() - edge];
         let st = SignalStats::of(inner);
         let [lo, hi] = analysis.band;
+        let top = 0.5 * mesh_frequency;
+        let below_mesh_passing =
+            (top > cutoff && top.is_finite() && !inner.is_empty()).then(|| {
+                let band = band_pass(force, dt, Some(cutoff), Some(top));
+                let b = SignalStats::of(&band[edge..band.len() - edge]);
+                let low = band_pass(force, dt, None, Some(top));
+                let l = SignalStats::of(&low);
+                RippleFree {
+                    band: [cutoff, top],
+                    amplitude: 0.5 * b.peak_to_peak,
+                    rms: b.rms,
+                    rms_dynamic: l.rms_dynamic,
+                }
+            });
         Self {
+            below_mesh_passing,
             cutoff,
             amplitude: 0.5 * st.peak_to_peak,
             peak_to_peak: st.peak_to_peak,
@@ -385,7 +421,13 @@ pub fn wheel_summary(
             sleeper_passing_harmonics: lines,
             mesh_passing: mesh,
             lost_contact_steps: rec.lost_contact_steps,
-            high_frequency: HighFrequencySummary::of(&rec.window_force, dt, spectrum, analysis),
+            high_frequency: HighFrequencySummary::of(
+                &rec.window_force,
+                dt,
+                spectrum,
+                analysis,
+                mesh_frequency,
+            ),
         },
         wheel_displacement: SignalStats::of(&rec.window_wheel_z),
         rail_acceleration: SignalStats::of(&rec.window_rail_acc),

@@ -32,6 +32,9 @@ pub enum TrackError {
     /// The plane model could not be built or solved.
     #[error(transparent)]
     Plane(#[from] PlaneError),
+    /// The modal basis of the beam track cannot be built.
+    #[error("the modal basis of the beam track cannot be built: {0}")]
+    Modal(#[from] crate::integrate::modal::ModalError),
     /// The `[[excitation]]` surfaces could not be built (e.g. a CSV changed since the check).
     #[error("the excitation cannot be built: {0}")]
     Excitation(String),
@@ -96,8 +99,18 @@ pub fn time_track(cfg: &RunConfig) -> Result<Box<dyn TimeTrack>, TrackError> {
             ContactLoad::Moving => Box::new(beam::time_track::BeamTimeTrack::new(cfg)?),
             ContactLoad::Stationary => Box::new(beam::stationary::StationaryTimeTrack::new(cfg)?),
         },
+        (TrackModelKind::Beam, SchemeKind::Modal) => {
+            Box::new(beam::modal::ModalTimeTrack::new(cfg)?)
+        }
         (TrackModelKind::Plane, SchemeKind::CentralDifference) => {
             Box::new(plane::time_track::PlaneTimeTrack::new(cfg)?)
+        }
+        (TrackModelKind::Plane, SchemeKind::Modal) => {
+            return Err(TrackError::Config(crate::config::ConfigError::range(
+                "integration.scheme",
+                "\"modal\"",
+                "\"central_difference\" on the plane track (the modal scheme is the beam track's)",
+            )))
         }
     })
 }

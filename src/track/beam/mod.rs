@@ -5,6 +5,7 @@
 //! - [`mesh`]: the mesh and its assembly ([`BeamTrack`]);
 //! - [`explicit`]: the threaded explicit solver, with its rail kernel in `kernel`;
 //! - [`harmonic`]: the frequency-domain solve (`railvib receptance`);
+//! - [`modal`]: the reduced modal basis and its time track (`integration.scheme = "modal"`);
 //! - [`time_track`]: the beam behind the time-stepping seam [`crate::track::TimeTrack`];
 //! - [`stationary`]: the same seam under the stationary load of the study's comparison model
 //!   (`contact.load = "stationary"`: n copies of the track, each loaded at a fixed point of one
@@ -15,6 +16,7 @@ pub mod explicit;
 pub mod harmonic;
 mod kernel;
 pub mod mesh;
+pub mod modal;
 pub mod stationary;
 pub mod time_track;
 

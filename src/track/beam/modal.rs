@@ -1,0 +1,1115 @@
+//! The beam track on a reduced modal basis (`integration.scheme = "modal"`): the fast
+//! integrator of the beam, exact per mode at any step, with the contact solved implicitly.
+//!
+//! **Basis.** The rail is condensed statically onto master nodes (the rail ends, every sleeper
+//! node and nodes in between no farther apart than an eighth of the shortest bending
+//! wavelength the basis keeps; each segment between two masters becomes a super-element of its
+//! exact static shapes, with its lumped masses carried through the shapes). The condensed
+//! system keeps the full mesh's statics exactly. Its undamped modes up to
+//! `integration.modal_max_frequency` are kept; the pad, ballast and rail damping, which is not
+//! proportional, couples them, so they are stepped as the complex modes of their state space
+//! ([`crate::integrate::modal`]), each exactly for a force linear over the step.
+//!
+//! **Static correction.** The modes left out and the segments' interior flexibility (the
+//! part of the full mesh's flexibility that the condensation misses) answer quasi-statically:
+//! the residual flexibility `R(x_a, x_b) = Σ_{k>n} φ_k(x_a) φ_k(x_b)/ω_k² + F_interior(x_a,
+//! x_b)`, exact to round-off, so that modes plus residual give the full mesh's static
+//! flexibility `K⁻¹` at the wheels. The static start is the full mesh's.
+//!
+//! **Contact.** The rail under wheel a at step n is `z_a = z_free,a − Σ_b D_ab F_b`: the free
+//! motion of the modes, minus the one-step flexibility `D_ab` (the modes' response to the end
+//! of a step's linear force, plus `R`). The Hertz forces of all wheels solve
+//! `F_a = C_H max(δ⁰_a − Σ_b D_ab F_b, 0)^{3/2}` by Newton in the penetration (monotone from
+//! above: the function is convex and increasing), Gauss–Seidel over the wheels for the cross
+//! terms. Loss of contact (`δ⁰ ≤ 0` with the other wheels' forces) gives exactly zero force,
+//! and re-contact is the same equation. The vehicle's side is explicit (its wheel position is
+//! known before the force), so the vehicle's one-step flexibility is zero.
+//!
+//! Mode shapes, their complex combinations and the truncated modes are tabulated at the rail
+//! nodes the wheels pass (their paths over the run), so that a step costs a few thousand
+//! floating-point operations.
+
+use super::BeamTrack;
+use crate::config::{RunConfig, MAX_WHEELS};
+use crate::contact::{Hertz, Surface};
+use crate::integrate::modal::{complex_modes, ComplexModes, FohStep, ModalError};
+use crate::integrate::SecondOrderSystem;
+use crate::track::time::{ContactSample, TimeTrack, TrackInterface, WheelContact, WheelStart};
+use crate::track::{TrackError, TrackFigures};
+use faer::{c64, Mat, Side};
+use std::cell::RefCell;
+
+/// Masters per shortest bending wavelength the basis keeps.
+const MASTERS_PER_WAVELENGTH: f64 = 8.0;
+
+/// A rail segment between two master nodes, condensed onto their four DOFs
+/// `[w_A, θ_A, w_B, θ_B]`.
+#[derive(Debug, Clone)]
+struct Segment {
+    /// Elements in the segment.
+    len: usize,
+    /// Condensed stiffness.
+    k4: [[f64; 4]; 4],
+    /// Condensed mass (the interior lumped masses carried through the static shapes).
+    m4: [[f64; 4]; 4],
+    /// The deflection w of each interior node (1 ..= len − 1) in the four master DOFs.
+    tw: Vec<[f64; 4]>,
+    /// The interior flexibility `K_II⁻¹` between interior deflections, (len − 1)², row-major.
+    fw: Vec<f64>,
+}
+
+/// Condenses a segment of `len` equal elements of `track` onto its end nodes.
+fn condense(track: &BeamTrack, len: usize) -> Result<Segment, ModalError> {
+    let h = track.element_size();
+    let ke = track.section().stiffness(h);
+    let me = track.section().lumped_mass(h);
+    let nd = 2 * (len + 1);
+    let mut k = Mat::<f64>::zeros(nd, nd);
+    let mut m = vec![0.0; nd];
+    for e in 0..len {
+        for a in 0..4 {
+            m[2 * e + a] += me[a];
+            for b in 0..4 {
+                k[(2 * e + a, 2 * e + b)] += ke[(a, b)];
+            }
+        }
+    }
+    let master = [0, 1, nd - 2, nd - 1];
+    let mut seg = Segment {
+        len,
+        k4: [[0.0; 4]; 4],
+        m4: [[0.0; 4]; 4],
+        tw: Vec::new(),
+        fw: Vec::new(),
+    };
+    if len == 1 {
+        for a in 0..4 {
+            seg.m4[a][a] = m[master[a]];
+            for b in 0..4 {
+                seg.k4[a][b] = k[(master[a], master[b])];
+            }
+        }
+        return Ok(seg);
+    }
+    let ni = nd - 4;
+    let kii = Mat::<f64>::from_fn(ni, ni, |i, j| k[(i + 2, j + 2)]);
+    let llt = kii
+        .llt(Side::Lower)
+        .map_err(|e| ModalError::Eigen(format!("segment stiffness: {e:?}")))?;
+    // X = K_II⁻¹ [K_IM | E_w]: the static shapes and the interior flexibility at once.
+    let nw = len - 1;
+    let mut x = Mat::<f64>::from_fn(ni, 4 + nw, |i, j| {
+        if j < 4 {
+            k[(i + 2, master[j])]
+        } else if i == 2 * (j - 4) {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    {
+        use faer::linalg::solvers::SolveCore;
+        llt.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
+    }
+    // T_I = −K_II⁻¹ K_IM.
+    let t = |i: usize, a: usize| -x[(i, a)];
+    for a in 0..4 {
+        seg.m4[a][a] += m[master[a]];
+        for b in 0..4 {
+            let mut kab = k[(master[a], master[b])];
+            for i in 0..ni {
+                kab += k[(master[a], i + 2)] * t(i, b);
+            }
+            seg.k4[a][b] = kab;
+            let mut mab = 0.0;
+            for i in 0..ni {
+                mab += t(i, a) * m[i + 2] * t(i, b);
+            }
+            seg.m4[a][b] += mab;
+        }
+    }
+    // Symmetrise the round-off.
+    for a in 0..4 {
+        for b in 0..a {
+            let (s, q) = (
+                0.5 * (seg.k4[a][b] + seg.k4[b][a]),
+                0.5 * (seg.m4[a][b] + seg.m4[b][a]),
+            );
+            seg.k4[a][b] = s;
+            seg.k4[b][a] = s;
+            seg.m4[a][b] = q;
+            seg.m4[b][a] = q;
+        }
+    }
+    seg.tw = (1..len)
+        .map(|j| {
+            let i = 2 * j - 2;
+            [t(i, 0), t(i, 1), t(i, 2), t(i, 3)]
+        })
+        .collect();
+    seg.fw = (0..nw * nw)
+        .map(|ab| x[(2 * (ab / nw), 4 + ab % nw)])
+        .collect();
+    Ok(seg)
+}
+
+/// The master rail nodes: the ends, every sleeper node, and nodes in between at most
+/// `max_len` elements apart.
+fn master_nodes(track: &BeamTrack, max_len: usize) -> Vec<usize> {
+    let last = track.n_nodes() - 1;
+    let mut b: Vec<usize> = std::iter::once(0)
+        .chain(track.sleeper_nodes().iter().copied())
+        .chain(std::iter::once(last))
+        .collect();
+    b.sort_unstable();
+    b.dedup();
+    let mut out = Vec::new();
+    for w in b.windows(2) {
+        let (a, c) = (w[0], w[1]);
+        let l = c - a;
+        let k = l.div_ceil(max_len.max(1));
+        for i in 0..k {
+            out.push(a + (i * l + k / 2) / k);
+        }
+    }
+    out.push(last);
+    out.dedup();
+    out
+}
+
+/// The reduced basis of a beam track: condensation, all its modes, the kept ones.
+#[derive(Debug)]
+pub struct ModalBasis {
+    masters: Vec<usize>,
+    /// Segment kind (index into `kinds`) of segment r (between masters r and r + 1).
+    seg_kind: Vec<usize>,
+    kinds: Vec<Segment>,
+    /// Reduced DOFs: 2 per master, 1 per sleeper.
+    n_r: usize,
+    /// 1/ω² of every mode (0 for a mode at round-off level), the flexibility form's
+    /// eigenvalues.
+    mu: Vec<f64>,
+    /// Mass-normalised modes of the condensed system (n_r × n_r).
+    phi: Mat<f64>,
+    /// Modes kept.
+    n_kept: usize,
+    /// The kept modes' complex state-space modes.
+    complex: ComplexModes,
+    /// Highest kept frequency [Hz].
+    f_top: f64,
+}
+
+impl ModalBasis {
+    /// The basis of `track` with the modes up to `f_max` [Hz].
+    pub fn build(track: &BeamTrack, f_max: f64) -> Result<Self, ModalError> {
+        let sec = track.section();
+        let omega_max = 2.0 * std::f64::consts::PI * f_max;
+        let k_bend = (omega_max * omega_max * sec.rho_a / sec.ei).powf(0.25);
+        let spacing = 2.0 * std::f64::consts::PI / k_bend / MASTERS_PER_WAVELENGTH;
+        let max_len = ((spacing / track.element_size()).floor() as usize).max(1);
+        Self::build_with(track, f_max, max_len)
+    }
+
+    /// The basis with masters at most `max_len` elements apart.
+    fn build_with(track: &BeamTrack, f_max: f64, max_len: usize) -> Result<Self, ModalError> {
+        let omega_max = 2.0 * std::f64::consts::PI * f_max;
+        let masters = master_nodes(track, max_len);
+        let mut kinds: Vec<Segment> = Vec::new();
+        let mut seg_kind = Vec::with_capacity(masters.len() - 1);
+        for w in masters.windows(2) {
+            let len = w[1] - w[0];
+            let idx = match kinds.iter().position(|s| s.len == len) {
+                Some(i) => i,
+                None => {
+                    kinds.push(condense(track, len)?);
+                    kinds.len() - 1
+                }
+            };
+            seg_kind.push(idx);
+        }
+        let nm = masters.len();
+        let ns = track.n_sleepers();
+        let n_r = 2 * nm + ns;
+        let (kp, cp, ms, kb, cb) = track.support_parameters();
+        let alpha = track.mass_damping();
+        let mut k = Mat::<f64>::zeros(n_r, n_r);
+        let mut m = Mat::<f64>::zeros(n_r, n_r);
+        let mut c = Mat::<f64>::zeros(n_r, n_r);
+        for (r, &kind) in seg_kind.iter().enumerate() {
+            let s = &kinds[kind];
+            for a in 0..4 {
+                for b in 0..4 {
+                    k[(2 * r + a, 2 * r + b)] += s.k4[a][b];
+                    m[(2 * r + a, 2 * r + b)] += s.m4[a][b];
+                    c[(2 * r + a, 2 * r + b)] += alpha * s.m4[a][b];
+                }
+            }
+        }
+        for (q, &node) in track.sleeper_nodes().iter().enumerate() {
+            let r = masters
+                .binary_search(&node)
+                .expect("sleeper nodes are masters");
+            let (w, s) = (2 * r, 2 * nm + q);
+            k[(w, w)] += kp;
+            k[(w, s)] -= kp;
+            k[(s, w)] -= kp;
+            k[(s, s)] += kp + kb;
+            c[(w, w)] += cp;
+            c[(w, s)] -= cp;
+            c[(s, w)] -= cp;
+            c[(s, s)] += cp + cb;
+            m[(s, s)] += ms;
+        }
+        // K φ = ω² M φ in its flexibility form, which keeps the low modes and the static
+        // flexibility to round-off whatever the stiff condensed rotations do: with M = L Lᵀ and
+        // K = L_K L_Kᵀ, B = Lᵀ K⁻¹ L = Xᵀ X (X = L_K⁻¹ L) has the eigenvalues μ = 1/ω² and
+        // the eigenvectors u = Lᵀ φ.
+        let l = m
+            .llt(Side::Lower)
+            .map_err(|e| ModalError::Eigen(format!("condensed mass: {e:?}")))?
+            .L()
+            .to_owned();
+        let lk = k
+            .llt(Side::Lower)
+            .map_err(|e| ModalError::Eigen(format!("condensed stiffness: {e:?}")))?
+            .L()
+            .to_owned();
+        let mut x = l.clone();
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            lk.as_ref(),
+            x.as_mut(),
+            faer::Par::Seq,
+        );
+        let bm = x.transpose() * &x;
+        let bm = Mat::<f64>::from_fn(n_r, n_r, |i, j| 0.5 * (bm[(i, j)] + bm[(j, i)]));
+        let evd = bm
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| ModalError::Eigen(format!("{e:?}")))?;
+        // Descending μ: ascending frequency.
+        let mu: Vec<f64> = (0..n_r).map(|j| evd.S()[n_r - 1 - j].max(0.0)).collect();
+        if mu[0].is_nan() || mu[0] <= 0.0 {
+            return Err(ModalError::Singular(format!("μ = {}", mu[0])));
+        }
+        let omega2: Vec<f64> = mu
+            .iter()
+            .map(|&m| if m > 0.0 { 1.0 / m } else { f64::INFINITY })
+            .collect();
+        let u = evd.U();
+        let mut phi = Mat::<f64>::from_fn(n_r, n_r, |i, j| u[(i, n_r - 1 - j)]);
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+            l.transpose(),
+            phi.as_mut(),
+            faer::Par::Seq,
+        );
+        let n_kept = omega2
+            .partition_point(|&w2| w2 <= omega_max * omega_max)
+            .max(1);
+        let f_top = omega2[n_kept - 1].sqrt() / (2.0 * std::f64::consts::PI);
+        // Modal damping Φᵀ C Φ of the kept modes.
+        let pk = phi.subcols(0, n_kept);
+        let cm = pk.transpose() * &c * pk;
+        let complex = complex_modes(&omega2[..n_kept], &cm)?;
+        Ok(Self {
+            masters,
+            seg_kind,
+            kinds,
+            n_r,
+            mu,
+            phi,
+            n_kept,
+            complex,
+            f_top,
+        })
+    }
+
+    /// Modes kept.
+    pub fn kept(&self) -> usize {
+        self.n_kept
+    }
+
+    /// Size of the condensed system.
+    pub fn condensed_dofs(&self) -> usize {
+        self.n_r
+    }
+
+    /// Highest kept frequency [Hz].
+    pub fn top_frequency(&self) -> f64 {
+        self.f_top
+    }
+
+    /// The rail deflection at node `i` as a combination of reduced DOFs: `(dof, weight)`
+    /// pairs (one at a master, four inside a segment).
+    fn node_row(&self, i: usize) -> ([(usize, f64); 4], usize) {
+        let r = self.masters.partition_point(|&m| m <= i) - 1;
+        let local = i - self.masters[r];
+        if local == 0 {
+            return ([(2 * r, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)], 1);
+        }
+        let t = &self.kinds[self.seg_kind[r]].tw[local - 1];
+        (
+            [
+                (2 * r, t[0]),
+                (2 * r + 1, t[1]),
+                (2 * r + 2, t[2]),
+                (2 * r + 3, t[3]),
+            ],
+            4,
+        )
+    }
+
+    /// The interior flexibility between the deflections of rail nodes `p` and `q` (zero unless
+    /// both lie inside one segment).
+    fn interior_flexibility(&self, p: usize, q: usize) -> f64 {
+        let r = self.masters.partition_point(|&m| m <= p) - 1;
+        let (lp, lq) = (p - self.masters[r], q.wrapping_sub(self.masters[r]));
+        let s = &self.kinds[self.seg_kind[r]];
+        if lp == 0 || lq == 0 || lq >= s.len {
+            return 0.0;
+        }
+        s.fw[(lp - 1) * (s.len - 1) + (lq - 1)]
+    }
+
+    /// Mode `k`'s deflection at rail node `i`.
+    fn shape(&self, i: usize, k: usize) -> f64 {
+        let (row, n) = self.node_row(i);
+        row[..n].iter().map(|&(d, w)| w * self.phi[(d, k)]).sum()
+    }
+}
+
+/// Per-node tables over the rail nodes the wheels pass.
+#[derive(Debug)]
+struct Tables {
+    /// First tabulated rail node.
+    lo: usize,
+    /// Tabulated nodes.
+    n: usize,
+    /// Complex modes (2 × kept).
+    nc: usize,
+    /// Truncated modes.
+    nt: usize,
+    /// Deflection of each complex mode, Re and Im, n × nc.
+    cz: (Vec<f64>, Vec<f64>),
+    /// Velocity of each complex mode.
+    cv: (Vec<f64>, Vec<f64>),
+    /// Input of each complex mode for a unit upward force at the node.
+    b: (Vec<f64>, Vec<f64>),
+    /// Truncated modes' deflection over ω, n × nt.
+    tr: Vec<f64>,
+    /// Kept modes' deflection (real) at every rail node, n_nodes × kept (for the rail
+    /// profile).
+    phi_all: Vec<f64>,
+}
+
+impl Tables {
+    fn build(basis: &ModalBasis, lo: usize, hi: usize) -> Self {
+        let n = hi - lo + 1;
+        let nk = basis.n_kept;
+        let nc = basis.complex.len();
+        let nt = basis.n_r - nk;
+        let phi_fine = Mat::<f64>::from_fn(n, basis.n_r, |i, k| basis.shape(lo + i, k));
+        let pk = phi_fine.subcols(0, nk);
+        let cplx = |m: &Mat<c64>, transpose: bool| -> (Vec<f64>, Vec<f64>) {
+            // pk (n × nk) times m (nk × nc), or times mᵀ when `transpose` (m: nc × nk).
+            let (re, im) = if transpose {
+                (
+                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(j, k)].re),
+                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(j, k)].im),
+                )
+            } else {
+                (
+                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(k, j)].re),
+                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(k, j)].im),
+                )
+            };
+            let (a, b) = (pk * &re, pk * &im);
+            let flat = |x: &Mat<f64>| -> Vec<f64> {
+                let mut v = Vec::with_capacity(n * nc);
+                for i in 0..n {
+                    for j in 0..nc {
+                        v.push(x[(i, j)]);
+                    }
+                }
+                v
+            };
+            (flat(&a), flat(&b))
+        };
+        let cz = cplx(&basis.complex.v_q, false);
+        let cv = cplx(&basis.complex.v_v, false);
+        let b = cplx(&basis.complex.w, true);
+        let mut tr = Vec::with_capacity(n * nt);
+        for i in 0..n {
+            for k in nk..basis.n_r {
+                tr.push(phi_fine[(i, k)] * basis.mu[k].sqrt());
+            }
+        }
+        let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
+        let mut phi_all = vec![0.0; n_nodes * nk];
+        for (i, row_out) in phi_all.chunks_exact_mut(nk).enumerate() {
+            let (row, len) = basis.node_row(i);
+            for &(d, w) in &row[..len] {
+                for (k, o) in row_out.iter_mut().enumerate() {
+                    *o += w * basis.phi[(d, k)];
+                }
+            }
+        }
+        Self {
+            lo,
+            n,
+            nc,
+            nt,
+            cz,
+            cv,
+            b,
+            tr,
+            phi_all,
+        }
+    }
+
+    #[inline]
+    fn row(&self, node: usize) -> Option<usize> {
+        let i = node.checked_sub(self.lo)?;
+        (i < self.n).then_some(i)
+    }
+}
+
+/// One wheel's interpolated rows at the current step.
+#[derive(Debug, Clone)]
+struct WheelRows {
+    cz: (Vec<f64>, Vec<f64>),
+    cv: (Vec<f64>, Vec<f64>),
+    b: (Vec<f64>, Vec<f64>),
+    tr: Vec<f64>,
+}
+
+impl WheelRows {
+    fn new(nc: usize, nt: usize) -> Self {
+        Self {
+            cz: (vec![0.0; nc], vec![0.0; nc]),
+            cv: (vec![0.0; nc], vec![0.0; nc]),
+            b: (vec![0.0; nc], vec![0.0; nc]),
+            tr: vec![0.0; nt],
+        }
+    }
+}
+
+/// `out = Σ w·table[row]` over the weights, for a table of `width` columns.
+#[inline]
+fn interpolate(out: &mut [f64], table: &[f64], width: usize, rows: &[(usize, f64)]) {
+    out.fill(0.0);
+    for &(r, w) in rows {
+        let src = &table[r * width..(r + 1) * width];
+        for (o, s) in out.iter_mut().zip(src) {
+            *o += w * s;
+        }
+    }
+}
+
+/// Re(Σ a_j b_j) of split complex vectors.
+#[inline]
+fn re_dot(a: &(Vec<f64>, Vec<f64>), br: &[f64], bi: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for j in 0..br.len() {
+        s += a.0[j] * br[j] - a.1[j] * bi[j];
+    }
+    s
+}
+
+/// Scalar Hertz contact with its own flexibility: the penetration δ ≥ 0 with
+/// `δ + d·C·δ^{3/2} = δ⁰`, by Newton from δ⁰ (monotone: the left side is convex and increasing).
+#[inline]
+fn hertz_with_flexibility(delta0: f64, d: f64, c: f64) -> f64 {
+    if delta0 <= 0.0 {
+        return 0.0;
+    }
+    if d <= 0.0 {
+        return delta0;
+    }
+    let dc = d * c;
+    let mut x = delta0;
+    for _ in 0..60 {
+        let s = x.sqrt();
+        let g = x + dc * x * s - delta0;
+        let step = g / (1.0 + 1.5 * dc * s);
+        let next = (x - step).max(0.0);
+        if (x - next).abs() <= 1e-15 * delta0 {
+            x = next;
+            break;
+        }
+        x = next;
+    }
+    x
+}
+
+/// The beam track of `integration.scheme = "modal"` behind the time-stepping seam.
+pub struct ModalTimeTrack {
+    track: BeamTrack,
+    f_max: f64,
+    gravity: f64,
+    hertz: Hertz,
+    surface: Surface,
+    excitation: Vec<crate::config::excitation::Excitation>,
+    excitation_context: crate::config::excitation::ExcitationContext,
+    patch: f64,
+    /// Distance the wheels travel over the run [m].
+    path: f64,
+    basis: Option<ModalBasis>,
+    tables: Option<Tables>,
+    foh: Option<FohStep>,
+    /// Complex modal state.
+    eta: (Vec<f64>, Vec<f64>),
+    /// The input of the current step (wheels and gravity), for the advance.
+    u: (Vec<f64>, Vec<f64>),
+    /// The constant input of the track's weight.
+    u_gravity: (Vec<f64>, Vec<f64>),
+    /// The weight's residual deflection at each tabulated node [m].
+    r_gravity: Vec<f64>,
+    rows: Vec<WheelRows>,
+    weights: Vec<Vec<(usize, f64)>>,
+    /// Table rows of each wheel's weights.
+    table_weights: Vec<Vec<(usize, f64)>>,
+    x: [f64; MAX_WHEELS],
+    force: [f64; MAX_WHEELS],
+    n_wheels: usize,
+    steps: u64,
+    /// Real modal coordinates at a step, for the rail profile (computed once per step).
+    q_cache: RefCell<(u64, Vec<f64>)>,
+}
+
+impl ModalTimeTrack {
+    /// The modal beam track of a validated configuration.
+    pub fn new(cfg: &RunConfig) -> Result<Self, TrackError> {
+        Ok(Self {
+            track: BeamTrack::from_run_config(cfg)?,
+            f_max: cfg.integration.modal_max_frequency,
+            gravity: cfg.gravity(),
+            hertz: Hertz {
+                constant: cfg.contact.hertz_constant,
+            },
+            surface: Surface::smooth(),
+            excitation: cfg.excitation.clone(),
+            excitation_context: cfg.excitation_context(),
+            patch: cfg.contact.patch_length,
+            path: cfg.path_length(),
+            basis: None,
+            tables: None,
+            foh: None,
+            eta: (Vec::new(), Vec::new()),
+            u: (Vec::new(), Vec::new()),
+            u_gravity: (Vec::new(), Vec::new()),
+            r_gravity: Vec::new(),
+            rows: Vec::new(),
+            weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(64)).collect(),
+            table_weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(64)).collect(),
+            x: [0.0; MAX_WHEELS],
+            force: [0.0; MAX_WHEELS],
+            n_wheels: 0,
+            steps: 0,
+            q_cache: RefCell::new((u64::MAX, Vec::new())),
+        })
+    }
+
+    /// The reduced basis (after [`TimeTrack::prepare`]).
+    pub fn basis(&self) -> Option<&ModalBasis> {
+        self.basis.as_ref()
+    }
+
+    /// Weights and table rows of wheel `i` at `x`.
+    fn locate_wheel(&mut self, i: usize, x: f64) -> Result<(), String> {
+        let tables = self
+            .tables
+            .as_ref()
+            .ok_or("the modal track stepped before its start")?;
+        self.track
+            .contact_weights_into(x, self.patch, &mut self.weights[i]);
+        let tw = &mut self.table_weights[i];
+        tw.clear();
+        for &(node, w) in &self.weights[i] {
+            match tables.row(node) {
+                Some(r) => tw.push((r, w)),
+                None => {
+                    return Err(format!(
+                        "wheel {i} at x = {x:.4} m left the rail nodes the modal basis tabulated \
+                         for its path ({:.4} .. {:.4} m)",
+                        self.track.node_x(tables.lo),
+                        self.track.node_x(tables.lo + tables.n - 1)
+                    ))
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Interpolates wheel `i`'s rows from the tables.
+    fn fill_rows(&mut self, i: usize) {
+        let t = self.tables.as_ref().expect("tables after the start");
+        let rows = &mut self.rows[i];
+        let tw = &self.table_weights[i];
+        interpolate(&mut rows.cz.0, &t.cz.0, t.nc, tw);
+        interpolate(&mut rows.cz.1, &t.cz.1, t.nc, tw);
+        interpolate(&mut rows.cv.0, &t.cv.0, t.nc, tw);
+        interpolate(&mut rows.cv.1, &t.cv.1, t.nc, tw);
+        interpolate(&mut rows.b.0, &t.b.0, t.nc, tw);
+        interpolate(&mut rows.b.1, &t.b.1, t.nc, tw);
+        interpolate(&mut rows.tr, &t.tr, t.nt, tw);
+    }
+
+    /// The residual (static) flexibility between wheels a and b at their current rows [m/N].
+    fn residual(&self, a: usize, b: usize) -> f64 {
+        let basis = self.basis.as_ref().expect("basis after the start");
+        let (ra, rb) = (&self.rows[a].tr, &self.rows[b].tr);
+        let mut r: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+        for &(p, wp) in &self.weights[a] {
+            for &(q, wq) in &self.weights[b] {
+                r += wp * wq * basis.interior_flexibility(p, q);
+            }
+        }
+        r
+    }
+
+    /// The one-step flexibility D_ab [m/N]: the rail deflection under wheel a for a unit
+    /// downward force at wheel b held at the step's end.
+    fn one_step_flexibility(&self, a: usize, b: usize) -> f64 {
+        let g1 = &self.foh.as_ref().expect("step after the start").g1;
+        let (ca, bb) = (&self.rows[a].cz, &self.rows[b].b);
+        let mut s = 0.0;
+        for j in 0..g1.0.len() {
+            // Re(c · g₁ · b).
+            let (gr, gi) = (g1.0[j], g1.1[j]);
+            let (br, bi) = (bb.0[j], bb.1[j]);
+            let (pr, pi) = (gr * br - gi * bi, gr * bi + gi * br);
+            s += ca.0[j] * pr - ca.1[j] * pi;
+        }
+        s + self.residual(a, b)
+    }
+
+    /// Free rail deflection under wheel a (the modes as they stand, and the weight's residual).
+    fn free_deflection(&self, a: usize) -> f64 {
+        let mut z = re_dot(&self.rows[a].cz, &self.eta.0, &self.eta.1);
+        if !self.r_gravity.is_empty() {
+            for &(r, w) in &self.table_weights[a] {
+                z += w * self.r_gravity[r];
+            }
+        }
+        z
+    }
+
+    /// Solves the wheels' forces for penetrations `delta0` with no force and one-step
+    /// flexibilities `d` (Gauss–Seidel over the wheels around scalar Newton solves).
+    fn solve_forces(&mut self, delta0: &[f64], d: &[[f64; MAX_WHEELS]; MAX_WHEELS]) {
+        let n = delta0.len();
+        let c = self.hertz.constant;
+        for _sweep in 0..100 {
+            let mut change: f64 = 0.0;
+            let mut scale: f64 = 1.0;
+            for a in 0..n {
+                let mut d0 = delta0[a];
+                for b in 0..n {
+                    if b != a {
+                        d0 -= d[a][b] * self.force[b];
+                    }
+                }
+                let delta = hertz_with_flexibility(d0, d[a][a], c);
+                let f = self.hertz.force(delta);
+                change = change.max((f - self.force[a]).abs());
+                scale = scale.max(f);
+                self.force[a] = f;
+            }
+            if n == 1 || change <= 1e-13 * scale {
+                break;
+            }
+        }
+    }
+
+    /// The real modal coordinates q of the current state (cached per step).
+    fn modal_coordinates(&self) -> std::cell::Ref<'_, (u64, Vec<f64>)> {
+        {
+            let mut cache = self.q_cache.borrow_mut();
+            if cache.0 != self.steps {
+                if let Some(basis) = &self.basis {
+                    let nk = basis.n_kept;
+                    cache.1.resize(nk, 0.0);
+                    for k in 0..nk {
+                        let mut q = 0.0;
+                        for j in 0..self.eta.0.len() {
+                            let v = basis.complex.v_q[(k, j)];
+                            q += v.re * self.eta.0[j] - v.im * self.eta.1[j];
+                        }
+                        cache.1[k] = q;
+                    }
+                }
+                cache.0 = self.steps;
+            }
+        }
+        self.q_cache.borrow()
+    }
+}
+
+impl TimeTrack for ModalTimeTrack {
+    fn interface(&self) -> TrackInterface {
+        TrackInterface::ContactPoint
+    }
+
+    fn model_id(&self) -> String {
+        format!(
+            "railvib {} beam h={:e} modal f_max={:e}",
+            env!("CARGO_PKG_VERSION"),
+            self.track.element_size(),
+            self.f_max
+        )
+    }
+
+    /// The basis and the tables over the wheels' paths.
+    fn prepare(&mut self, wheels: &[WheelStart]) -> Result<(), TrackError> {
+        let basis = ModalBasis::build(&self.track, self.f_max).map_err(TrackError::Modal)?;
+        let h = self.track.element_size();
+        let margin = 0.5 * self.patch + 2.0 * h;
+        let (x_lo, x_hi) = wheels
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, w| {
+                (acc.0.min(w.x), acc.1.max(w.x + self.path.max(0.0)))
+            });
+        let (lo, _) = self.track.locate(x_lo - margin);
+        let (hi, _) = self.track.locate(x_hi + margin);
+        let hi = (hi + 1).min(self.track.n_nodes() - 1);
+        let tables = Tables::build(&basis, lo, hi);
+        self.rows = (0..wheels.len())
+            .map(|_| WheelRows::new(tables.nc, tables.nt))
+            .collect();
+        self.basis = Some(basis);
+        self.tables = Some(tables);
+        Ok(())
+    }
+
+    /// The vehicle's bound and the Hertz spring on the wheel mass: the only explicit parts (the
+    /// track's modes are exact at any step).
+    fn coupled_eigenvalue_bound(&self, wheels: &[WheelStart], vehicle: f64) -> f64 {
+        let mut lambda_contact: f64 = 0.0;
+        for w in wheels {
+            let load = w.static_load.max(0.0) * 4.0;
+            let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
+            lambda_contact = lambda_contact.max(k / w.interface_mass);
+        }
+        vehicle + lambda_contact
+    }
+
+    fn start(
+        &mut self,
+        wheels: &[WheelStart],
+        dt: f64,
+        _speed: f64,
+        static_z: &mut [f64],
+    ) -> Result<(), TrackError> {
+        if self.basis.is_none() {
+            self.prepare(wheels)?;
+        }
+        // The full mesh's static start, as the explicit track's.
+        let mut f = self.track.gravity_load(self.gravity);
+        let mut weights = Vec::new();
+        for w in wheels {
+            self.track
+                .contact_weights_into(w.x, self.patch, &mut weights);
+            for &(node, c) in &weights {
+                f[node] -= c * w.static_load;
+            }
+        }
+        let u_static = self.track.static_solve(&f)?;
+        if !self.excitation.is_empty() {
+            let starts: Vec<f64> = wheels.iter().map(|w| w.x).collect();
+            self.surface = Surface::build(
+                &self.excitation,
+                &self.excitation_context,
+                &starts,
+                self.patch,
+            )
+            .map_err(TrackError::Excitation)?
+            .0;
+        }
+        let (u_gravity, r_gravity, nc, foh) = {
+            let basis = self.basis.as_ref().expect("prepared");
+            let tables = self.tables.as_ref().expect("prepared");
+            let nc = tables.nc;
+            let nk = basis.n_kept;
+            // The weight: its constant input and its residual deflection at the tabulated nodes.
+            let mut u_gravity = (vec![0.0; nc], vec![0.0; nc]);
+            let mut r_gravity = Vec::new();
+            if self.gravity != 0.0 {
+                let fg = self.track.gravity_load(self.gravity);
+                let n = self.track.n_nodes();
+                let mut fr = vec![0.0; basis.n_r];
+                for (i, &fi) in fg[..n].iter().enumerate() {
+                    let (row, len) = basis.node_row(i);
+                    for &(d, w) in &row[..len] {
+                        fr[d] += w * fi;
+                    }
+                }
+                let nm = basis.masters.len();
+                for q in 0..self.track.n_sleepers() {
+                    fr[2 * nm + q] += fg[2 * n + q];
+                }
+                // Modal forces of every mode.
+                let p: Vec<f64> = (0..basis.n_r)
+                    .map(|k| (0..basis.n_r).map(|d| basis.phi[(d, k)] * fr[d]).sum())
+                    .collect();
+                for j in 0..nc {
+                    let mut s = c64::new(0.0, 0.0);
+                    for (k, &pk) in p.iter().enumerate().take(nk) {
+                        s += basis.complex.w[(j, k)] * pk;
+                    }
+                    u_gravity.0[j] = s.re;
+                    u_gravity.1[j] = s.im;
+                }
+                // Residual: truncated modes and the segments' interior response to their own
+                // nodes' weight.
+                r_gravity = (0..tables.n)
+                    .map(|i| {
+                        let node = tables.lo + i;
+                        let mut r: f64 = (nk..basis.n_r)
+                            .map(|k| basis.shape(node, k) * p[k] * basis.mu[k])
+                            .sum();
+                        let seg = basis.masters.partition_point(|&m| m <= node) - 1;
+                        let m0 = basis.masters[seg];
+                        let len = basis.kinds[basis.seg_kind[seg]].len;
+                        for q in m0 + 1..m0 + len {
+                            r += basis.interior_flexibility(node, q) * fg[q];
+                        }
+                        r
+                    })
+                    .collect();
+            }
+            (
+                u_gravity,
+                r_gravity,
+                nc,
+                FohStep::new(&basis.complex.lambda, dt),
+            )
+        };
+        self.u_gravity = u_gravity;
+        self.r_gravity = r_gravity;
+        self.foh = Some(foh);
+        // The static modal state: the fixed point −u/λ of the constant loads.
+        self.n_wheels = wheels.len();
+        let mut u = self.u_gravity.clone();
+        for (i, w) in wheels.iter().enumerate() {
+            self.locate_wheel(i, w.x).map_err(TrackError::Excitation)?;
+            self.fill_rows(i);
+            let b = &self.rows[i].b;
+            for j in 0..nc {
+                u.0[j] -= b.0[j] * w.static_load;
+                u.1[j] -= b.1[j] * w.static_load;
+            }
+            self.force[i] = w.static_load;
+            self.x[i] = w.x;
+        }
+        let foh = self.foh.as_ref().expect("set above");
+        let basis = self.basis.as_ref().expect("prepared");
+        self.eta = (vec![0.0; nc], vec![0.0; nc]);
+        for (j, l) in basis.complex.lambda.iter().enumerate() {
+            let e = -c64::new(u.0[j], u.1[j]) / *l;
+            // The state before the step's end input: η⁻ = η* − g₁ u.
+            let g1 = c64::new(foh.g1.0[j], foh.g1.1[j]);
+            let pre = e - g1 * c64::new(u.0[j], u.1[j]);
+            self.eta.0[j] = pre.re;
+            self.eta.1[j] = pre.im;
+        }
+        self.u = u;
+        for (i, w) in wheels.iter().enumerate() {
+            self.track
+                .contact_weights_into(w.x, self.patch, &mut weights);
+            let rail: f64 = weights.iter().map(|&(node, c)| c * u_static[node]).sum();
+            static_z[i] = if self.surface.is_smooth() {
+                rail - self.hertz.penetration(w.static_load)
+            } else {
+                rail + self.surface.height(i, w.x) - self.hertz.penetration(w.static_load)
+            };
+        }
+        self.steps = 0;
+        Ok(())
+    }
+
+    fn contact(&mut self, x: &[f64], z: &[f64], out: &mut [WheelContact]) -> Result<(), String> {
+        let n = x.len();
+        let mut delta0 = [0.0; MAX_WHEELS];
+        let mut free = [0.0; MAX_WHEELS];
+        for i in 0..n {
+            if !x[i].is_finite() {
+                return Err(format!("wheel {i}'s position is {}", x[i]));
+            }
+            self.locate_wheel(i, x[i])?;
+            self.fill_rows(i);
+            self.x[i] = x[i];
+            free[i] = self.free_deflection(i);
+            delta0[i] = self.surface.point_penetration(i, x[i], free[i], z[i]);
+        }
+        let mut d = [[0.0; MAX_WHEELS]; MAX_WHEELS];
+        for a in 0..n {
+            for b in 0..n {
+                d[a][b] = self.one_step_flexibility(a, b);
+            }
+        }
+        self.solve_forces(&delta0[..n], &d);
+        // The step's input: the weight and the wheels' forces on the rail (downwards).
+        let (ur, ui) = (&mut self.u.0, &mut self.u.1);
+        ur.copy_from_slice(&self.u_gravity.0);
+        ui.copy_from_slice(&self.u_gravity.1);
+        for a in 0..n {
+            let f = self.force[a];
+            let b = &self.rows[a].b;
+            for j in 0..ur.len() {
+                ur[j] -= b.0[j] * f;
+                ui[j] -= b.1[j] * f;
+            }
+        }
+        let foh = self
+            .foh
+            .as_ref()
+            .ok_or("the modal track stepped before its start")?;
+        foh.add_end_input(&mut self.eta.0, &mut self.eta.1, &self.u.0, &self.u.1);
+        for a in 0..n {
+            let mut z_rail = free[a];
+            for b in 0..n {
+                z_rail -= d[a][b] * self.force[b];
+            }
+            let vz = re_dot(&self.rows[a].cv, &self.eta.0, &self.eta.1);
+            out[a] = WheelContact {
+                force: self.force[a],
+                z_rail,
+                vz_rail: vz,
+                in_contact: self.force[a] > 0.0,
+            };
+        }
+        Ok(())
+    }
+
+    fn begin_advance(&mut self) {}
+
+    fn finish_advance(&mut self) {
+        if let Some(foh) = &self.foh {
+            foh.propagate(&mut self.eta.0, &mut self.eta.1, &self.u.0, &self.u.1);
+            self.steps += 1;
+        }
+    }
+
+    fn advance_with(&mut self, job: &mut (dyn FnMut() + Send)) {
+        job();
+        self.finish_advance();
+    }
+
+    /// The rail velocity at the step's end with the last force held (the end input of the
+    /// coming step predicted by the present one), so that a load at rest gives none.
+    fn rail_velocity_under(&self, i: usize) -> f64 {
+        let Some(foh) = &self.foh else {
+            return 0.0;
+        };
+        let (cv, (er, ei), (ur, ui)) = (&self.rows[i].cv, &self.eta, &self.u);
+        let (gr, gi) = (&foh.g1.0, &foh.g1.1);
+        let mut s = 0.0;
+        for j in 0..er.len() {
+            let r = er[j] + gr[j] * ur[j] - gi[j] * ui[j];
+            let m = ei[j] + gr[j] * ui[j] + gi[j] * ur[j];
+            s += cv.0[j] * r - cv.1[j] * m;
+        }
+        s
+    }
+
+    fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
+        let irregularity = self.surface.height(i, self.x[i]);
+        ContactSample {
+            force: c.force,
+            penetration: c.z_rail - z_wheel + irregularity,
+            irregularity,
+            in_contact: c.in_contact,
+            length: f64::NAN,
+            peak_pressure: f64::NAN,
+            tangential_force: f64::NAN,
+        }
+    }
+
+    fn has_contact_geometry(&self) -> bool {
+        false
+    }
+
+    fn figures(&self) -> TrackFigures {
+        TrackFigures {
+            nodes: self.track.n_nodes(),
+            elements: self.track.n_elements(),
+            sleepers: self.track.n_sleepers(),
+            dofs: self.track.ndofs(),
+            element_size: self.track.element_size(),
+            threads: 1,
+            kernel: match &self.basis {
+                Some(b) => format!(
+                    "modal: {} modes to {:.0} Hz of {} condensed DOFs",
+                    b.n_kept, b.f_top, b.n_r
+                ),
+                None => "modal".into(),
+            },
+            copies: None,
+        }
+    }
+
+    fn rail_extent(&self) -> (f64, f64) {
+        self.track.rail_extent()
+    }
+
+    /// The kept modes' deflection at `x` (the static correction under the wheels is in each
+    /// step's `z_rail`, not in this profile).
+    fn rail_z(&self, x: f64) -> f64 {
+        let Some(basis) = &self.basis else {
+            return 0.0;
+        };
+        let q = self.modal_coordinates();
+        let Some(t) = self.tables.as_ref() else {
+            return 0.0;
+        };
+        let nk = basis.n_kept;
+        let (e, xi) = self.track.locate(x);
+        let dot = |node: usize| -> f64 {
+            t.phi_all[node * nk..(node + 1) * nk]
+                .iter()
+                .zip(&q.1)
+                .map(|(p, q)| p * q)
+                .sum()
+        };
+        (1.0 - xi) * dot(e) + xi * dot(e + 1)
+    }
+
+    fn sleeper_spacing(&self) -> f64 {
+        self.track.sleeper_spacing()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::TrackConfig;
+
+    fn track(bays: usize, h: f64) -> BeamTrack {
+        let mut cfg = TrackConfig::default();
+        cfg.support.bays = bays;
+        cfg.mesh.element_size = h;
+        BeamTrack::new(&cfg).expect("valid track")
+    }
+
+    /// Modes, truncated modes and the segments' interior flexibility give the full mesh's
+    /// static flexibility `K⁻¹` at every rail node pair, to round-off.
+    #[test]
+    fn condensed_modes_and_residual_reproduce_the_static_flexibility() {
+        let t = track(8, 0.004375);
+        let basis = ModalBasis::build(&t, 5000.0).unwrap();
+        let n = t.ndofs();
+        for &p in &[0usize, 37, 160, 333, 640, 641] {
+            let mut f = vec![0.0; n];
+            f[p] = 1.0;
+            let col = t.static_solve(&f).unwrap();
+            for &q in &[p, p + 1, p + 5, 700] {
+                let mut g = 0.0;
+                for k in 0..basis.n_r {
+                    g += basis.shape(p, k) * basis.shape(q, k) * basis.mu[k];
+                }
+                g += basis.interior_flexibility(p, q);
+                let err = (g - col[q]).abs() / col[p].abs();
+                assert!(err < 1e-9, "p {p} q {q}: {g:e} vs {:e} ({err:e})", col[q]);
+            }
+        }
+    }
+}

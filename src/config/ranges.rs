@@ -329,5 +329,6 @@ pub fn check_run_size(
 /// README: at 50 µs the contact force's figures are within its targets of the explicit run).
 pub const MODAL_MAX_TIME_STEP: f64 = 50e-6;
 
-/// The `"modal"` scheme's step when `integration.time_step` is not given [s].
-pub const MODAL_DEFAULT_TIME_STEP: f64 = 20e-6;
+/// The `"modal"` scheme's step when `integration.time_step` is not given [s]: two steps per
+/// sample of the default 20 kHz time series, and within 0.5 % of the 5 µs figures.
+pub const MODAL_DEFAULT_TIME_STEP: f64 = 25e-6;

@@ -1113,3 +1113,68 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod receptance_check {
+    use super::*;
+    use crate::config::TrackConfig;
+    use crate::track::beam::harmonic::HarmonicSolver;
+
+    /// The point receptance of the modal model (its complex modes and the static correction)
+    /// at mid-span of the central bay against the full mesh's frequency-domain solve, for two
+    /// modal limits: the largest relative error up to 500 Hz and from 800 Hz to 2 kHz.
+    fn errors(f_max: f64) -> (f64, f64) {
+        let t = BeamTrack::new(&TrackConfig::default()).unwrap();
+        let basis = ModalBasis::build(&t, f_max).unwrap();
+        let p = t.sleeper_nodes()[34] + 80;
+        let tables = Tables::build(&basis, p, p);
+        let mut h = HarmonicSolver::new(&t);
+        let r: f64 =
+            tables.tr.iter().map(|x| x * x).sum::<f64>() + basis.interior_flexibility(p, p);
+        let (mut low, mut high): (f64, f64) = (0.0, 0.0);
+        for f in [50.0, 100.0, 300.0, 500.0, 800.0, 1000.0, 1500.0, 2000.0] {
+            let w = 2.0 * std::f64::consts::PI * f;
+            h.solve(w, &[(p, 1.0)], c64::new(0.0, 0.0));
+            let fe = h.displacement(&[(p, 1.0)]);
+            let fe = c64::new(fe.re, fe.im);
+            let mut m = c64::new(r, 0.0);
+            let iw = c64::new(0.0, w);
+            for j in 0..tables.nc {
+                let l = basis.complex.lambda[j];
+                let c = c64::new(tables.cz.0[j], tables.cz.1[j]);
+                let b = c64::new(tables.b.0[j], tables.b.1[j]);
+                // A kept mode of a conjugate pair carries the factor 2 in its output row.
+                m += if l.im > 0.0 {
+                    0.5 * (c * b / (iw - l) + c.conj() * b.conj() / (iw - l.conj()))
+                } else {
+                    c * b / (iw - l)
+                };
+            }
+            let e = (m - fe).norm() / fe.norm();
+            if f <= 500.0 {
+                low = low.max(e);
+            } else {
+                high = high.max(e);
+            }
+        }
+        (low, high)
+    }
+
+    /// Measured: 5 kHz, 0.52 % to 500 Hz and 2.2 % from 800 Hz to 2 kHz; 10 kHz, 0.12 % and
+    /// 1.9 %. Below 500 Hz the error falls with the modal limit (the quasi-static correction
+    /// errs as (f/f_max)²). Above 800 Hz the condensation and the correction share it: at
+    /// 5 kHz with masters twice as dense it is 6.7 %, at 10 kHz with masters every 6 elements
+    /// 0.66 %. Neither moves the modal scheme's open high-frequency gap in the time domain
+    /// (README), so that gap is not this receptance error.
+    #[test]
+    fn point_receptance_matches_the_full_mesh_and_converges_with_the_modal_limit() {
+        let (l5, h5) = errors(5000.0);
+        let (l10, h10) = errors(10000.0);
+        eprintln!("5 kHz: {l5:e} {h5:e}; 10 kHz: {l10:e} {h10:e}");
+        assert!(l5 < 6e-3 && l10 < 0.5 * l5, "to 500 Hz: {l5:e}, {l10:e}");
+        assert!(
+            h5 < 2.5e-2 && h10 < 2.5e-2,
+            "800 Hz – 2 kHz: {h5:e}, {h10:e}"
+        );
+    }
+}

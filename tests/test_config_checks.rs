@@ -135,6 +135,12 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     ),
     (
         None,
+        "integration.scheme=\"modal\"\nintegration.modal_max_frequency=2000.0",
+        "integration.modal_max_frequency",
+        "[2 × analysis.band[1] = 2400, 20000] Hz with integration.scheme = \"modal\"",
+    ),
+    (
+        None,
         "integration.scheme=\"modal\"\nintegration.time_step=6e-5",
         "integration.time_step",
         "(0, 5e-5] s with integration.scheme = \"modal\"",

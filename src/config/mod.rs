@@ -754,8 +754,8 @@ pub struct IntegrationConfig {
     /// most `integration.time_step`'s modal limit, 50 µs, default 25 µs).
     pub scheme: SchemeKind,
     /// Highest undamped frequency the `"modal"` scheme keeps [Hz], in [2000, 20000] (default
-    /// 5000). The modes above it answer quasi-statically (the static correction). Unused by
-    /// the other schemes.
+    /// 5000), and with the modal scheme at least twice `analysis.band[1]`. The modes above it
+    /// answer quasi-statically (the static correction). Unused by the other schemes.
     pub modal_max_frequency: f64,
     /// Fraction of the stable step used when `time_step` is not given, in (0, 1] (default 0.9).
     pub safety_factor: f64,

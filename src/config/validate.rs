@@ -124,6 +124,19 @@ impl RunConfig {
                 "\"central_difference\" with contact.load = \"stationary\" (the modal scheme moves the load)",
             ));
         }
+        // The kept modes must reach well past the band the analysis reports: the static
+        // correction errs as (f/f_max)², 25 % at half the limit.
+        let need = 2.0 * self.analysis.band[1];
+        let f_max = self.integration.modal_max_frequency;
+        if need.is_finite() && f_max < need {
+            return Err(ConfigError::range(
+                "integration.modal_max_frequency",
+                format!("{f_max} Hz"),
+                format!(
+                    "[2 × analysis.band[1] = {need}, 20000] Hz with integration.scheme = \"modal\" (the band the analysis reports must lie below half the modal limit)"
+                ),
+            ));
+        }
         Ok(())
     }
 

@@ -77,6 +77,24 @@ pub struct ContactSample {
     pub irregularity: f64,
 }
 
+impl ContactSample {
+    /// The sample of a point Hertz spring (the beam track's contact, whichever its
+    /// integrator): the interface force, the spring's compression `z_rail − z_wheel + r`, and
+    /// no contact geometry or friction (NaN).
+    #[inline]
+    pub fn point_spring(c: &WheelContact, z_wheel: f64, irregularity: f64) -> Self {
+        Self {
+            force: c.force,
+            penetration: c.z_rail - z_wheel + irregularity,
+            irregularity,
+            in_contact: c.in_contact,
+            length: f64::NAN,
+            peak_pressure: f64::NAN,
+            tangential_force: f64::NAN,
+        }
+    }
+}
+
 /// A track model in the time domain, driven one explicit step at a time by the track node.
 ///
 /// The node holds one `Box<dyn TimeTrack>` and branches on no model. The methods of one step

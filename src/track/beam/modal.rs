@@ -29,6 +29,7 @@
 //! nodes the wheels pass (their paths over the run), so that a step costs a few thousand
 //! floating-point operations.
 
+use super::time_track::CONTACT_LOAD_MARGIN;
 use super::BeamTrack;
 use crate::config::{RunConfig, MAX_WHEELS};
 use crate::contact::{Hertz, Surface};
@@ -406,7 +407,13 @@ impl Tables {
         let nk = basis.n_kept;
         let nc = basis.complex.len();
         let nt = basis.n_r - nk;
-        let phi_fine = Mat::<f64>::from_fn(n, basis.n_r, |i, k| basis.shape(lo + i, k));
+        let mut phi_fine = Mat::<f64>::zeros(n, basis.n_r);
+        for i in 0..n {
+            let (row, len) = basis.node_row(lo + i);
+            for k in 0..basis.n_r {
+                phi_fine[(i, k)] = row[..len].iter().map(|&(d, w)| w * basis.phi[(d, k)]).sum();
+            }
+        }
         let pk = phi_fine.subcols(0, nk);
         let cplx = |m: &Mat<c64>, transpose: bool| -> (Vec<f64>, Vec<f64>) {
             // pk (n × nk) times m (nk × nc), or times mᵀ when `transpose` (m: nc × nk).
@@ -785,7 +792,7 @@ impl TimeTrack for ModalTimeTrack {
     fn coupled_eigenvalue_bound(&self, wheels: &[WheelStart], vehicle: f64) -> f64 {
         let mut lambda_contact: f64 = 0.0;
         for w in wheels {
-            let load = w.static_load.max(0.0) * 4.0;
+            let load = w.static_load.max(0.0) * CONTACT_LOAD_MARGIN;
             let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
             lambda_contact = lambda_contact.max(k / w.interface_mass);
         }
@@ -1013,15 +1020,7 @@ impl TimeTrack for ModalTimeTrack {
 
     fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
         let irregularity = self.surface.height(i, self.x[i]);
-        ContactSample {
-            force: c.force,
-            penetration: c.z_rail - z_wheel + irregularity,
-            irregularity,
-            in_contact: c.in_contact,
-            length: f64::NAN,
-            peak_pressure: f64::NAN,
-            tangential_force: f64::NAN,
-        }
+        ContactSample::point_spring(c, z_wheel, irregularity)
     }
 
     fn has_contact_geometry(&self) -> bool {

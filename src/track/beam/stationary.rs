@@ -97,6 +97,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use super::explicit::{BeamExplicit, ThreadLayout};
+use super::time_track::CONTACT_LOAD_MARGIN;
 use super::BeamTrack;
 use crate::config::RunConfig;
 use crate::contact::{Hertz, Surface};
@@ -104,10 +105,6 @@ use crate::integrate::SecondOrderSystem;
 use crate::platform::wait_for;
 use crate::track::time::{ContactSample, TimeTrack, TrackInterface, WheelContact, WheelStart};
 use crate::track::{RailPoint, TrackError, TrackFigures};
-
-/// Factor on the static wheel load at which the contact stiffness enters the stable-step bound
-/// (as for the moving load: the Hertz spring at 4× the static load).
-const CONTACT_LOAD_MARGIN: f64 = 4.0;
 
 /// A start within this distance of a sleeper [m] is over it (x_s = the start).
 const OVER_SLEEPER: f64 = 1e-9;
@@ -660,15 +657,7 @@ impl TimeTrack for StationaryTimeTrack {
     #[inline]
     fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
         let irregularity = self.surface.height(i, self.x);
-        ContactSample {
-            force: c.force,
-            penetration: c.z_rail - z_wheel + irregularity,
-            irregularity,
-            in_contact: c.in_contact,
-            length: f64::NAN,
-            peak_pressure: f64::NAN,
-            tangential_force: f64::NAN,
-        }
+        ContactSample::point_spring(c, z_wheel, irregularity)
     }
 
     fn has_contact_geometry(&self) -> bool {

@@ -13,7 +13,7 @@ use crate::track::{TrackError, TrackFigures};
 /// Factor on the static wheel load at which the contact stiffness enters the stable-step bound:
 /// the Hertz spring stiffens as F^{1/3}, so 4× the static load covers dynamic peaks with a
 /// 1.59× stiffer spring.
-const CONTACT_LOAD_MARGIN: f64 = 4.0;
+pub(super) const CONTACT_LOAD_MARGIN: f64 = 4.0;
 
 /// The beam track in the time domain.
 pub struct BeamTimeTrack {
@@ -230,15 +230,7 @@ impl TimeTrack for BeamTimeTrack {
     #[inline]
     fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
         let irregularity = self.surface.height(i, self.x[i]);
-        ContactSample {
-            force: c.force,
-            penetration: c.z_rail - z_wheel + irregularity,
-            irregularity,
-            in_contact: c.in_contact,
-            length: f64::NAN,
-            peak_pressure: f64::NAN,
-            tangential_force: f64::NAN,
-        }
+        ContactSample::point_spring(c, z_wheel, irregularity)
     }
 
     fn has_contact_geometry(&self) -> bool {

@@ -141,9 +141,9 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     ),
     (
         None,
-        "integration.scheme=\"modal\"\nintegration.time_step=6e-5",
+        "integration.scheme=\"modal\"\nintegration.time_step=3e-5",
         "integration.time_step",
-        "(0, 5e-5] s with integration.scheme = \"modal\"",
+        "(0, 2.5e-5] s with integration.scheme = \"modal\"",
     ),
     (
         None,

@@ -25,16 +25,11 @@ fn wheel(overrides: &[&str]) -> WheelSummary {
 /// The default case (0.3 s at 21 m/s): the modal scheme at its default step (25 µs) and modal
 /// limit (5 kHz) against the explicit solver at its stable step (0.76 µs).
 ///
-/// Targets met and asserted: the mean within 0.01 %, the 30 Hz line and the RMS of the
-/// dynamic part within 0.5 %, the wheel's mean within 1e-5 and its peak-to-peak within 0.5 %.
-/// Measured: < 1e-7, −0.04 %, +0.35 %, 1e-6, +0.04 %.
-///
-/// Not yet met: the high-frequency half peak-to-peak without the mesh-passing ripple
-/// (200 Hz – V/2h) is 6.9 % below the explicit's (target 5 %), the band's RMS 3.5 % below. The
-/// gap does not close with the step (5–25 µs), the modal limit (3–12 kHz) or the full,
-/// uncondensed basis on a short track, so it lies between the two semi-discrete models (the
-/// static correction's massless high modes against the explicit mesh's local rail masses);
-/// bounded here at 10 % and 5 % so that it cannot grow unseen.
+/// The targets, asserted: the mean within 0.01 %, the 30 Hz line and the RMS of the dynamic
+/// part within 0.5 %, the wheel's mean within 1e-5 and its peak-to-peak within 0.5 %, and the
+/// high-frequency half peak-to-peak without the mesh-passing ripple (200 Hz – V/2h) within 5 %
+/// (its band's RMS too). Measured: < 1e-7, −0.05 %, +0.34 %, 1e-6, −0.01 %, +0.03 % (RMS of
+/// the band +0.06 %).
 #[test]
 fn the_default_case_agrees_with_the_explicit_solver() {
     let e = wheel(&[IN_PROCESS]);
@@ -82,7 +77,7 @@ fn the_default_case_agrees_with_the_explicit_solver() {
         er.rms
     );
     assert!(
-        rel(mr.amplitude, er.amplitude) < 0.10,
+        rel(mr.amplitude, er.amplitude) < 0.05,
         "½ p-p {} vs {}",
         mr.amplitude,
         er.amplitude

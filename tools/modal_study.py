@@ -12,7 +12,7 @@ Markdown table of the contact-force and wheel figures from each run's summary.js
 
 Usage: tools/modal_study.py [--bin target/release/railvib] [--out DIR]
                             [--cases beam_single_21,beam_single_42]
-                            [--steps 5e-6,1e-5,2e-5,2.5e-5,5e-5] [--fmax 3000,5000,8000]
+                            [--steps 5e-6,1e-5,2e-5,2.5e-5] [--fmax 3000,5000,8000]
                             [--quick]
 """
 import argparse
@@ -66,7 +66,7 @@ def main():
     p.add_argument("--bin", default="target/release/railvib")
     p.add_argument("--out", default="target/modal_study")
     p.add_argument("--cases", default="beam_single_21,beam_single_42")
-    p.add_argument("--steps", default="5e-6,1e-5,2e-5,2.5e-5,5e-5")
+    p.add_argument("--steps", default="5e-6,1e-5,2e-5,2.5e-5")
     p.add_argument("--fmax", default="3000,5000,8000")
     p.add_argument("--quick", action="store_true", help="one case, steps 1e-5 and 2.5e-5, 5 kHz")
     a = p.parse_args()

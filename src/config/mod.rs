@@ -751,7 +751,7 @@ pub enum SchemeKind {
 #[serde(deny_unknown_fields, default)]
 pub struct IntegrationConfig {
     /// Scheme, `"central_difference"` (default) or `"modal"` (beam track only; its step is at
-    /// most `integration.time_step`'s modal limit, 50 µs, default 25 µs).
+    /// most `integration.time_step`'s modal limit, 25 µs, the default).
     pub scheme: SchemeKind,
     /// Highest undamped frequency the `"modal"` scheme keeps [Hz], in [2000, 20000] (default
     /// 5000), and with the modal scheme at least twice `analysis.band[1]`. The modes above it

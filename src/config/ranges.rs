@@ -326,8 +326,9 @@ pub fn check_run_size(
 }
 
 /// The longest step of the `"modal"` scheme [s]: its accuracy limit (the accuracy study in the
-/// README: at 50 µs the contact force's figures are within its targets of the explicit run).
-pub const MODAL_MAX_TIME_STEP: f64 = 50e-6;
+/// README: at 25 µs the contact force's figures are within their targets of the explicit run
+/// at 21 and 42 m/s; at 50 µs the high-frequency ½ p-p at 42 m/s is 6.4 % off).
+pub const MODAL_MAX_TIME_STEP: f64 = 25e-6;
 
 /// The `"modal"` scheme's step when `integration.time_step` is not given [s]: two steps per
 /// sample of the default 20 kHz time series, and within 0.5 % of the 5 µs figures.

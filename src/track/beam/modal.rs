@@ -187,14 +187,18 @@ pub struct ModalBasis {
     kinds: Vec<Segment>,
     /// Reduced DOFs: 2 per master, 1 per sleeper.
     n_r: usize,
-    /// 1/ω² of every mode (0 for a mode at round-off level), the flexibility form's
-    /// eigenvalues.
-    mu: Vec<f64>,
-    /// Mass-normalised modes of the condensed system (n_r × n_r).
+    /// ω² of every stepped mode [1/s²]: the kept modes, then the pads' augmentation modes.
+    omega2: Vec<f64>,
+    /// Mass-normalised stepped modes on the condensed DOFs (n_r × n_dyn).
     phi: Mat<f64>,
-    /// Modes kept.
+    /// The rest of the static flexibility on the condensed DOFs as a factor R (n_r × n_res):
+    /// K_r⁻¹ = Φ diag(1/ω²) Φᵀ + R Rᵀ.
+    res: Mat<f64>,
+    /// Modes kept up to the modal limit.
     n_kept: usize,
-    /// The kept modes' complex state-space modes.
+    /// Modes stepped: the kept ones and the pads' augmentation modes.
+    n_dyn: usize,
+    /// The stepped modes' complex state-space modes.
     complex: ComplexModes,
     /// Highest kept frequency [Hz].
     f_top: f64,
@@ -208,11 +212,17 @@ impl ModalBasis {
         let k_bend = (omega_max * omega_max * sec.rho_a / sec.ei).powf(0.25);
         let spacing = 2.0 * std::f64::consts::PI / k_bend / MASTERS_PER_WAVELENGTH;
         let max_len = ((spacing / track.element_size()).floor() as usize).max(1);
-        Self::build_with(track, f_max, max_len)
+        Self::build_with(track, f_max, max_len, true)
     }
 
-    /// The basis with masters at most `max_len` elements apart.
-    fn build_with(track: &BeamTrack, f_max: f64, max_len: usize) -> Result<Self, ModalError> {
+    /// The basis with masters at most `max_len` elements apart, with the pads' augmentation
+    /// modes or without them (`augment`).
+    fn build_with(
+        track: &BeamTrack,
+        f_max: f64,
+        max_len: usize,
+        augment: bool,
+    ) -> Result<Self, ModalError> {
         let omega_max = 2.0 * std::f64::consts::PI * f_max;
         let masters = master_nodes(track, max_len);
         let mut kinds: Vec<Segment> = Vec::new();
@@ -306,18 +316,94 @@ impl ModalBasis {
             .partition_point(|&w2| w2 <= omega_max * omega_max)
             .max(1);
         let f_top = omega2[n_kept - 1].sqrt() / (2.0 * std::f64::consts::PI);
-        // Modal damping Φᵀ C Φ of the kept modes.
-        let pk = phi.subcols(0, n_kept);
-        let cm = pk.transpose() * &c * pk;
-        let complex = complex_modes(&omega2[..n_kept], &cm)?;
+        // The pads' dampers reach the truncated modes, whose local flexibility under a pad is
+        // part of what the damper works against: without it the kept modes are over-damped
+        // (the pinned-pinned line by a third). The truncated modes' static responses to unit
+        // forces at both ends of every pad span the augmentation: in the truncated modes'
+        // coordinates scaled by 1/ω (y = ω q, where K = I and M = diag(μ)), they are the
+        // columns Y_kp = φ_k(p)·√μ_k. With Q an orthonormal basis of span(Y), the modes of the
+        // augmentation are the eigenvectors of Qᵀ diag(μ) Q (eigenvalues 1/ω²); the rest of
+        // the truncated flexibility is R = Φ_t diag(√μ) (I − Q Qᵀ).
+        let nt = n_r - n_kept;
+        let mut pad_dofs = Vec::with_capacity(2 * ns);
+        for (q, &node) in track.sleeper_nodes().iter().enumerate() {
+            let r = masters
+                .binary_search(&node)
+                .expect("sleeper nodes are masters");
+            pad_dofs.push(2 * r);
+            pad_dofs.push(2 * nm + q);
+        }
+        let sqrt_mu: Vec<f64> = mu[n_kept..].iter().map(|m| m.sqrt()).collect();
+        let phi_t_scaled = Mat::<f64>::from_fn(n_r, nt, |d, k| phi[(d, n_kept + k)] * sqrt_mu[k]);
+        let q_aug = if nt == 0 || pad_dofs.is_empty() || !augment {
+            Mat::<f64>::zeros(nt, 0)
+        } else {
+            let y = Mat::<f64>::from_fn(nt, pad_dofs.len(), |k, j| phi_t_scaled[(pad_dofs[j], k)]);
+            let qr = y.col_piv_qr();
+            let r_diag = qr.R();
+            let size = nt.min(pad_dofs.len());
+            let top = r_diag[(0, 0)].abs();
+            let rank = (0..size)
+                .take_while(|&j| r_diag[(j, j)].abs() > 1e-8 * top)
+                .count();
+            qr.compute_thin_Q().subcols(0, rank).to_owned()
+        };
+        let n_aug = q_aug.ncols();
+        let (omega2_dyn, phi_dyn) = {
+            let mut omega2_dyn: Vec<f64> = omega2[..n_kept].to_vec();
+            let mut phi_dyn = Mat::<f64>::zeros(n_r, n_kept + n_aug);
+            phi_dyn
+                .subcols_mut(0, n_kept)
+                .copy_from(phi.subcols(0, n_kept));
+            if n_aug > 0 {
+                let mq = Mat::<f64>::from_fn(n_aug, n_aug, |a, b| {
+                    (0..nt)
+                        .map(|k| q_aug[(k, a)] * mu[n_kept + k] * q_aug[(k, b)])
+                        .sum()
+                });
+                let evd = mq
+                    .self_adjoint_eigen(Side::Lower)
+                    .map_err(|e| ModalError::Eigen(format!("augmentation: {e:?}")))?;
+                // Descending μ̃: ascending frequency.
+                let order: Vec<usize> = (0..n_aug).rev().collect();
+                let qc = &q_aug * evd.U();
+                let psi = &phi_t_scaled * &qc;
+                for (j, &c) in order.iter().enumerate() {
+                    let m = evd.S()[c];
+                    if m <= 0.0 {
+                        return Err(ModalError::Singular(format!(
+                            "augmentation mode {j}: μ = {m:e}"
+                        )));
+                    }
+                    omega2_dyn.push(1.0 / m);
+                    let scale = 1.0 / m.sqrt();
+                    for d in 0..n_r {
+                        phi_dyn[(d, n_kept + j)] = psi[(d, c)] * scale;
+                    }
+                }
+            }
+            (omega2_dyn, phi_dyn)
+        };
+        let res = if n_aug > 0 {
+            let proj = &phi_t_scaled * &q_aug;
+            &phi_t_scaled - proj * q_aug.transpose()
+        } else {
+            phi_t_scaled
+        };
+        let n_dyn = n_kept + n_aug;
+        // Modal damping Φᵀ C Φ of the stepped modes.
+        let cm = phi_dyn.transpose() * &c * &phi_dyn;
+        let complex = complex_modes(&omega2_dyn, &cm)?;
         Ok(Self {
             masters,
             seg_kind,
             kinds,
             n_r,
-            mu,
-            phi,
+            omega2: omega2_dyn,
+            phi: phi_dyn,
+            res,
             n_kept,
+            n_dyn,
             complex,
             f_top,
         })
@@ -370,10 +456,23 @@ impl ModalBasis {
         s.fw[(lp - 1) * (s.len - 1) + (lq - 1)]
     }
 
-    /// Mode `k`'s deflection at rail node `i`.
+    /// Stepped mode `k`'s deflection at rail node `i`.
+    #[cfg(test)]
     fn shape(&self, i: usize, k: usize) -> f64 {
         let (row, n) = self.node_row(i);
         row[..n].iter().map(|&(d, w)| w * self.phi[(d, k)]).sum()
+    }
+
+    /// Row `i` of the residual factor at rail node `i` (the deflection row of `R`).
+    fn res_row_into(&self, i: usize, out: &mut Vec<f64>) {
+        let (row, n) = self.node_row(i);
+        out.clear();
+        out.resize(self.res.ncols(), 0.0);
+        for &(d, w) in &row[..n] {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o += w * self.res[(d, k)];
+            }
+        }
     }
 }
 
@@ -384,9 +483,9 @@ struct Tables {
     lo: usize,
     /// Tabulated nodes.
     n: usize,
-    /// Complex modes (2 × kept).
+    /// Complex modes (one of each conjugate pair, and every real one).
     nc: usize,
-    /// Truncated modes.
+    /// Columns of the residual factor.
     nt: usize,
     /// Deflection of each complex mode, Re and Im, n × nc.
     cz: (Vec<f64>, Vec<f64>),
@@ -394,9 +493,10 @@ struct Tables {
     cv: (Vec<f64>, Vec<f64>),
     /// Input of each complex mode for a unit upward force at the node.
     b: (Vec<f64>, Vec<f64>),
-    /// Truncated modes' deflection over ω, n × nt.
+    /// The residual factor's deflection rows, n × nt (the residual flexibility between two
+    /// nodes is the dot product of their rows, plus the segments' interior flexibility).
     tr: Vec<f64>,
-    /// Kept modes' deflection (real) at every rail node, n_nodes × kept (for the rail
+    /// Stepped modes' deflection (real) at every rail node, n_nodes × n_dyn (for the rail
     /// profile).
     phi_all: Vec<f64>,
 }
@@ -404,13 +504,13 @@ struct Tables {
 impl Tables {
     fn build(basis: &ModalBasis, lo: usize, hi: usize) -> Self {
         let n = hi - lo + 1;
-        let nk = basis.n_kept;
+        let nk = basis.n_dyn;
         let nc = basis.complex.len();
-        let nt = basis.n_r - nk;
-        let mut phi_fine = Mat::<f64>::zeros(n, basis.n_r);
+        let nt = basis.res.ncols();
+        let mut phi_fine = Mat::<f64>::zeros(n, nk);
         for i in 0..n {
             let (row, len) = basis.node_row(lo + i);
-            for k in 0..basis.n_r {
+            for k in 0..nk {
                 phi_fine[(i, k)] = row[..len].iter().map(|&(d, w)| w * basis.phi[(d, k)]).sum();
             }
         }
@@ -444,10 +544,10 @@ impl Tables {
         let cv = cplx(&basis.complex.v_v, false);
         let b = cplx(&basis.complex.w, true);
         let mut tr = Vec::with_capacity(n * nt);
+        let mut row = Vec::with_capacity(nt);
         for i in 0..n {
-            for k in nk..basis.n_r {
-                tr.push(phi_fine[(i, k)] * basis.mu[k].sqrt());
-            }
+            basis.res_row_into(lo + i, &mut row);
+            tr.extend_from_slice(&row);
         }
         let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
         let mut phi_all = vec![0.0; n_nodes * nk];
@@ -727,13 +827,33 @@ impl ModalTimeTrack {
         }
     }
 
+    /// Takes `basis` and tabulates it over the wheels' paths.
+    fn prepare_on(&mut self, basis: ModalBasis, wheels: &[WheelStart]) {
+        let h = self.track.element_size();
+        let margin = 0.5 * self.patch + 2.0 * h;
+        let (x_lo, x_hi) = wheels
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, w| {
+                (acc.0.min(w.x), acc.1.max(w.x + self.path.max(0.0)))
+            });
+        let (lo, _) = self.track.locate(x_lo - margin);
+        let (hi, _) = self.track.locate(x_hi + margin);
+        let hi = (hi + 1).min(self.track.n_nodes() - 1);
+        let tables = Tables::build(&basis, lo, hi);
+        self.rows = (0..wheels.len())
+            .map(|_| WheelRows::new(tables.nc, tables.nt))
+            .collect();
+        self.basis = Some(basis);
+        self.tables = Some(tables);
+    }
+
     /// The real modal coordinates q of the current state (cached per step).
     fn modal_coordinates(&self) -> std::cell::Ref<'_, (u64, Vec<f64>)> {
         {
             let mut cache = self.q_cache.borrow_mut();
             if cache.0 != self.steps {
                 if let Some(basis) = &self.basis {
-                    let nk = basis.n_kept;
+                    let nk = basis.n_dyn;
                     cache.1.resize(nk, 0.0);
                     for k in 0..nk {
                         let mut q = 0.0;
@@ -768,22 +888,7 @@ impl TimeTrack for ModalTimeTrack {
     /// The basis and the tables over the wheels' paths.
     fn prepare(&mut self, wheels: &[WheelStart]) -> Result<(), TrackError> {
         let basis = ModalBasis::build(&self.track, self.f_max).map_err(TrackError::Modal)?;
-        let h = self.track.element_size();
-        let margin = 0.5 * self.patch + 2.0 * h;
-        let (x_lo, x_hi) = wheels
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, w| {
-                (acc.0.min(w.x), acc.1.max(w.x + self.path.max(0.0)))
-            });
-        let (lo, _) = self.track.locate(x_lo - margin);
-        let (hi, _) = self.track.locate(x_hi + margin);
-        let hi = (hi + 1).min(self.track.n_nodes() - 1);
-        let tables = Tables::build(&basis, lo, hi);
-        self.rows = (0..wheels.len())
-            .map(|_| WheelRows::new(tables.nc, tables.nt))
-            .collect();
-        self.basis = Some(basis);
-        self.tables = Some(tables);
+        self.prepare_on(basis, wheels);
         Ok(())
     }
 
@@ -835,7 +940,6 @@ impl TimeTrack for ModalTimeTrack {
             let basis = self.basis.as_ref().expect("prepared");
             let tables = self.tables.as_ref().expect("prepared");
             let nc = tables.nc;
-            let nk = basis.n_kept;
             // The weight: its constant input and its residual deflection at the tabulated nodes.
             let mut u_gravity = (vec![0.0; nc], vec![0.0; nc]);
             let mut r_gravity = Vec::new();
@@ -853,26 +957,30 @@ impl TimeTrack for ModalTimeTrack {
                 for q in 0..self.track.n_sleepers() {
                     fr[2 * nm + q] += fg[2 * n + q];
                 }
-                // Modal forces of every mode.
-                let p: Vec<f64> = (0..basis.n_r)
+                // Forces of the stepped modes, and of the residual factor's columns.
+                let nk = basis.n_dyn;
+                let p: Vec<f64> = (0..nk)
                     .map(|k| (0..basis.n_r).map(|d| basis.phi[(d, k)] * fr[d]).sum())
+                    .collect();
+                let p_res: Vec<f64> = (0..basis.res.ncols())
+                    .map(|k| (0..basis.n_r).map(|d| basis.res[(d, k)] * fr[d]).sum())
                     .collect();
                 for j in 0..nc {
                     let mut s = c64::new(0.0, 0.0);
-                    for (k, &pk) in p.iter().enumerate().take(nk) {
+                    for (k, &pk) in p.iter().enumerate() {
                         s += basis.complex.w[(j, k)] * pk;
                     }
                     u_gravity.0[j] = s.re;
                     u_gravity.1[j] = s.im;
                 }
-                // Residual: truncated modes and the segments' interior response to their own
-                // nodes' weight.
+                // Residual: R Rᵀ and the segments' interior response to their own nodes'
+                // weight.
+                let mut row = Vec::new();
                 r_gravity = (0..tables.n)
                     .map(|i| {
                         let node = tables.lo + i;
-                        let mut r: f64 = (nk..basis.n_r)
-                            .map(|k| basis.shape(node, k) * p[k] * basis.mu[k])
-                            .sum();
+                        basis.res_row_into(node, &mut row);
+                        let mut r: f64 = row.iter().zip(&p_res).map(|(a, b)| a * b).sum();
                         let seg = basis.masters.partition_point(|&m| m <= node) - 1;
                         let m0 = basis.masters[seg];
                         let len = basis.kinds[basis.seg_kind[seg]].len;
@@ -1037,8 +1145,15 @@ impl TimeTrack for ModalTimeTrack {
             threads: 1,
             kernel: match &self.basis {
                 Some(b) => format!(
-                    "modal: {} modes to {:.0} Hz of {} condensed DOFs",
-                    b.n_kept, b.f_top, b.n_r
+                    "modal: {} modes to {:.0} Hz and {} pad modes to {:.0} Hz of {} condensed DOFs",
+                    b.n_kept,
+                    b.f_top,
+                    b.n_dyn - b.n_kept,
+                    b.omega2[b.n_kept..]
+                        .iter()
+                        .fold(0.0_f64, |a, &w2| a.max(w2.sqrt()))
+                        / (2.0 * std::f64::consts::PI),
+                    b.n_r
                 ),
                 None => "modal".into(),
             },
@@ -1050,8 +1165,8 @@ impl TimeTrack for ModalTimeTrack {
         self.track.rail_extent()
     }
 
-    /// The kept modes' deflection at `x` (the static correction under the wheels is in each
-    /// step's `z_rail`, not in this profile).
+    /// The stepped modes' deflection at `x` (the static correction under the wheels is in
+    /// each step's `z_rail`, not in this profile).
     fn rail_z(&self, x: f64) -> f64 {
         let Some(basis) = &self.basis else {
             return 0.0;
@@ -1060,7 +1175,7 @@ impl TimeTrack for ModalTimeTrack {
         let Some(t) = self.tables.as_ref() else {
             return 0.0;
         };
-        let nk = basis.n_kept;
+        let nk = basis.n_dyn;
         let (e, xi) = self.track.locate(x);
         let dot = |node: usize| -> f64 {
             t.phi_all[node * nk..(node + 1) * nk]
@@ -1089,6 +1204,130 @@ mod tests {
         BeamTrack::new(&cfg).expect("valid track")
     }
 
+    /// A wheel (600 kg, 75 kN) rolling at 21 m/s on its Hertz spring from the static start:
+    /// the contact force at each step of `dt` over `t_end`.
+    fn rolling_wheel(track: &mut dyn TimeTrack, dt: f64, t_end: f64, x0: f64) -> Vec<f64> {
+        let (v, load, m) = (21.0, 75_000.0, 600.0);
+        let start = [WheelStart {
+            x: x0,
+            static_load: load,
+            interface_mass: m,
+        }];
+        let mut z = [0.0];
+        track.start(&start, dt, v, &mut z).unwrap();
+        let mut z_prev = z[0];
+        let n = (t_end / dt).round() as usize;
+        let mut out = [WheelContact {
+            force: 0.0,
+            z_rail: 0.0,
+            vz_rail: 0.0,
+            in_contact: true,
+        }];
+        let mut f = Vec::with_capacity(n);
+        for k in 0..n {
+            track
+                .contact(&[x0 + v * k as f64 * dt], &z, &mut out)
+                .unwrap();
+            f.push(out[0].force);
+            let next = 2.0 * z[0] - z_prev + dt * dt * (out[0].force - load) / m;
+            z_prev = z[0];
+            z[0] = next;
+            track.begin_advance();
+            track.finish_advance();
+        }
+        f
+    }
+
+    /// The RMS of `x`'s components in (lo, hi) Hz by Parseval, sampled every `dt`, under a
+    /// Hann window (power-normalised), after the mean is taken off.
+    fn band_of(x: &[f64], dt: f64, lo: f64, hi: f64) -> f64 {
+        use rustfft::{num_complex::Complex, FftPlanner};
+        let n = x.len();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let w = |i: usize| (std::f64::consts::PI * i as f64 / (n - 1) as f64).sin().powi(2);
+        let w2 = (0..n).map(|i| w(i) * w(i)).sum::<f64>() / n as f64;
+        let mut buf: Vec<Complex<f64>> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| Complex::new((v - mean) * w(i), 0.0))
+            .collect();
+        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        let df = 1.0 / (n as f64 * dt);
+        let e: f64 = (1..n / 2)
+            .filter(|&k| k as f64 * df > lo && (k as f64 * df) < hi)
+            .map(|k| 2.0 * buf[k].norm_sqr())
+            .sum();
+        (e / ((n * n) as f64 * w2)).sqrt()
+    }
+
+    /// The band RMS of `a` and of `a − b` on a common grid (`a` every `stride_a` steps, `b`
+    /// every `stride_b`), the first fifth (the start) left out.
+    fn band_rms(
+        a: &[f64],
+        stride_a: usize,
+        b: &[f64],
+        stride_b: usize,
+        grid: f64,
+        lo: f64,
+        hi: f64,
+    ) -> (f64, f64) {
+        let k = (a.len() / stride_a).min(b.len() / stride_b);
+        let x: Vec<f64> = a.iter().step_by(stride_a).take(k).copied().collect();
+        let d: Vec<f64> = x
+            .iter()
+            .zip(b.iter().step_by(stride_b))
+            .map(|(p, q)| p - q)
+            .collect();
+        let skip = k / 5;
+        (
+            band_of(&x[skip..], grid, lo, hi),
+            band_of(&d[skip..], grid, lo, hi),
+        )
+    }
+
+    /// The pads' augmentation modes. On a 4-bay track with every node a master (no
+    /// condensation), modes to 5 kHz at 25 µs against the explicit solver (25/66 µs), a wheel
+    /// rolling for 0.06 s: the difference of the contact forces in 200–2400 Hz and in the
+    /// pinned-pinned band 600–1200 Hz. With the augmentation it is within 2 % of the band
+    /// (measured 0.37 % and 0.32 %); without it the truncated modes' share of the rail's
+    /// flexibility under the pads is lost to their dampers, the kept modes are over-damped and
+    /// the difference is over 20 % (measured 25 % and 33 %; with the pads' damping set to zero
+    /// the truncated basis agrees without augmentation).
+    #[test]
+    fn pad_modes_keep_the_pinned_pinned_band_of_the_full_mesh() {
+        let mut cfg = RunConfig::default();
+        cfg.track.support.bays = 4;
+        let t = BeamTrack::from_run_config(&cfg).unwrap();
+        let x0 = t.node_x(t.sleeper_nodes()[1]) + 0.1;
+        let (grid, t_end) = (25e-6, 0.06);
+        let mut e = crate::track::beam::time_track::BeamTimeTrack::new(&cfg).unwrap();
+        let fe = rolling_wheel(&mut e, grid / 66.0, t_end, x0);
+        let start = [WheelStart {
+            x: x0,
+            static_load: 75_000.0,
+            interface_mass: 600.0,
+        }];
+        for augment in [true, false] {
+            let mut m = ModalTimeTrack::new(&cfg).unwrap();
+            m.prepare_on(
+                ModalBasis::build_with(&t, 5000.0, 1, augment).unwrap(),
+                &start,
+            );
+            let fm = rolling_wheel(&mut m, grid, t_end, x0);
+            for (lo, hi) in [(200.0, 2400.0), (600.0, 1200.0)] {
+                let (band, diff) = band_rms(&fe, 66, &fm, 1, grid, lo, hi);
+                eprintln!(
+                    "augment {augment}: {lo}-{hi} Hz: band {band:.2} N, difference {diff:.3} N"
+                );
+                if augment {
+                    assert!(diff < 0.02 * band, "{lo}-{hi} Hz: {diff} of {band}");
+                } else {
+                    assert!(diff > 0.2 * band, "{lo}-{hi} Hz without: {diff} of {band}");
+                }
+            }
+        }
+    }
+
     /// Modes, truncated modes and the segments' interior flexibility give the full mesh's
     /// static flexibility `K⁻¹` at every rail node pair, to round-off.
     #[test]
@@ -1102,9 +1341,13 @@ mod tests {
             let col = t.static_solve(&f).unwrap();
             for &q in &[p, p + 1, p + 5, 700] {
                 let mut g = 0.0;
-                for k in 0..basis.n_r {
-                    g += basis.shape(p, k) * basis.shape(q, k) * basis.mu[k];
+                for k in 0..basis.n_dyn {
+                    g += basis.shape(p, k) * basis.shape(q, k) / basis.omega2[k];
                 }
+                let (mut rp, mut rq) = (Vec::new(), Vec::new());
+                basis.res_row_into(p, &mut rp);
+                basis.res_row_into(q, &mut rq);
+                g += rp.iter().zip(&rq).map(|(a, b)| a * b).sum::<f64>();
                 g += basis.interior_flexibility(p, q);
                 let err = (g - col[q]).abs() / col[p].abs();
                 assert!(err < 1e-9, "p {p} q {q}: {g:e} vs {:e} ({err:e})", col[q]);
@@ -1131,7 +1374,9 @@ mod receptance_check {
         let r: f64 =
             tables.tr.iter().map(|x| x * x).sum::<f64>() + basis.interior_flexibility(p, p);
         let (mut low, mut high): (f64, f64) = (0.0, 0.0);
-        for f in [50.0, 100.0, 300.0, 500.0, 800.0, 1000.0, 1500.0, 2000.0] {
+        for f in [
+            50.0, 100.0, 300.0, 500.0, 800.0, 900.0, 1000.0, 1100.0, 1500.0, 2000.0,
+        ] {
             let w = 2.0 * std::f64::consts::PI * f;
             h.solve(w, &[(p, 1.0)], c64::new(0.0, 0.0));
             let fe = h.displacement(&[(p, 1.0)]);
@@ -1159,20 +1404,21 @@ mod receptance_check {
         (low, high)
     }
 
-    /// Measured: 5 kHz, 0.52 % to 500 Hz and 2.2 % from 800 Hz to 2 kHz; 10 kHz, 0.12 % and
-    /// 1.9 %. Below 500 Hz the error falls with the modal limit (the quasi-static correction
-    /// errs as (f/f_max)²). Above 800 Hz the condensation and the correction share it: at
-    /// 5 kHz with masters twice as dense it is 6.7 %, at 10 kHz with masters every 6 elements
-    /// 0.66 %. Neither moves the modal scheme's open high-frequency gap in the time domain
-    /// (README), so that gap is not this receptance error.
+    /// Measured (with the pads' augmentation modes): 5 kHz, 0.28 % to 500 Hz and 4.7 % from
+    /// 800 Hz to 2 kHz; 10 kHz, 0.049 % and 0.81 %. Both fall with the modal limit about as
+    /// (f/f_max)², the quasi-static correction's error, and with the masters' spacing (which
+    /// the limit sets): on a 14-bay track at 5 kHz, the error above 800 Hz at a sleeper is
+    /// 3.7 % with the default spacing (18 elements), 0.16 % with masters every 4 elements and
+    /// 5e-6 with every node a master. The largest errors are at the pinned-pinned dip, where
+    /// the receptance is smallest.
     #[test]
     fn point_receptance_matches_the_full_mesh_and_converges_with_the_modal_limit() {
         let (l5, h5) = errors(5000.0);
         let (l10, h10) = errors(10000.0);
         eprintln!("5 kHz: {l5:e} {h5:e}; 10 kHz: {l10:e} {h10:e}");
-        assert!(l5 < 6e-3 && l10 < 0.5 * l5, "to 500 Hz: {l5:e}, {l10:e}");
+        assert!(l5 < 4e-3 && l10 < 0.3 * l5, "to 500 Hz: {l5:e}, {l10:e}");
         assert!(
-            h5 < 2.5e-2 && h10 < 2.5e-2,
+            h5 < 6e-2 && h10 < 0.3 * h5,
             "800 Hz – 2 kHz: {h5:e}, {h10:e}"
         );
     }

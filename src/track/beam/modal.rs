@@ -1244,7 +1244,11 @@ mod tests {
         use rustfft::{num_complex::Complex, FftPlanner};
         let n = x.len();
         let mean = x.iter().sum::<f64>() / n as f64;
-        let w = |i: usize| (std::f64::consts::PI * i as f64 / (n - 1) as f64).sin().powi(2);
+        let w = |i: usize| {
+            (std::f64::consts::PI * i as f64 / (n - 1) as f64)
+                .sin()
+                .powi(2)
+        };
         let w2 = (0..n).map(|i| w(i) * w(i)).sum::<f64>() / n as f64;
         let mut buf: Vec<Complex<f64>> = x
             .iter()

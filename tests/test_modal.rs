@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{case, simulate};
+use common::{case, railvib, simulate, temp_dir};
 use railvib::output::summary::WheelSummary;
 
 const MODAL: &str = "integration.scheme=\"modal\"";
@@ -221,4 +221,67 @@ fn reruns_and_two_processes_are_bit_identical() {
             csv.lines().count()
         );
     }
+}
+
+/// The basis cache (`RAILVIB_CACHE_DIR`): the first run builds and stores the basis, the
+/// second loads it and gives the same bytes; a damaged file is not used but rebuilt, again
+/// with the same bytes; `off` stores nothing.
+#[test]
+fn the_cached_basis_gives_the_same_bytes_and_a_damaged_cache_is_rebuilt() {
+    let dir = temp_dir("modal-cache");
+    let cache = dir.join("cache");
+    let run = |tag: &str, cache_dir: &std::path::Path| -> (String, Vec<u8>) {
+        let out = dir.join(tag);
+        let o = railvib()
+            .env("RAILVIB_CACHE_DIR", cache_dir)
+            .args(["run", "--quiet", "--no-ros", "--out"])
+            .arg(&out)
+            .args([
+                "--set",
+                IN_PROCESS,
+                "--set",
+                MODAL,
+                "--set",
+                "motion.profile=\"constant\"",
+                "--set",
+                "motion.end_time=0.02",
+                "--set",
+                "output.plots=false",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{tag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        let kernel = v["track"]["kernel"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        (kernel, std::fs::read(out.join("timeseries.csv")).unwrap())
+    };
+    let (k1, t1) = run("first", &cache);
+    assert!(k1.ends_with("basis built and cached"), "{k1}");
+    let files: Vec<_> = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let (k2, t2) = run("second", &cache);
+    assert!(k2.ends_with("basis loaded from the cache"), "{k2}");
+    assert!(t1 == t2, "the cached basis changed the time series");
+    // Cut the file: not used, rebuilt and stored again.
+    let bytes = std::fs::read(&files[0]).unwrap();
+    std::fs::write(&files[0], &bytes[..bytes.len() / 3]).unwrap();
+    let (k3, t3) = run("damaged", &cache);
+    assert!(k3.ends_with("basis built and cached"), "{k3}");
+    assert!(t1 == t3);
+    assert_eq!(std::fs::read(&files[0]).unwrap().len(), bytes.len());
+    let (k4, t4) = run("off", std::path::Path::new("off"));
+    assert!(k4.ends_with("basis built"), "{k4}");
+    assert!(t1 == t4);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -40,6 +40,9 @@ use crate::track::{TrackError, TrackFigures};
 use faer::{c64, Mat, Side};
 use std::cell::RefCell;
 
+#[path = "modal_cache.rs"]
+mod cache;
+
 /// Masters per shortest bending wavelength the basis keeps.
 const MASTERS_PER_WAVELENGTH: f64 = 8.0;
 
@@ -207,12 +210,17 @@ pub struct ModalBasis {
 impl ModalBasis {
     /// The basis of `track` with the modes up to `f_max` [Hz].
     pub fn build(track: &BeamTrack, f_max: f64) -> Result<Self, ModalError> {
+        Self::build_with(track, f_max, Self::master_spacing(track, f_max), true)
+    }
+
+    /// The masters' largest spacing [elements] for the modes up to `f_max`: an eighth of the
+    /// shortest kept bending wavelength.
+    fn master_spacing(track: &BeamTrack, f_max: f64) -> usize {
         let sec = track.section();
         let omega_max = 2.0 * std::f64::consts::PI * f_max;
         let k_bend = (omega_max * omega_max * sec.rho_a / sec.ei).powf(0.25);
         let spacing = 2.0 * std::f64::consts::PI / k_bend / MASTERS_PER_WAVELENGTH;
-        let max_len = ((spacing / track.element_size()).floor() as usize).max(1);
-        Self::build_with(track, f_max, max_len, true)
+        ((spacing / track.element_size()).floor() as usize).max(1)
     }
 
     /// The basis with masters at most `max_len` elements apart, with the pads' augmentation
@@ -680,6 +688,8 @@ pub struct ModalTimeTrack {
     steps: u64,
     /// Real modal coordinates at a step, for the rail profile (computed once per step).
     q_cache: RefCell<(u64, Vec<f64>)>,
+    /// Where the basis came from (after [`TimeTrack::prepare`]).
+    origin: Option<cache::Origin>,
 }
 
 impl ModalTimeTrack {
@@ -712,6 +722,7 @@ impl ModalTimeTrack {
             n_wheels: 0,
             steps: 0,
             q_cache: RefCell::new((u64::MAX, Vec::new())),
+            origin: None,
         })
     }
 
@@ -887,7 +898,13 @@ impl TimeTrack for ModalTimeTrack {
 
     /// The basis and the tables over the wheels' paths.
     fn prepare(&mut self, wheels: &[WheelStart]) -> Result<(), TrackError> {
-        let basis = ModalBasis::build(&self.track, self.f_max).map_err(TrackError::Modal)?;
+        let max_len = ModalBasis::master_spacing(&self.track, self.f_max);
+        let key = cache::key(&self.track, self.f_max, max_len, true);
+        let (basis, origin) = cache::load_or_build(key, || {
+            ModalBasis::build_with(&self.track, self.f_max, max_len, true)
+        })
+        .map_err(TrackError::Modal)?;
+        self.origin = Some(origin);
         self.prepare_on(basis, wheels);
         Ok(())
     }
@@ -1145,7 +1162,7 @@ impl TimeTrack for ModalTimeTrack {
             threads: 1,
             kernel: match &self.basis {
                 Some(b) => format!(
-                    "modal: {} modes to {:.0} Hz and {} pad modes to {:.0} Hz of {} condensed DOFs",
+                    "modal: {} modes to {:.0} Hz and {} pad modes to {:.0} Hz of {} condensed DOFs{}",
                     b.n_kept,
                     b.f_top,
                     b.n_dyn - b.n_kept,
@@ -1153,7 +1170,12 @@ impl TimeTrack for ModalTimeTrack {
                         .iter()
                         .fold(0.0_f64, |a, &w2| a.max(w2.sqrt()))
                         / (2.0 * std::f64::consts::PI),
-                    b.n_r
+                    b.n_r,
+                    match self.origin {
+                        Some(cache::Origin::Loaded) => ", basis loaded from the cache",
+                        Some(cache::Origin::BuiltAndStored) => ", basis built and cached",
+                        _ => ", basis built",
+                    }
                 ),
                 None => "modal".into(),
             },

@@ -472,16 +472,35 @@ impl ModalBasis {
     }
 
     /// Row `i` of the residual factor at rail node `i` (the deflection row of `R`).
+    #[cfg(test)]
     fn res_row_into(&self, i: usize, out: &mut Vec<f64>) {
+        self.res_row_from(&row_major(&self.res), i, out);
+    }
+
+    /// [`res_row_into`](Self::res_row_into) from the residual factor's row-major copy.
+    fn res_row_from(&self, res_t: &[f64], i: usize, out: &mut Vec<f64>) {
+        let nt = self.res.ncols();
         let (row, n) = self.node_row(i);
         out.clear();
-        out.resize(self.res.ncols(), 0.0);
+        out.resize(nt, 0.0);
         for &(d, w) in &row[..n] {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o += w * self.res[(d, k)];
+            for (o, x) in out.iter_mut().zip(&res_t[d * nt..(d + 1) * nt]) {
+                *o += w * x;
             }
         }
     }
+}
+
+/// The entries of `m` row by row.
+fn row_major(m: &Mat<f64>) -> Vec<f64> {
+    let (r, c) = (m.nrows(), m.ncols());
+    let mut v = vec![0.0; r * c];
+    for j in 0..c {
+        for (i, x) in m.col(j).iter().enumerate() {
+            v[i * c + j] = *x;
+        }
+    }
+    v
 }
 
 /// Per-node tables over the rail nodes the wheels pass.
@@ -515,14 +534,17 @@ impl Tables {
         let nk = basis.n_dyn;
         let nc = basis.complex.len();
         let nt = basis.res.ncols();
-        let mut phi_fine = Mat::<f64>::zeros(n, nk);
+        // Row-major copies of the modes and the residual factor, so that a node's row is a
+        // contiguous combination of at most four condensed rows.
+        let phi_t = row_major(&basis.phi);
+        let res_t = row_major(&basis.res);
+        let mut pk = Mat::<f64>::zeros(n, nk);
         for i in 0..n {
             let (row, len) = basis.node_row(lo + i);
             for k in 0..nk {
-                phi_fine[(i, k)] = row[..len].iter().map(|&(d, w)| w * basis.phi[(d, k)]).sum();
+                pk[(i, k)] = row[..len].iter().map(|&(d, w)| w * phi_t[d * nk + k]).sum();
             }
         }
-        let pk = phi_fine.subcols(0, nk);
         let cplx = |m: &Mat<c64>, transpose: bool| -> (Vec<f64>, Vec<f64>) {
             // pk (n × nk) times m (nk × nc), or times mᵀ when `transpose` (m: nc × nk).
             let (re, im) = if transpose {
@@ -536,37 +558,40 @@ impl Tables {
                     Mat::<f64>::from_fn(nk, nc, |k, j| m[(k, j)].im),
                 )
             };
-            let (a, b) = (pk * &re, pk * &im);
-            let flat = |x: &Mat<f64>| -> Vec<f64> {
-                let mut v = Vec::with_capacity(n * nc);
-                for i in 0..n {
-                    for j in 0..nc {
-                        v.push(x[(i, j)]);
+            let (a, b) = (&pk * &re, &pk * &im);
+            (row_major(&a), row_major(&b))
+        };
+        // Two threads: the deflection and velocity rows beside the input rows and the rest.
+        let (cz, cv, b, tr, phi_all) = std::thread::scope(|scope| {
+            let zv = scope.spawn(|| {
+                (
+                    cplx(&basis.complex.v_q, false),
+                    cplx(&basis.complex.v_v, false),
+                )
+            });
+            let b = cplx(&basis.complex.w, true);
+            let mut tr = vec![0.0; n * nt];
+            for (i, out) in tr.chunks_exact_mut(nt.max(1)).enumerate().take(n) {
+                let (row, len) = basis.node_row(lo + i);
+                for &(d, w) in &row[..len] {
+                    for (o, x) in out.iter_mut().zip(&res_t[d * nt..(d + 1) * nt]) {
+                        *o += w * x;
                     }
                 }
-                v
-            };
-            (flat(&a), flat(&b))
-        };
-        let cz = cplx(&basis.complex.v_q, false);
-        let cv = cplx(&basis.complex.v_v, false);
-        let b = cplx(&basis.complex.w, true);
-        let mut tr = Vec::with_capacity(n * nt);
-        let mut row = Vec::with_capacity(nt);
-        for i in 0..n {
-            basis.res_row_into(lo + i, &mut row);
-            tr.extend_from_slice(&row);
-        }
-        let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
-        let mut phi_all = vec![0.0; n_nodes * nk];
-        for (i, row_out) in phi_all.chunks_exact_mut(nk).enumerate() {
-            let (row, len) = basis.node_row(i);
-            for &(d, w) in &row[..len] {
-                for (k, o) in row_out.iter_mut().enumerate() {
-                    *o += w * basis.phi[(d, k)];
+            }
+            let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
+            let mut phi_all = vec![0.0; n_nodes * nk];
+            for (i, row_out) in phi_all.chunks_exact_mut(nk).enumerate() {
+                let (row, len) = basis.node_row(i);
+                for &(d, w) in &row[..len] {
+                    for (o, x) in row_out.iter_mut().zip(&phi_t[d * nk..(d + 1) * nk]) {
+                        *o += w * x;
+                    }
                 }
             }
-        }
+            let (cz, cv) = zv.join().expect("table thread");
+            (cz, cv, b, tr, phi_all)
+        });
         Self {
             lo,
             n,
@@ -993,10 +1018,11 @@ impl TimeTrack for ModalTimeTrack {
                 // Residual: R Rᵀ and the segments' interior response to their own nodes'
                 // weight.
                 let mut row = Vec::new();
+                let res_t = row_major(&basis.res);
                 r_gravity = (0..tables.n)
                     .map(|i| {
                         let node = tables.lo + i;
-                        basis.res_row_into(node, &mut row);
+                        basis.res_row_from(&res_t, node, &mut row);
                         let mut r: f64 = row.iter().zip(&p_res).map(|(a, b)| a * b).sum();
                         let seg = basis.masters.partition_point(|&m| m <= node) - 1;
                         let m0 = basis.masters[seg];

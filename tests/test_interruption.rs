@@ -115,6 +115,9 @@ fn last_time(out: &Path) -> f64 {
 
 /// An interruption inside the window: the summary's covered window is [start, stop time], the
 /// statistics are the part's (finite, about the static load), and the marker says so.
+///
+/// The beam runs open their window at 0.1 ms: the signal comes once the log holds 64 KB, which
+/// on a loaded 2-core machine was as early as 0.7 ms of the bogie's simulated time.
 fn check_partial_window(r: &Interrupted, tag: &str, wheels: usize) {
     let s = &r.summary;
     let w = s["analysis_window"].as_array().unwrap();
@@ -171,7 +174,7 @@ fn an_in_process_run_interrupted_inside_the_window_gives_partial_figures_and_say
                 "--set",
                 "coupling.transport=\"in_process\"",
                 "--set",
-                "analysis.window_start=0.001",
+                "analysis.window_start=1e-4",
             ],
             LONG_BEAM,
         ]
@@ -222,7 +225,7 @@ fn a_bogie_run_interrupted_in_two_processes_finalises_both_wheels() {
                 "--set",
                 "coupling.transport=\"processes\"",
                 "--set",
-                "analysis.window_start=0.001",
+                "analysis.window_start=1e-4",
             ],
             LONG_BEAM,
         ]

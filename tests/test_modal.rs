@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{case, railvib, simulate, temp_dir};
+use common::{case, run_ok_env, simulate, temp_dir};
 use railvib::output::summary::WheelSummary;
 
 const MODAL: &str = "integration.scheme=\"modal\"";
@@ -232,11 +232,10 @@ fn the_cached_basis_gives_the_same_bytes_and_a_damaged_cache_is_rebuilt() {
     let cache = dir.join("cache");
     let run = |tag: &str, cache_dir: &std::path::Path| -> (String, Vec<u8>) {
         let out = dir.join(tag);
-        let o = railvib()
-            .env("RAILVIB_CACHE_DIR", cache_dir)
-            .args(["run", "--quiet", "--no-ros", "--out"])
-            .arg(&out)
-            .args([
+        run_ok_env(
+            &[("RAILVIB_CACHE_DIR", cache_dir.as_os_str())],
+            &[
+                "--no-ros",
                 "--set",
                 IN_PROCESS,
                 "--set",
@@ -247,13 +246,8 @@ fn the_cached_basis_gives_the_same_bytes_and_a_damaged_cache_is_rebuilt() {
                 "motion.end_time=0.02",
                 "--set",
                 "output.plots=false",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{tag}: {}",
-            String::from_utf8_lossy(&o.stderr)
+            ],
+            &out,
         );
         let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
         let v: serde_json::Value = serde_json::from_str(&summary).unwrap();

@@ -45,7 +45,17 @@ pub fn temp_dir(tag: &str) -> std::path::PathBuf {
 /// Runs `railvib run --quiet --out OUT ARGS…` and fails the test (with the stderr) unless it
 /// succeeds.
 pub fn run_ok(args: &[&str], out: &std::path::Path) -> std::process::Output {
+    run_ok_env(&[], args, out)
+}
+
+/// [`run_ok`] with the environment variables `vars` set for the run.
+pub fn run_ok_env(
+    vars: &[(&str, &std::ffi::OsStr)],
+    args: &[&str],
+    out: &std::path::Path,
+) -> std::process::Output {
     let o = railvib()
+        .envs(vars.iter().copied())
         .args(["run", "--quiet", "--out"])
         .arg(out)
         .args(args)

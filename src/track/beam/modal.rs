@@ -474,17 +474,19 @@ impl ModalBasis {
     /// Row `i` of the residual factor at rail node `i` (the deflection row of `R`).
     #[cfg(test)]
     fn res_row_into(&self, i: usize, out: &mut Vec<f64>) {
-        self.res_row_from(&row_major(&self.res), i, out);
+        out.clear();
+        out.resize(self.res.ncols(), 0.0);
+        self.node_combination(&row_major(&self.res), i, out);
     }
 
-    /// [`res_row_into`](Self::res_row_into) from the residual factor's row-major copy.
-    fn res_row_from(&self, res_t: &[f64], i: usize, out: &mut Vec<f64>) {
-        let nt = self.res.ncols();
+    /// Rail node `i`'s row of a condensed table: `out` (zeroed, `width` long) gets the
+    /// combination of the rows of `rows` (row-major, `width` columns) that carries the node's
+    /// deflection.
+    fn node_combination(&self, rows: &[f64], i: usize, out: &mut [f64]) {
+        let width = out.len();
         let (row, n) = self.node_row(i);
-        out.clear();
-        out.resize(nt, 0.0);
         for &(d, w) in &row[..n] {
-            for (o, x) in out.iter_mut().zip(&res_t[d * nt..(d + 1) * nt]) {
+            for (o, x) in out.iter_mut().zip(&rows[d * width..(d + 1) * width]) {
                 *o += w * x;
             }
         }
@@ -572,22 +574,12 @@ impl Tables {
             let b = cplx(&basis.complex.w, true);
             let mut tr = vec![0.0; n * nt];
             for (i, out) in tr.chunks_exact_mut(nt.max(1)).enumerate().take(n) {
-                let (row, len) = basis.node_row(lo + i);
-                for &(d, w) in &row[..len] {
-                    for (o, x) in out.iter_mut().zip(&res_t[d * nt..(d + 1) * nt]) {
-                        *o += w * x;
-                    }
-                }
+                basis.node_combination(&res_t, lo + i, out);
             }
             let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
             let mut phi_all = vec![0.0; n_nodes * nk];
-            for (i, row_out) in phi_all.chunks_exact_mut(nk).enumerate() {
-                let (row, len) = basis.node_row(i);
-                for &(d, w) in &row[..len] {
-                    for (o, x) in row_out.iter_mut().zip(&phi_t[d * nk..(d + 1) * nk]) {
-                        *o += w * x;
-                    }
-                }
+            for (i, out) in phi_all.chunks_exact_mut(nk).enumerate() {
+                basis.node_combination(&phi_t, i, out);
             }
             let (cz, cv) = zv.join().expect("table thread");
             (cz, cv, b, tr, phi_all)
@@ -1015,14 +1007,12 @@ impl TimeTrack for ModalTimeTrack {
                     u_gravity.0[j] = s.re;
                     u_gravity.1[j] = s.im;
                 }
-                // Residual: R Rᵀ and the segments' interior response to their own nodes'
-                // weight.
-                let mut row = Vec::new();
-                let res_t = row_major(&basis.res);
+                // Residual: R Rᵀ (the tables' rows of R) and the segments' interior response to
+                // their own nodes' weight.
                 r_gravity = (0..tables.n)
                     .map(|i| {
                         let node = tables.lo + i;
-                        basis.res_row_from(&res_t, node, &mut row);
+                        let row = &tables.tr[i * tables.nt..(i + 1) * tables.nt];
                         let mut r: f64 = row.iter().zip(&p_res).map(|(a, b)| a * b).sum();
                         let seg = basis.masters.partition_point(|&m| m <= node) - 1;
                         let m0 = basis.masters[seg];

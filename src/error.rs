@@ -50,6 +50,9 @@ pub enum RunError {
     /// The beam track's modal basis cannot be built.
     #[error("the modal basis of the beam track cannot be built: {0}")]
     Modal(#[from] crate::integrate::modal::ModalError),
+    /// The Newmark scheme's step matrix cannot be factorised.
+    #[error("the Newmark step matrix of the beam track cannot be factorised: {0}")]
+    Newmark(#[from] crate::integrate::banded::BandedError),
     /// The cantilever check of `railvib cantilever` could not be built or solved.
     #[error("{0}")]
     Cantilever(String),
@@ -71,6 +74,7 @@ impl From<TrackError> for RunError {
             TrackError::Static(e) => RunError::Static(e),
             TrackError::Plane(e) => RunError::Plane(e),
             TrackError::Modal(e) => RunError::Modal(e),
+            TrackError::Newmark(e) => RunError::Newmark(e),
             TrackError::Excitation(e) => RunError::Excitation(e),
             TrackError::SweepInterrupted { done, total } => {
                 RunError::SweepInterrupted { done, total }

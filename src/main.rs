@@ -59,10 +59,17 @@ fn exit_code(e: &anyhow::Error) -> i32 {
             PlaneError::Mesh(_) | PlaneError::Element(_) | PlaneError::PadStiffness { .. }
         )
     };
+    let newmark_cfg = |e: &railvib::integrate::banded::BandedError| {
+        matches!(
+            e,
+            railvib::integrate::banded::BandedError::NotPositiveDefinite { .. }
+        )
+    };
     let track_cfg = |e: &TrackError| match e {
         TrackError::Config(_) => true,
         TrackError::Static(s) => static_cfg(s),
         TrackError::Plane(p) => plane_cfg(p),
+        TrackError::Newmark(b) => newmark_cfg(b),
         _ => false,
     };
     let config = |c: &(dyn std::error::Error + 'static)| {
@@ -72,6 +79,7 @@ fn exit_code(e: &anyhow::Error) -> i32 {
                 RunError::Config(_) => true,
                 RunError::Static(s) => static_cfg(s),
                 RunError::Plane(p) => plane_cfg(p),
+                RunError::Newmark(b) => newmark_cfg(b),
                 _ => false,
             })
             || c.downcast_ref::<TrackError>().is_some_and(track_cfg)

@@ -147,6 +147,30 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     ),
     (
         None,
+        "integration.scheme=\"newmark\"\nintegration.time_step=5e-5",
+        "integration.time_step",
+        "(0, 2e-5] s with integration.scheme = \"newmark\"",
+    ),
+    (
+        None,
+        "integration.scheme=\"newmark\"\nintegration.hht_alpha=-0.5",
+        "integration.hht_alpha",
+        "[-1/3, 0]",
+    ),
+    (
+        Some(PLANE),
+        "integration.scheme=\"newmark\"",
+        "integration.scheme",
+        "\"central_difference\" with track.model = \"plane\" (the newmark scheme",
+    ),
+    (
+        Some("beam_single_21_stationary.toml"),
+        "integration.scheme=\"newmark\"",
+        "integration.scheme",
+        "\"central_difference\" with contact.load = \"stationary\" (the newmark scheme",
+    ),
+    (
+        None,
         "motion.end_time=101.0",
         "motion.end_time",
         "(0, 100] s",

@@ -744,15 +744,29 @@ pub enum SchemeKind {
     /// stepped exactly as complex modes, with a static correction and the contact solved
     /// implicitly at each step (the vehicle stays explicit). Beam track only.
     Modal,
+    /// The beam track's full mesh on the implicit Newmark average-acceleration scheme
+    /// (optionally HHT-α damped, `integration.hht_alpha`), its step matrix factorised once, with
+    /// the contact solved implicitly at each step (the vehicle stays explicit): the implicit
+    /// reference of the modal scheme. Beam track only.
+    Newmark,
 }
 
 /// Time integration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegrationConfig {
-    /// Scheme, `"central_difference"` (default) or `"modal"` (beam track only; its step is at
-    /// most `integration.time_step`'s modal limit, 25 µs, the default).
+    /// Scheme, `"central_difference"` (default), `"modal"` or `"newmark"` (both beam track
+    /// only, with the moving load; their steps are at most their accuracy limits, 25 µs for
+    /// `"modal"` and 20 µs for `"newmark"`, their defaults).
     pub scheme: SchemeKind,
+    /// The HHT α of the `"newmark"` scheme, in [-1/3, 0] (default 0: the average-acceleration
+    /// rule, no numerical damping; below 0 the highest frequencies are damped). Unused by the
+    /// other schemes.
+    pub hht_alpha: f64,
+    /// Let the `"modal"` and `"newmark"` schemes run at a `time_step` above their accuracy
+    /// limits (default false: refused). For accuracy studies: the results are then outside
+    /// the accuracy the README's study establishes.
+    pub beyond_accuracy_limit: bool,
     /// Highest undamped frequency the `"modal"` scheme keeps [Hz], in [2000, 20000] (default
     /// 5000), and with the modal scheme at least twice `analysis.band[1]`. The modes above it
     /// answer quasi-statically (the static correction). Unused by the other schemes.
@@ -776,6 +790,8 @@ impl Default for IntegrationConfig {
         Self {
             scheme: SchemeKind::CentralDifference,
             modal_max_frequency: 5000.0,
+            hht_alpha: 0.0,
+            beyond_accuracy_limit: false,
             safety_factor: 0.9,
             time_step: None,
             gravity: false,

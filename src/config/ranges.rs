@@ -330,6 +330,17 @@ pub fn check_run_size(
 /// at 21 and 42 m/s; at 50 µs the high-frequency ½ p-p at 42 m/s is 6.4 % off).
 pub const MODAL_MAX_TIME_STEP: f64 = 25e-6;
 
+/// The range of `integration.hht_alpha`: Hilber, Hughes and Taylor's unconditionally stable,
+/// second-order range.
+pub const HHT_ALPHA_RANGE: (f64, f64) = (-1.0 / 3.0, 0.0);
+
+/// The longest step of the `"newmark"` scheme [s]: its accuracy limit (the accuracy study in
+/// the README).
+pub const NEWMARK_MAX_TIME_STEP: f64 = 20e-6;
+
+/// The `"newmark"` scheme's step when `integration.time_step` is not given [s].
+pub const NEWMARK_DEFAULT_TIME_STEP: f64 = 20e-6;
+
 /// The `"modal"` scheme's step when `integration.time_step` is not given [s]: two steps per
 /// sample of the default 20 kHz time series, and within 0.5 % of the 5 µs figures.
 pub const MODAL_DEFAULT_TIME_STEP: f64 = 25e-6;

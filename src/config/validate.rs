@@ -107,22 +107,27 @@ impl RunConfig {
     /// `integration.scheme` against the track model and its load: the modal scheme is the
     /// moving-load beam track's.
     fn validate_scheme(&self) -> Result<(), ConfigError> {
-        if self.integration.scheme != SchemeKind::Modal {
-            return Ok(());
-        }
+        let name = match self.integration.scheme {
+            SchemeKind::CentralDifference => return Ok(()),
+            SchemeKind::Modal => "modal",
+            SchemeKind::Newmark => "newmark",
+        };
         if self.track.model == TrackModelKind::Plane {
             return Err(ConfigError::range(
                 "integration.scheme",
-                "\"modal\"",
-                "\"central_difference\" with track.model = \"plane\" (the modal scheme is the beam track's)",
+                format!("\"{name}\""),
+                format!("\"central_difference\" with track.model = \"plane\" (the {name} scheme is the beam track's)"),
             ));
         }
         if self.contact.load == ContactLoad::Stationary {
             return Err(ConfigError::range(
                 "integration.scheme",
-                "\"modal\"",
-                "\"central_difference\" with contact.load = \"stationary\" (the modal scheme moves the load)",
+                format!("\"{name}\""),
+                format!("\"central_difference\" with contact.load = \"stationary\" (the {name} scheme moves the load)"),
             ));
+        }
+        if self.integration.scheme != SchemeKind::Modal {
+            return Ok(());
         }
         // The kept modes must reach well past the band the analysis reports: the static
         // correction errs as (f/f_max)², 25 % at half the limit.

@@ -275,13 +275,20 @@ impl TrackNode {
             self.cfg.integration.safety_factor,
             self.cfg.integration.time_step,
         )?;
-        // The modal scheme's own default: its accuracy step, unless stability asks for less.
-        let dt = if self.cfg.integration.scheme == crate::config::SchemeKind::Modal
-            && self.cfg.integration.time_step.is_none()
-        {
-            dt.min(crate::config::ranges::MODAL_DEFAULT_TIME_STEP)
-        } else {
-            dt
+        // The modal and Newmark schemes' own defaults: their accuracy steps, unless stability
+        // asks for less.
+        let own = match self.cfg.integration.scheme {
+            crate::config::SchemeKind::Modal => {
+                Some(crate::config::ranges::MODAL_DEFAULT_TIME_STEP)
+            }
+            crate::config::SchemeKind::Newmark => {
+                Some(crate::config::ranges::NEWMARK_DEFAULT_TIME_STEP)
+            }
+            crate::config::SchemeKind::CentralDifference => None,
+        };
+        let dt = match own {
+            Some(own) if self.cfg.integration.time_step.is_none() => dt.min(own),
+            _ => dt,
         };
         self.plan = ExchangePlan::new(self.communication_step_ns, dt, self.cfg.motion.end_time);
         // What the run costs, now that its step is known: refused before any stepping or any

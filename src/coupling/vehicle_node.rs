@@ -223,9 +223,12 @@ impl VehicleNode {
             self.h / f64::from(s)
         };
         self.scheme = match self.scheme_kind {
-            // The modal scheme is the beam track's; the vehicle stays explicit, so that its
-            // wheels' positions are known before the track solves the contact forces.
-            SchemeKind::CentralDifference | SchemeKind::Modal => CentralDifference { dt },
+            // The modal and Newmark schemes are the beam track's; the vehicle stays explicit,
+            // so that its wheels' positions are known before the track solves the contact
+            // forces.
+            SchemeKind::CentralDifference | SchemeKind::Modal | SchemeKind::Newmark => {
+                CentralDifference { dt }
+            }
         };
         self.workspace = Some(self.scheme.workspace(self.vehicle.as_ref()));
         let s = self

@@ -7,7 +7,12 @@
 //!   update formula for any [`SecondOrderSystem`] (the vehicle node steps with it);
 //! - [`stability`]: its stable step, 2/√λ_max from a model's eigenvalue bound, and the
 //!   configured step checked against it;
-//! - [`static_solve`]: the sparse Cholesky solve of the static start.
+//! - [`static_solve`]: the sparse Cholesky solve of the static start;
+//! - [`newmark`]: the implicit scheme `integration.scheme = "newmark"` (average acceleration,
+//!   optionally HHT-α) on any [`SecondOrderSystem`], on the once-factorised banded step matrix
+//!   of [`banded`];
+//! - [`modal`]: the exact per-mode step of complex modes under a force linear over the step
+//!   (`integration.scheme = "modal"`).
 //!
 //! Specialisations of the same scheme, bit for bit the same update in a faster form: the beam
 //! track's threaded structure-of-arrays solver (`track::beam::explicit`, in displacement form)
@@ -16,8 +21,10 @@
 //! [`stability`]. An implicit or modal integrator is a sibling module here, using only
 //! [`SecondOrderSystem`], and a new arm of `track::time_track`.
 
+pub mod banded;
 pub mod central_difference;
 pub mod modal;
+pub mod newmark;
 pub mod stability;
 pub mod static_solve;
 

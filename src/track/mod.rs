@@ -35,6 +35,9 @@ pub enum TrackError {
     /// The modal basis of the beam track cannot be built.
     #[error("the modal basis of the beam track cannot be built: {0}")]
     Modal(#[from] crate::integrate::modal::ModalError),
+    /// The Newmark scheme's step matrix cannot be factorised.
+    #[error("the Newmark step matrix of the beam track cannot be factorised: {0}")]
+    Newmark(#[from] crate::integrate::banded::BandedError),
     /// The `[[excitation]]` surfaces could not be built (e.g. a CSV changed since the check).
     #[error("the excitation cannot be built: {0}")]
     Excitation(String),
@@ -105,11 +108,14 @@ pub fn time_track(cfg: &RunConfig) -> Result<Box<dyn TimeTrack>, TrackError> {
         (TrackModelKind::Plane, SchemeKind::CentralDifference) => {
             Box::new(plane::time_track::PlaneTimeTrack::new(cfg)?)
         }
-        (TrackModelKind::Plane, SchemeKind::Modal) => {
+        (TrackModelKind::Beam, SchemeKind::Newmark) => {
+            Box::new(beam::newmark::NewmarkTimeTrack::new(cfg)?)
+        }
+        (TrackModelKind::Plane, SchemeKind::Modal | SchemeKind::Newmark) => {
             return Err(TrackError::Config(crate::config::ConfigError::range(
                 "integration.scheme",
-                "\"modal\"",
-                "\"central_difference\" on the plane track (the modal scheme is the beam track's)",
+                format!("{:?}", cfg.integration.scheme).to_lowercase(),
+                "\"central_difference\" on the plane track (the modal and Newmark schemes are the beam track's)",
             )))
         }
     })

@@ -2,7 +2,7 @@
 
 use crate::config::ranges::{
     GRAVITY_ACCELERATION, MODAL_DEFAULT_TIME_STEP, MODAL_MAX_FREQUENCY, MODAL_MAX_TIME_STEP,
-    TIME_STEP,
+    NEWMARK_DEFAULT_TIME_STEP, NEWMARK_MAX_TIME_STEP, TIME_STEP,
 };
 use crate::config::{ConfigError, IntegrationConfig, SchemeKind};
 
@@ -20,18 +20,37 @@ impl IntegrationConfig {
         }
         if let Some(dt) = self.time_step {
             TIME_STEP.check(dt)?;
-            if self.scheme == SchemeKind::Modal && dt > MODAL_MAX_TIME_STEP {
-                return Err(ConfigError::range(
-                    "integration.time_step",
-                    format!("{dt:e} s"),
-                    format!(
-                        "(0, {MODAL_MAX_TIME_STEP:e}] s with integration.scheme = \"modal\" (its \
-                         accuracy limit; unset it for {MODAL_DEFAULT_TIME_STEP:e} s)"
-                    ),
-                ));
+            let limit = match self.scheme {
+                SchemeKind::Modal => Some(("modal", MODAL_MAX_TIME_STEP, MODAL_DEFAULT_TIME_STEP)),
+                SchemeKind::Newmark => {
+                    Some(("newmark", NEWMARK_MAX_TIME_STEP, NEWMARK_DEFAULT_TIME_STEP))
+                }
+                SchemeKind::CentralDifference => None,
+            };
+            if let Some((name, max, default)) = limit {
+                if dt > max && !self.beyond_accuracy_limit {
+                    return Err(ConfigError::range(
+                        "integration.time_step",
+                        format!("{dt:e} s"),
+                        format!(
+                            "(0, {max:e}] s with integration.scheme = \"{name}\" (its accuracy \
+                             limit; unset it for {default:e} s, or set integration.beyond_accuracy_limit = true for an \
+                             accuracy study)"
+                        ),
+                    ));
+                }
             }
         }
         MODAL_MAX_FREQUENCY.check(self.modal_max_frequency)?;
+        // Hilber–Hughes–Taylor's unconditionally stable, second-order range.
+        let (lo, hi) = crate::config::ranges::HHT_ALPHA_RANGE;
+        if !(self.hht_alpha >= lo && self.hht_alpha <= hi) {
+            return Err(ConfigError::range(
+                "integration.hht_alpha",
+                self.hht_alpha,
+                "[-1/3, 0]",
+            ));
+        }
         GRAVITY_ACCELERATION.check(self.gravity_acceleration)?;
         if !(1..=64).contains(&self.threads) {
             return Err(ConfigError::range(

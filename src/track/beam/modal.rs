@@ -29,6 +29,7 @@
 //! nodes the wheels pass (their paths over the run), so that a step costs a few thousand
 //! floating-point operations.
 
+use super::point_contact::{solve_point_forces, static_start};
 use super::time_track::CONTACT_LOAD_MARGIN;
 use super::BeamTrack;
 use crate::config::{RunConfig, MAX_WHEELS};
@@ -646,32 +647,6 @@ fn re_dot(a: &(Vec<f64>, Vec<f64>), br: &[f64], bi: &[f64]) -> f64 {
     s
 }
 
-/// Scalar Hertz contact with its own flexibility: the penetration δ ≥ 0 with
-/// `δ + d·C·δ^{3/2} = δ⁰`, by Newton from δ⁰ (monotone: the left side is convex and increasing).
-#[inline]
-fn hertz_with_flexibility(delta0: f64, d: f64, c: f64) -> f64 {
-    if delta0 <= 0.0 {
-        return 0.0;
-    }
-    if d <= 0.0 {
-        return delta0;
-    }
-    let dc = d * c;
-    let mut x = delta0;
-    for _ in 0..60 {
-        let s = x.sqrt();
-        let g = x + dc * x * s - delta0;
-        let step = g / (1.0 + 1.5 * dc * s);
-        let next = (x - step).max(0.0);
-        if (x - next).abs() <= 1e-15 * delta0 {
-            x = next;
-            break;
-        }
-        x = next;
-    }
-    x
-}
-
 /// The beam track of `integration.scheme = "modal"` behind the time-stepping seam.
 pub struct ModalTimeTrack {
     track: BeamTrack,
@@ -828,33 +803,6 @@ impl ModalTimeTrack {
         z
     }
 
-    /// Solves the wheels' forces for penetrations `delta0` with no force and one-step
-    /// flexibilities `d` (Gauss–Seidel over the wheels around scalar Newton solves).
-    fn solve_forces(&mut self, delta0: &[f64], d: &[[f64; MAX_WHEELS]; MAX_WHEELS]) {
-        let n = delta0.len();
-        let c = self.hertz.constant;
-        for _sweep in 0..100 {
-            let mut change: f64 = 0.0;
-            let mut scale: f64 = 1.0;
-            for a in 0..n {
-                let mut d0 = delta0[a];
-                for b in 0..n {
-                    if b != a {
-                        d0 -= d[a][b] * self.force[b];
-                    }
-                }
-                let delta = hertz_with_flexibility(d0, d[a][a], c);
-                let f = self.hertz.force(delta);
-                change = change.max((f - self.force[a]).abs());
-                scale = scale.max(f);
-                self.force[a] = f;
-            }
-            if n == 1 || change <= 1e-13 * scale {
-                break;
-            }
-        }
-    }
-
     /// Takes `basis` and tabulates it over the wheels' paths.
     fn prepare_on(&mut self, basis: ModalBasis, wheels: &[WheelStart]) {
         let h = self.track.element_size();
@@ -949,27 +897,17 @@ impl TimeTrack for ModalTimeTrack {
             self.prepare(wheels)?;
         }
         // The full mesh's static start, as the explicit track's.
-        let mut f = self.track.gravity_load(self.gravity);
-        let mut weights = Vec::new();
-        for w in wheels {
-            self.track
-                .contact_weights_into(w.x, self.patch, &mut weights);
-            for &(node, c) in &weights {
-                f[node] -= c * w.static_load;
-            }
-        }
-        let u_static = self.track.static_solve(&f)?;
-        if !self.excitation.is_empty() {
-            let starts: Vec<f64> = wheels.iter().map(|w| w.x).collect();
-            self.surface = Surface::build(
-                &self.excitation,
-                &self.excitation_context,
-                &starts,
-                self.patch,
-            )
-            .map_err(TrackError::Excitation)?
-            .0;
-        }
+        let (_, surface) = static_start(
+            &self.track,
+            self.gravity,
+            self.patch,
+            &self.hertz,
+            &self.excitation,
+            &self.excitation_context,
+            wheels,
+            static_z,
+        )?;
+        self.surface = surface;
         let (u_gravity, r_gravity, nc, foh) = {
             let basis = self.basis.as_ref().expect("prepared");
             let tables = self.tables.as_ref().expect("prepared");
@@ -1060,16 +998,6 @@ impl TimeTrack for ModalTimeTrack {
             self.eta.1[j] = pre.im;
         }
         self.u = u;
-        for (i, w) in wheels.iter().enumerate() {
-            self.track
-                .contact_weights_into(w.x, self.patch, &mut weights);
-            let rail: f64 = weights.iter().map(|&(node, c)| c * u_static[node]).sum();
-            static_z[i] = if self.surface.is_smooth() {
-                rail - self.hertz.penetration(w.static_load)
-            } else {
-                rail + self.surface.height(i, w.x) - self.hertz.penetration(w.static_load)
-            };
-        }
         self.steps = 0;
         Ok(())
     }
@@ -1094,7 +1022,7 @@ impl TimeTrack for ModalTimeTrack {
                 d[a][b] = self.one_step_flexibility(a, b);
             }
         }
-        self.solve_forces(&delta0[..n], &d);
+        solve_point_forces(&self.hertz, &delta0[..n], &d, &mut self.force);
         // The step's input: the weight and the wheels' forces on the rail (downwards).
         let (ur, ui) = (&mut self.u.0, &mut self.u.1);
         ur.copy_from_slice(&self.u_gravity.0);

@@ -3,6 +3,7 @@
 //! solver of [`super::explicit`].
 
 use super::explicit::{BeamExplicit, ThreadLayout};
+use super::point_contact::static_start;
 use super::BeamTrack;
 use crate::config::{RunConfig, MAX_WHEELS};
 use crate::contact::{Hertz, Surface};
@@ -130,38 +131,21 @@ impl TimeTrack for BeamTimeTrack {
         let Some(track) = self.track.take() else {
             return Ok(());
         };
-        let mut f = track.gravity_load(self.gravity);
-        let mut weights = Vec::new();
-        for w in wheels {
-            track.contact_weights_into(w.x, self.patch, &mut weights);
-            for &(node, c) in &weights {
-                f[node] -= c * w.static_load;
-            }
-        }
-        let u = track.static_solve(&f)?;
+        let (u, surface) = static_start(
+            &track,
+            self.gravity,
+            self.patch,
+            &self.hertz,
+            &self.excitation,
+            &self.excitation_context,
+            wheels,
+            static_z,
+        )?;
+        self.surface = surface;
         let v = vec![0.0; u.len()];
-        if !self.excitation.is_empty() {
-            let starts: Vec<f64> = wheels.iter().map(|w| w.x).collect();
-            self.surface = Surface::build(
-                &self.excitation,
-                &self.excitation_context,
-                &starts,
-                self.patch,
-            )
-            .map_err(TrackError::Excitation)?
-            .0;
-        }
         for (i, w) in wheels.iter().enumerate() {
-            track.contact_weights_into(w.x, self.patch, &mut weights);
-            let rail: f64 = weights.iter().map(|&(node, c)| c * u[node]).sum();
-            // The wheel sits on the irregular surface: δ_static = rail − z + r.
-            static_z[i] = if self.surface.is_smooth() {
-                rail - self.hertz.penetration(w.static_load)
-            } else {
-                rail + self.surface.height(i, w.x) - self.hertz.penetration(w.static_load)
-            };
             // The contact of the start, until the first step's (for the energy audit).
-            self.weights[i].clone_from(&weights);
+            track.contact_weights_into(w.x, self.patch, &mut self.weights[i]);
             self.x[i] = w.x;
         }
         let mut solver =

@@ -206,6 +206,53 @@ pub struct ModalBasis {
     complex: ComplexModes,
     /// Highest kept frequency [Hz].
     f_top: f64,
+    /// The condensed DOFs' rows of the complex modes and of the residual factor (built with
+    /// the basis and cached with it, so that a run's tables are combinations of them).
+    rows: CondensedRows,
+}
+
+/// Row-major tables over the condensed DOFs: a rail node's rows are combinations of at most
+/// four of them ([`ModalBasis::node_combination`]).
+#[derive(Debug, Clone, PartialEq)]
+struct CondensedRows {
+    /// Deflection of each complex mode at each condensed DOF, Re and Im, n_r × nc.
+    cz: (Vec<f64>, Vec<f64>),
+    /// Velocity of each complex mode.
+    cv: (Vec<f64>, Vec<f64>),
+    /// Input of each complex mode for a unit upward force on the DOF.
+    b: (Vec<f64>, Vec<f64>),
+    /// The residual factor, n_r × n_res.
+    tr: Vec<f64>,
+}
+
+impl CondensedRows {
+    /// The rows of the modes `phi` (n_r × n_dyn) through the complex modes, and of `res`.
+    fn new(phi: &Mat<f64>, res: &Mat<f64>, complex: &ComplexModes) -> Self {
+        let (nk, nc) = (phi.ncols(), complex.len());
+        let cplx = |m: &Mat<c64>, transpose: bool| -> (Vec<f64>, Vec<f64>) {
+            // phi (n_r × nk) times m (nk × nc), or times mᵀ when `transpose` (m: nc × nk).
+            let part = |re: bool| {
+                Mat::<f64>::from_fn(nk, nc, |k, j| {
+                    let v = if transpose { m[(j, k)] } else { m[(k, j)] };
+                    if re {
+                        v.re
+                    } else {
+                        v.im
+                    }
+                })
+            };
+            let (a, b) = (phi * part(true), phi * part(false));
+            (row_major(&a), row_major(&b))
+        };
+        // Two threads: the deflection and velocity rows beside the input rows.
+        std::thread::scope(|scope| {
+            let zv = scope.spawn(|| (cplx(&complex.v_q, false), cplx(&complex.v_v, false)));
+            let b = cplx(&complex.w, true);
+            let tr = row_major(res);
+            let (cz, cv) = zv.join().expect("table thread");
+            Self { cz, cv, b, tr }
+        })
+    }
 }
 
 impl ModalBasis {
@@ -403,6 +450,7 @@ impl ModalBasis {
         // Modal damping Φᵀ C Φ of the stepped modes.
         let cm = phi_dyn.transpose() * &c * &phi_dyn;
         let complex = complex_modes(&omega2_dyn, &cm)?;
+        let rows = CondensedRows::new(&phi_dyn, &res, &complex);
         Ok(Self {
             masters,
             seg_kind,
@@ -415,6 +463,7 @@ impl ModalBasis {
             n_dyn,
             complex,
             f_top,
+            rows,
         })
     }
 
@@ -526,75 +575,33 @@ struct Tables {
     /// The residual factor's deflection rows, n × nt (the residual flexibility between two
     /// nodes is the dot product of their rows, plus the segments' interior flexibility).
     tr: Vec<f64>,
-    /// Stepped modes' deflection (real) at every rail node, n_nodes × n_dyn (for the rail
-    /// profile).
-    phi_all: Vec<f64>,
 }
 
 impl Tables {
+    /// The rows of rail nodes `lo ..= hi`: each a combination of at most four condensed rows.
     fn build(basis: &ModalBasis, lo: usize, hi: usize) -> Self {
         let n = hi - lo + 1;
-        let nk = basis.n_dyn;
         let nc = basis.complex.len();
         let nt = basis.res.ncols();
-        // Row-major copies of the modes and the residual factor, so that a node's row is a
-        // contiguous combination of at most four condensed rows.
-        let phi_t = row_major(&basis.phi);
-        let res_t = row_major(&basis.res);
-        let mut pk = Mat::<f64>::zeros(n, nk);
-        for i in 0..n {
-            let (row, len) = basis.node_row(lo + i);
-            for k in 0..nk {
-                pk[(i, k)] = row[..len].iter().map(|&(d, w)| w * phi_t[d * nk + k]).sum();
+        let r = &basis.rows;
+        let table = |rows: &[f64], width: usize| -> Vec<f64> {
+            let mut t = vec![0.0; n * width];
+            if width > 0 {
+                for (i, out) in t.chunks_exact_mut(width).enumerate() {
+                    basis.node_combination(rows, lo + i, out);
+                }
             }
-        }
-        let cplx = |m: &Mat<c64>, transpose: bool| -> (Vec<f64>, Vec<f64>) {
-            // pk (n × nk) times m (nk × nc), or times mᵀ when `transpose` (m: nc × nk).
-            let (re, im) = if transpose {
-                (
-                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(j, k)].re),
-                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(j, k)].im),
-                )
-            } else {
-                (
-                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(k, j)].re),
-                    Mat::<f64>::from_fn(nk, nc, |k, j| m[(k, j)].im),
-                )
-            };
-            let (a, b) = (&pk * &re, &pk * &im);
-            (row_major(&a), row_major(&b))
+            t
         };
-        // Two threads: the deflection and velocity rows beside the input rows and the rest.
-        let (cz, cv, b, tr, phi_all) = std::thread::scope(|scope| {
-            let zv = scope.spawn(|| {
-                (
-                    cplx(&basis.complex.v_q, false),
-                    cplx(&basis.complex.v_v, false),
-                )
-            });
-            let b = cplx(&basis.complex.w, true);
-            let mut tr = vec![0.0; n * nt];
-            for (i, out) in tr.chunks_exact_mut(nt.max(1)).enumerate().take(n) {
-                basis.node_combination(&res_t, lo + i, out);
-            }
-            let n_nodes = *basis.masters.last().expect("two masters at least") + 1;
-            let mut phi_all = vec![0.0; n_nodes * nk];
-            for (i, out) in phi_all.chunks_exact_mut(nk).enumerate() {
-                basis.node_combination(&phi_t, i, out);
-            }
-            let (cz, cv) = zv.join().expect("table thread");
-            (cz, cv, b, tr, phi_all)
-        });
         Self {
             lo,
             n,
             nc,
             nt,
-            cz,
-            cv,
-            b,
-            tr,
-            phi_all,
+            cz: (table(&r.cz.0, nc), table(&r.cz.1, nc)),
+            cv: (table(&r.cv.0, nc), table(&r.cv.1, nc)),
+            b: (table(&r.b.0, nc), table(&r.b.1, nc)),
+            tr: table(&r.tr, nt),
         }
     }
 
@@ -640,11 +647,46 @@ fn interpolate(out: &mut [f64], table: &[f64], width: usize, rows: &[(usize, f64
 /// Re(Σ a_j b_j) of split complex vectors.
 #[inline]
 fn re_dot(a: &(Vec<f64>, Vec<f64>), br: &[f64], bi: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for j in 0..br.len() {
-        s += a.0[j] * br[j] - a.1[j] * bi[j];
+    dot(&a.0, br) - dot(&a.1, bi)
+}
+
+/// `Σ_{j<n} term(j)` with four partial sums (j mod 4), in a fixed order.
+#[inline]
+fn sum4(n: usize, term: impl Fn(usize) -> f64) -> f64 {
+    let mut acc = [0.0; 4];
+    let whole = n - n % 4;
+    let mut j = 0;
+    while j < whole {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += term(j + k);
+        }
+        j += 4;
     }
-    s
+    let mut tail = 0.0;
+    for j in whole..n {
+        tail += term(j);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `Σ a_j b_j` with four partial sums (the sums are latency-bound otherwise), in a fixed order.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The beam track of `integration.scheme = "modal"` behind the time-stepping seam.
@@ -678,8 +720,9 @@ pub struct ModalTimeTrack {
     force: [f64; MAX_WHEELS],
     n_wheels: usize,
     steps: u64,
-    /// Real modal coordinates at a step, for the rail profile (computed once per step).
-    q_cache: RefCell<(u64, Vec<f64>)>,
+    /// The stepped modes' deflection at the condensed DOFs at a step, for the rail profile:
+    /// `(step, stamp per DOF, value per DOF)`, each DOF computed when first asked for.
+    profile: RefCell<(u64, Vec<u64>, Vec<f64>)>,
     /// Where the basis came from (after [`TimeTrack::prepare`]).
     origin: Option<cache::Origin>,
 }
@@ -713,7 +756,7 @@ impl ModalTimeTrack {
             force: [0.0; MAX_WHEELS],
             n_wheels: 0,
             steps: 0,
-            q_cache: RefCell::new((u64::MAX, Vec::new())),
+            profile: RefCell::new((0, Vec::new(), Vec::new())),
             origin: None,
         })
     }
@@ -767,7 +810,7 @@ impl ModalTimeTrack {
     fn residual(&self, a: usize, b: usize) -> f64 {
         let basis = self.basis.as_ref().expect("basis after the start");
         let (ra, rb) = (&self.rows[a].tr, &self.rows[b].tr);
-        let mut r: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+        let mut r = dot(ra, rb);
         for &(p, wp) in &self.weights[a] {
             for &(q, wq) in &self.weights[b] {
                 r += wp * wq * basis.interior_flexibility(p, q);
@@ -781,14 +824,14 @@ impl ModalTimeTrack {
     fn one_step_flexibility(&self, a: usize, b: usize) -> f64 {
         let g1 = &self.foh.as_ref().expect("step after the start").g1;
         let (ca, bb) = (&self.rows[a].cz, &self.rows[b].b);
-        let mut s = 0.0;
-        for j in 0..g1.0.len() {
-            // Re(c · g₁ · b).
+        // Re(c · g₁ · b), four partial sums.
+        let term = |j: usize| {
             let (gr, gi) = (g1.0[j], g1.1[j]);
             let (br, bi) = (bb.0[j], bb.1[j]);
             let (pr, pi) = (gr * br - gi * bi, gr * bi + gi * br);
-            s += ca.0[j] * pr - ca.1[j] * pi;
-        }
+            ca.0[j] * pr - ca.1[j] * pi
+        };
+        let s = sum4(g1.0.len(), term);
         s + self.residual(a, b)
     }
 
@@ -823,27 +866,34 @@ impl ModalTimeTrack {
         self.tables = Some(tables);
     }
 
-    /// The real modal coordinates q of the current state (cached per step).
-    fn modal_coordinates(&self) -> std::cell::Ref<'_, (u64, Vec<f64>)> {
-        {
-            let mut cache = self.q_cache.borrow_mut();
-            if cache.0 != self.steps {
-                if let Some(basis) = &self.basis {
-                    let nk = basis.n_dyn;
-                    cache.1.resize(nk, 0.0);
-                    for k in 0..nk {
-                        let mut q = 0.0;
-                        for j in 0..self.eta.0.len() {
-                            let v = basis.complex.v_q[(k, j)];
-                            q += v.re * self.eta.0[j] - v.im * self.eta.1[j];
-                        }
-                        cache.1[k] = q;
-                    }
-                }
-                cache.0 = self.steps;
-            }
+    /// The stepped modes' deflection at rail node `node` now: a combination of at most four
+    /// condensed DOFs' deflections `Re(c_d · η)`, each computed once per step.
+    fn node_deflection(&self, node: usize) -> f64 {
+        let Some(basis) = &self.basis else {
+            return 0.0;
+        };
+        let nc = basis.complex.len();
+        let mut p = self.profile.borrow_mut();
+        let (step, stamp, value) = &mut *p;
+        if stamp.len() != basis.n_r {
+            stamp.clear();
+            stamp.resize(basis.n_r, u64::MAX);
+            value.clear();
+            value.resize(basis.n_r, 0.0);
         }
-        self.q_cache.borrow()
+        *step = self.steps;
+        let (row, len) = basis.node_row(node);
+        let mut z = 0.0;
+        for &(d, w) in &row[..len] {
+            if stamp[d] != self.steps {
+                let r = &basis.rows.cz;
+                value[d] = dot(&r.0[d * nc..(d + 1) * nc], &self.eta.0)
+                    - dot(&r.1[d * nc..(d + 1) * nc], &self.eta.1);
+                stamp[d] = self.steps;
+            }
+            z += w * value[d];
+        }
+        z
     }
 }
 
@@ -1078,13 +1128,11 @@ impl TimeTrack for ModalTimeTrack {
         };
         let (cv, (er, ei), (ur, ui)) = (&self.rows[i].cv, &self.eta, &self.u);
         let (gr, gi) = (&foh.g1.0, &foh.g1.1);
-        let mut s = 0.0;
-        for j in 0..er.len() {
+        sum4(er.len(), |j| {
             let r = er[j] + gr[j] * ur[j] - gi[j] * ui[j];
             let m = ei[j] + gr[j] * ui[j] + gi[j] * ur[j];
-            s += cv.0[j] * r - cv.1[j] * m;
-        }
-        s
+            cv.0[j] * r - cv.1[j] * m
+        })
     }
 
     fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
@@ -1134,23 +1182,8 @@ impl TimeTrack for ModalTimeTrack {
     /// The stepped modes' deflection at `x` (the static correction under the wheels is in
     /// each step's `z_rail`, not in this profile).
     fn rail_z(&self, x: f64) -> f64 {
-        let Some(basis) = &self.basis else {
-            return 0.0;
-        };
-        let q = self.modal_coordinates();
-        let Some(t) = self.tables.as_ref() else {
-            return 0.0;
-        };
-        let nk = basis.n_dyn;
         let (e, xi) = self.track.locate(x);
-        let dot = |node: usize| -> f64 {
-            t.phi_all[node * nk..(node + 1) * nk]
-                .iter()
-                .zip(&q.1)
-                .map(|(p, q)| p * q)
-                .sum()
-        };
-        (1.0 - xi) * dot(e) + xi * dot(e + 1)
+        (1.0 - xi) * self.node_deflection(e) + xi * self.node_deflection(e + 1)
     }
 
     fn sleeper_spacing(&self) -> f64 {

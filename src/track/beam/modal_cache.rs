@@ -12,7 +12,7 @@
 //! `$XDG_CACHE_HOME/railvib`, else `$HOME/.cache/railvib`; the files are
 //! `modal-<key>.bin`, about 30 MB each on the default track.
 
-use super::{ComplexModes, ModalBasis, Segment};
+use super::{ComplexModes, CondensedRows, ModalBasis, Segment};
 use crate::track::beam::BeamTrack;
 use faer::{c64, Mat};
 use std::path::PathBuf;
@@ -192,7 +192,8 @@ pub(super) fn encode(basis: &ModalBasis, key: u64) -> Vec<u8> {
     w.u64(basis.n_r as u64);
     w.f64s(&basis.omega2);
     w.mat(&basis.phi);
-    w.mat(&basis.res);
+    // The residual factor is stored once, row-major in the condensed rows.
+    w.u64(basis.res.ncols() as u64);
     w.u64(basis.n_kept as u64);
     w.u64(basis.n_dyn as u64);
     let c = &basis.complex;
@@ -206,6 +207,10 @@ pub(super) fn encode(basis: &ModalBasis, key: u64) -> Vec<u8> {
     w.cmat(&c.w);
     w.cmat(&c.w_q);
     w.f64(basis.f_top);
+    let r = &basis.rows;
+    for v in [&r.cz.0, &r.cz.1, &r.cv.0, &r.cv.1, &r.b.0, &r.b.1, &r.tr] {
+        w.f64s(v);
+    }
     w.0
 }
 
@@ -246,7 +251,7 @@ pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
     let n_r = r.usize()?;
     let omega2 = r.f64s()?;
     let phi = r.mat()?;
-    let res = r.mat()?;
+    let nt = r.usize()?;
     let n_kept = r.usize()?;
     let n_dyn = r.usize()?;
     let nl = r.len(16)?;
@@ -262,6 +267,13 @@ pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
         w_q: r.cmat()?,
     };
     let f_top = r.f64()?;
+    let mut v = || r.f64s();
+    let rows = CondensedRows {
+        cz: (v()?, v()?),
+        cv: (v()?, v()?),
+        b: (v()?, v()?),
+        tr: v()?,
+    };
     // Whole and consistent: nothing left over, and every dimension agrees.
     let nc = complex.lambda.len();
     let consistent = r.0.is_empty()
@@ -276,12 +288,21 @@ pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
         && n_kept <= n_dyn
         && omega2.len() == n_dyn
         && (phi.nrows(), phi.ncols()) == (n_r, n_dyn)
-        && res.nrows() == n_r
         && (complex.v_q.nrows(), complex.v_q.ncols()) == (n_dyn, nc)
         && (complex.v_v.nrows(), complex.v_v.ncols()) == (n_dyn, nc)
         && (complex.w.nrows(), complex.w.ncols()) == (nc, n_dyn)
-        && (complex.w_q.nrows(), complex.w_q.ncols()) == (nc, n_dyn);
-    consistent.then_some(ModalBasis {
+        && (complex.w_q.nrows(), complex.w_q.ncols()) == (nc, n_dyn)
+        && [
+            &rows.cz.0, &rows.cz.1, &rows.cv.0, &rows.cv.1, &rows.b.0, &rows.b.1,
+        ]
+        .iter()
+        .all(|t| Some(t.len()) == n_r.checked_mul(nc))
+        && Some(rows.tr.len()) == n_r.checked_mul(nt);
+    if !consistent {
+        return None;
+    }
+    let res = Mat::<f64>::from_fn(n_r, nt, |i, j| rows.tr[i * nt + j]);
+    Some(ModalBasis {
         masters,
         seg_kind,
         kinds,
@@ -293,6 +314,7 @@ pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
         n_dyn,
         complex,
         f_top,
+        rows,
     })
 }
 

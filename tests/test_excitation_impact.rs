@@ -1,7 +1,8 @@
 //! Wheel flats on the beam track: the impact converges in the time step and the element size,
-//! the raw profile hits harder than the rigid wheel's centre trajectory, and through loss of
+//! the raw profile hits harder than the rigid wheel's centre trajectory, through loss of
 //! contact and re-impact the undamped system gains no energy beyond the work the moving
-//! surface does on the contact.
+//! surface does on the contact, and the fast schemes (Newmark, modal) follow the explicit
+//! impact.
 //!
 //! A new (sharp-edged) 50 mm flat on the 0.46 m wheel, 0.68 mm deep, at a constant 42 m/s on a
 //! 30-bay track: the flat reaches the rail 0.8 m after the start (t ≈ 19 ms), and the wheel
@@ -243,4 +244,50 @@ fn through_loss_of_contact_and_re_impact_the_undamped_system_gains_no_energy() {
         (1.6..2.4).contains(&ratio),
         "the drift does not halve with the step (ratio {ratio:.2}): not the work estimate's first-order error"
     );
+}
+
+/// The fast schemes through the flat's impact, loss of contact and re-impact: the Newmark
+/// reference at 5 µs and at its default 20 µs, and the modal scheme at its default 25 µs,
+/// against the explicit run (0.76 µs). The peak within 1 %; the time without contact and the
+/// re-impact's position within what the step resolves (one step, and the distance rolled in
+/// one step). Measured: peaks +0.02 %, +0.02 %, +0.39 %; without contact +3.0, +13.0,
+/// +3.0 µs; re-impact +0.18, +0.60, +0.60 mm.
+#[test]
+fn the_fast_schemes_follow_the_explicit_impact() {
+    let trajectory = flat("trajectory");
+    let (p0, lost0, at0) = impact(&case(&trajectory, &[]));
+    println!("explicit: peak {p0:.1} N, {lost0:.4e} s without contact, re-impact at {at0:.5} m");
+    for (label, sets, dt) in [
+        (
+            "newmark 5 µs",
+            vec![
+                "integration.scheme=\"newmark\"",
+                "integration.time_step=5e-6",
+            ],
+            5e-6,
+        ),
+        (
+            "newmark 20 µs",
+            vec!["integration.scheme=\"newmark\""],
+            20e-6,
+        ),
+        ("modal 25 µs", vec!["integration.scheme=\"modal\""], 25e-6),
+    ] {
+        let (p, lost, at) = impact(&case(&trajectory, &sets));
+        println!(
+            "{label}: peak {p:.1} N ({:+.2} %), {lost:.4e} s without contact ({:+.2} %), re-impact at {at:.5} m ({:+.2} mm)",
+            (p / p0 - 1.0) * 100.0,
+            (lost / lost0 - 1.0) * 100.0,
+            (at - at0) * 1e3
+        );
+        assert!((p / p0 - 1.0).abs() < 0.01, "{label}: peak {p} vs {p0}");
+        assert!(
+            (lost - lost0).abs() <= dt + 1e-6,
+            "{label}: {lost} s without contact vs {lost0} s"
+        );
+        assert!(
+            (at - at0).abs() <= SPEED * dt + 1e-4,
+            "{label}: re-impact at {at} vs {at0}"
+        );
+    }
 }

@@ -174,16 +174,29 @@ fn own_run(config: &str, extra: &[&str], tag: &str) -> PathBuf {
 
 /// The FMU driven by FMPy with the config's vehicle matches railvib's own run.
 fn fmu_matches(config: &str, interface: &str, fmi: &str) {
+    fmu_matches_with(config, interface, fmi, &[]);
+}
+
+/// [`fmu_matches`] with further `--set` overrides.
+fn fmu_matches_with(config: &str, interface: &str, fmi: &str, extra: &[&str]) {
     let kind = format!("coupling.interface=\"{interface}\"");
-    let tag = format!("fmu-{interface}-{fmi}");
-    let fmu = build_fmu(config, &[&kind], fmi, &tag);
+    let tag = format!(
+        "fmu-{interface}-{fmi}{}",
+        extra
+            .concat()
+            .replace(|c: char| !c.is_ascii_alphanumeric(), "")
+    );
+    let sets: Vec<&str> = std::iter::once(kind.as_str())
+        .chain(extra.iter().copied())
+        .collect();
+    let fmu = build_fmu(config, &sets, fmi, &tag);
     let folder = common::temp_dir(&tag).join("fmu-run");
     let (code, json, out) = master(&fmu, &["--run-folder", &folder.display().to_string()]);
     assert_eq!(code, 0, "{out}");
     assert_eq!(json["interface"], interface);
     assert_eq!(json["steps"], json["exchanges"]);
     assert!(json["exchanges"].as_u64().unwrap() >= 399);
-    let own = own_run(config, &[&kind], &tag);
+    let own = own_run(config, &sets, &tag);
     same_numbers(&folder, &own);
     let _ = std::fs::remove_file(&fmu);
 }
@@ -253,6 +266,15 @@ fn fmi2_axle_bogie_matches_railvibs_own_run() {
 #[test]
 fn fmi3_contact_bogie_matches_railvibs_own_run() {
     fmu_matches("launch_configs/beam_bogie_21.toml", "contact", "3");
+}
+
+/// The fast beam schemes inside the FMU: the same numbers as railvib's own run of them.
+#[test]
+fn fmi3_contact_single_wheel_on_the_fast_schemes_matches_railvibs_own_run() {
+    for scheme in ["modal", "newmark"] {
+        let s = format!("integration.scheme=\"{scheme}\"");
+        fmu_matches_with("launch_configs/beam_single_21.toml", "contact", "3", &[&s]);
+    }
 }
 
 /// The iceoryx2 services of run ids starting with `prefix`, and the nodes (alive or dead) of

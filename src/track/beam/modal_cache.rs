@@ -112,21 +112,50 @@ impl Writer {
     }
 }
 
-struct Reader<'a>(&'a [u8]);
+/// A decoder over any byte stream whose length is known (a file, streamed straight into
+/// the basis's vectors without a copy of the whole file; or a slice, in the tests).
+struct Reader<R: std::io::Read> {
+    r: R,
+    /// Bytes not read yet.
+    left: u64,
+    /// Staging for blocks of numbers.
+    block: Vec<u8>,
+}
 
-impl Reader<'_> {
+impl<R: std::io::Read> Reader<R> {
+    fn new(r: R, len: u64) -> Self {
+        Self {
+            r,
+            left: len,
+            block: Vec::new(),
+        }
+    }
+    fn exact(&mut self, buf: &mut [u8]) -> Option<()> {
+        let n = buf.len() as u64;
+        if n > self.left {
+            return None;
+        }
+        self.r.read_exact(buf).ok()?;
+        self.left -= n;
+        Some(())
+    }
+    /// Whether every byte was read and the stream holds no more.
+    fn finished(&mut self) -> bool {
+        let mut one = [0u8; 1];
+        self.left == 0 && matches!(self.r.read(&mut one), Ok(0))
+    }
     fn u64(&mut self) -> Option<u64> {
-        let (head, rest) = self.0.split_first_chunk::<8>()?;
-        self.0 = rest;
-        Some(u64::from_le_bytes(*head))
+        let mut b = [0u8; 8];
+        self.exact(&mut b)?;
+        Some(u64::from_le_bytes(b))
     }
     fn f64(&mut self) -> Option<f64> {
         self.u64().map(f64::from_bits)
     }
-    /// A length that the rest of the file can hold at `width` bytes per item.
+    /// A length that the rest of the stream can hold at `width` bytes per item.
     fn len(&mut self, width: usize) -> Option<usize> {
         let n = usize::try_from(self.u64()?).ok()?;
-        (n.checked_mul(width)? <= self.0.len()).then_some(n)
+        (n.checked_mul(width)? as u64 <= self.left).then_some(n)
     }
     fn usize(&mut self) -> Option<usize> {
         usize::try_from(self.u64()?).ok()
@@ -135,21 +164,44 @@ impl Reader<'_> {
         let n = self.len(8)?;
         (0..n).map(|_| self.usize()).collect()
     }
+    /// Fills `out` with the next `out.len()` numbers, a block at a time.
+    fn fill(&mut self, out: &mut [f64]) -> Option<()> {
+        const BLOCK: usize = 1 << 13;
+        let mut block = std::mem::take(&mut self.block);
+        block.resize(8 * BLOCK, 0);
+        let mut ok = Some(());
+        for chunk in out.chunks_mut(BLOCK) {
+            let bytes = &mut block[..8 * chunk.len()];
+            ok = self.exact(bytes);
+            if ok.is_none() {
+                break;
+            }
+            for (x, b) in chunk.iter_mut().zip(bytes.chunks_exact(8)) {
+                *x = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+            }
+        }
+        self.block = block;
+        ok
+    }
     fn f64s(&mut self) -> Option<Vec<f64>> {
         let n = self.len(8)?;
-        (0..n).map(|_| self.f64()).collect()
+        let mut v = vec![0.0; n];
+        self.fill(&mut v)?;
+        Some(v)
     }
     fn dims(&mut self, width: usize) -> Option<(usize, usize)> {
         let r = self.usize()?;
         let c = self.usize()?;
-        (r.checked_mul(c)?.checked_mul(width)? <= self.0.len()).then_some((r, c))
+        (r.checked_mul(c)?.checked_mul(width)? as u64 <= self.left).then_some((r, c))
     }
     fn mat(&mut self) -> Option<Mat<f64>> {
         let (r, c) = self.dims(8)?;
         let mut m = Mat::<f64>::zeros(r, c);
+        let mut col = vec![0.0; r];
         for j in 0..c {
-            for i in 0..r {
-                m[(i, j)] = self.f64()?;
+            self.fill(&mut col)?;
+            for (i, &x) in col.iter().enumerate() {
+                m[(i, j)] = x;
             }
         }
         Some(m)
@@ -157,9 +209,11 @@ impl Reader<'_> {
     fn cmat(&mut self) -> Option<Mat<c64>> {
         let (r, c) = self.dims(16)?;
         let mut m = Mat::<c64>::zeros(r, c);
+        let mut col = vec![0.0; 2 * r];
         for j in 0..c {
+            self.fill(&mut col)?;
             for i in 0..r {
-                m[(i, j)] = c64::new(self.f64()?, self.f64()?);
+                m[(i, j)] = c64::new(col[2 * i], col[2 * i + 1]);
             }
         }
         Some(m)
@@ -215,10 +269,25 @@ pub(super) fn encode(basis: &ModalBasis, key: u64) -> Vec<u8> {
 }
 
 /// The basis in `bytes` if they hold one under `key` and are whole and consistent.
+#[cfg(test)]
 pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
-    let rest = bytes.strip_prefix(MAGIC)?;
-    let mut r = Reader(rest);
-    if r.u64()? != key {
+    decode_from(Reader::new(bytes, bytes.len() as u64), key)
+}
+
+/// The basis in the file at `path` if it holds one under `key` and is whole and consistent.
+fn decode_file(path: &std::path::Path, key: u64) -> Option<ModalBasis> {
+    let file = std::fs::File::open(path).ok()?;
+    let len = file.metadata().ok()?.len();
+    decode_from(
+        Reader::new(std::io::BufReader::with_capacity(1 << 16, file), len),
+        key,
+    )
+}
+
+fn decode_from<R: std::io::Read>(mut r: Reader<R>, key: u64) -> Option<ModalBasis> {
+    let mut magic = [0u8; MAGIC.len()];
+    r.exact(&mut magic)?;
+    if &magic != MAGIC || r.u64()? != key {
         return None;
     }
     let masters = r.usizes()?;
@@ -276,7 +345,7 @@ pub(super) fn decode(bytes: &[u8], key: u64) -> Option<ModalBasis> {
     };
     // Whole and consistent: nothing left over, and every dimension agrees.
     let nc = complex.lambda.len();
-    let consistent = r.0.is_empty()
+    let consistent = r.finished()
         && masters.len() >= 2
         && seg_kind.len() + 1 == masters.len()
         && seg_kind.iter().all(|&k| k < kinds.len())
@@ -339,7 +408,7 @@ pub(super) fn load_or_build<E>(
         return build().map(|b| (b, Origin::Built));
     };
     let file = path(&dir, key);
-    if let Some(basis) = std::fs::read(&file).ok().and_then(|b| decode(&b, key)) {
+    if let Some(basis) = decode_file(&file, key) {
         return Ok((basis, Origin::Loaded));
     }
     let basis = build()?;

@@ -7,7 +7,8 @@
 //!   update formula for any [`SecondOrderSystem`] (the vehicle node steps with it);
 //! - [`stability`]: its stable step, 2/√λ_max from a model's eigenvalue bound, and the
 //!   configured step checked against it;
-//! - [`static_solve`]: the sparse Cholesky solve of the static start;
+//! - [`static_solve`]: the sparse Cholesky solve of the plane track's static start (the beam
+//!   track's is banded, [`banded`]);
 //! - [`newmark`]: the implicit scheme `integration.scheme = "newmark"` (average acceleration,
 //!   optionally HHT-α) on any [`SecondOrderSystem`], on the once-factorised banded step matrix
 //!   of [`banded`];

@@ -190,9 +190,13 @@ impl FohStep {
     /// `η ← E η + g₀ u₀` (the part of a step known at its start), in place.
     #[inline]
     pub fn propagate(&self, re: &mut [f64], im: &mut [f64], u_re: &[f64], u_im: &[f64]) {
-        let (er, ei) = (&self.e.0, &self.e.1);
-        let (gr, gi) = (&self.g0.0, &self.g0.1);
-        for j in 0..re.len() {
+        // Every slice cut to the modes' count, so that the loop runs without bounds checks
+        // and vectorises.
+        let n = re.len();
+        let (im, u_re, u_im) = (&mut im[..n], &u_re[..n], &u_im[..n]);
+        let (er, ei) = (&self.e.0[..n], &self.e.1[..n]);
+        let (gr, gi) = (&self.g0.0[..n], &self.g0.1[..n]);
+        for j in 0..n {
             let (a, b) = (re[j], im[j]);
             let (ur, ui) = (u_re[j], u_im[j]);
             re[j] = er[j] * a - ei[j] * b + gr[j] * ur - gi[j] * ui;
@@ -203,8 +207,10 @@ impl FohStep {
     /// `η ← η + g₁ u₁` (the end-of-step input, once it is known), in place.
     #[inline]
     pub fn add_end_input(&self, re: &mut [f64], im: &mut [f64], u_re: &[f64], u_im: &[f64]) {
-        let (gr, gi) = (&self.g1.0, &self.g1.1);
-        for j in 0..re.len() {
+        let n = re.len();
+        let (im, u_re, u_im) = (&mut im[..n], &u_re[..n], &u_im[..n]);
+        let (gr, gi) = (&self.g1.0[..n], &self.g1.1[..n]);
+        for j in 0..n {
             let (ur, ui) = (u_re[j], u_im[j]);
             re[j] += gr[j] * ur - gi[j] * ui;
             im[j] += gr[j] * ui + gi[j] * ur;

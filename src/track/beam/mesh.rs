@@ -8,6 +8,7 @@ pub use super::element::TimoshenkoSection;
 use crate::config::whole_divisions as config_whole_divisions;
 use crate::config::ConfigError;
 use crate::config::{RunConfig, TrackConfig};
+use crate::integrate::banded::{BandedCholesky, BandedError};
 use crate::integrate::StaticSolveError;
 
 use crate::integrate::SecondOrderSystem;
@@ -262,9 +263,54 @@ impl BeamTrack {
         f
     }
 
-    /// Static displacement `K⁻¹ f` by a sparse Cholesky factorisation (faer).
+    /// Static displacement `K⁻¹ f` by a banded Cholesky factorisation in the
+    /// [`banded_ordering`](Self::banded_ordering) (half-bandwidth 4: about a millisecond on the
+    /// default mesh, where a general sparse factorisation with its fill-reducing ordering takes
+    /// tens).
     pub fn static_solve(&self, f: &[f64]) -> Result<Vec<f64>, StaticSolveError> {
-        crate::integrate::static_solve::solve_spd(self.ndofs(), &self.stiffness_triplets(), f)
+        let n = self.ndofs();
+        if f.len() != n {
+            return Err(StaticSolveError::Assembly(format!(
+                "{} loads for {n} DOFs",
+                f.len()
+            )));
+        }
+        let order = self.banded_ordering();
+        let k =
+            BandedCholesky::factor(n, &self.stiffness_triplets(), &order).map_err(|e| match e {
+                BandedError::Structure(s) => StaticSolveError::Assembly(s),
+                e @ BandedError::NotPositiveDefinite { .. } => {
+                    StaticSolveError::Factorisation(e.to_string())
+                }
+            })?;
+        let mut x = vec![0.0; n];
+        for (d, &fd) in f.iter().enumerate() {
+            x[order[d]] = fd;
+        }
+        k.solve(&mut x);
+        Ok(order.iter().map(|&r| x[r]).collect())
+    }
+
+    /// The banded ordering of the DOFs: node by node, `w_i`, `θ_i`, then the sleeper under
+    /// node i (`row_of[dof]`). Stiffness, damping and mass then have half-bandwidth 4.
+    pub fn banded_ordering(&self) -> Vec<usize> {
+        let n = self.n_nodes;
+        let mut sleeper_at = vec![usize::MAX; n];
+        for (q, &i) in self.sleeper_nodes.iter().enumerate() {
+            sleeper_at[i] = q;
+        }
+        let mut row_of = vec![0; self.ndofs()];
+        let mut row = 0;
+        for i in 0..n {
+            row_of[i] = row;
+            row_of[n + i] = row + 1;
+            row += 2;
+            if sleeper_at[i] != usize::MAX {
+                row_of[2 * n + sleeper_at[i]] = row;
+                row += 1;
+            }
+        }
+        row_of
     }
 
     /// Static vertical stiffness of one support, pad and ballast in series [N/m].

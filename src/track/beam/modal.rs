@@ -25,12 +25,13 @@
 //! and re-contact is the same equation. The vehicle's side is explicit (its wheel position is
 //! known before the force), so the vehicle's one-step flexibility is zero.
 //!
-//! Mode shapes, their complex combinations and the truncated modes are tabulated at the rail
-//! nodes the wheels pass (their paths over the run), so that a step costs a few thousand
-//! floating-point operations.
+//! The complex modes' deflection and input rows and the residual factor's rows are built at
+//! the condensed DOFs with the basis (and cached with it). A rail node's rows are a
+//! combination of at most four of them, formed when a wheel reaches the node and kept while
+//! it is near, so that a step costs a few thousand floating-point operations and a run needs
+//! no tables of the wheels' paths.
 
-use super::point_contact::{solve_point_forces, static_start};
-use super::time_track::CONTACT_LOAD_MARGIN;
+use super::point_contact::{implicit_track_bound, solve_point_forces, static_start};
 use super::BeamTrack;
 use crate::config::{RunConfig, MAX_WHEELS};
 use crate::contact::{Hertz, Surface};
@@ -193,32 +194,32 @@ pub struct ModalBasis {
     n_r: usize,
     /// ω² of every stepped mode [1/s²]: the kept modes, then the pads' augmentation modes.
     omega2: Vec<f64>,
-    /// Mass-normalised stepped modes on the condensed DOFs (n_r × n_dyn).
-    phi: Mat<f64>,
-    /// The rest of the static flexibility on the condensed DOFs as a factor R (n_r × n_res):
-    /// K_r⁻¹ = Φ diag(1/ω²) Φᵀ + R Rᵀ.
-    res: Mat<f64>,
+    /// Columns of the residual factor R (n_r × n_res, in `rows.tr`): the rest of the static
+    /// flexibility on the condensed DOFs, K_r⁻¹ = Φ diag(1/ω²) Φᵀ + R Rᵀ over the mass-normalised
+    /// stepped modes Φ.
+    nt: usize,
     /// Modes kept up to the modal limit.
     n_kept: usize,
     /// Modes stepped: the kept ones and the pads' augmentation modes.
     n_dyn: usize,
-    /// The stepped modes' complex state-space modes.
-    complex: ComplexModes,
+    /// Eigenvalues of the stepped modes' complex state-space modes (one of each conjugate
+    /// pair, and every real one) [1/s].
+    lambda: Vec<c64>,
     /// Highest kept frequency [Hz].
     f_top: f64,
     /// The condensed DOFs' rows of the complex modes and of the residual factor (built with
-    /// the basis and cached with it, so that a run's tables are combinations of them).
+    /// the basis and cached with it, so that a rail node's rows are combinations of them).
     rows: CondensedRows,
 }
 
 /// Row-major tables over the condensed DOFs: a rail node's rows are combinations of at most
-/// four of them ([`ModalBasis::node_combination`]).
+/// four of them ([`ModalBasis::node_combination`]). A complex mode's velocity row is its
+/// deflection row times its eigenvalue (q̇ = λq in a mode of the state space), so it is not
+/// stored.
 #[derive(Debug, Clone, PartialEq)]
 struct CondensedRows {
     /// Deflection of each complex mode at each condensed DOF, Re and Im, n_r × nc.
     cz: (Vec<f64>, Vec<f64>),
-    /// Velocity of each complex mode.
-    cv: (Vec<f64>, Vec<f64>),
     /// Input of each complex mode for a unit upward force on the DOF.
     b: (Vec<f64>, Vec<f64>),
     /// The residual factor, n_r × n_res.
@@ -244,13 +245,13 @@ impl CondensedRows {
             let (a, b) = (phi * part(true), phi * part(false));
             (row_major(&a), row_major(&b))
         };
-        // Two threads: the deflection and velocity rows beside the input rows.
+        // Two threads: the deflection rows beside the input rows.
         std::thread::scope(|scope| {
-            let zv = scope.spawn(|| (cplx(&complex.v_q, false), cplx(&complex.v_v, false)));
+            let z = scope.spawn(|| cplx(&complex.v_q, false));
             let b = cplx(&complex.w, true);
             let tr = row_major(res);
-            let (cz, cv) = zv.join().expect("table thread");
-            Self { cz, cv, b, tr }
+            let cz = z.join().expect("table thread");
+            Self { cz, b, tr }
         })
     }
 }
@@ -259,6 +260,16 @@ impl ModalBasis {
     /// The basis of `track` with the modes up to `f_max` [Hz].
     pub fn build(track: &BeamTrack, f_max: f64) -> Result<Self, ModalError> {
         Self::build_with(track, f_max, Self::master_spacing(track, f_max), true)
+    }
+
+    /// [`Self::build_with`]'s basis.
+    fn build_with(
+        track: &BeamTrack,
+        f_max: f64,
+        max_len: usize,
+        augment: bool,
+    ) -> Result<Self, ModalError> {
+        Self::build_parts(track, f_max, max_len, augment).map(|(basis, _)| basis)
     }
 
     /// The masters' largest spacing [elements] for the modes up to `f_max`: an eighth of the
@@ -272,13 +283,14 @@ impl ModalBasis {
     }
 
     /// The basis with masters at most `max_len` elements apart, with the pads' augmentation
-    /// modes or without them (`augment`).
-    fn build_with(
+    /// modes or without them (`augment`), and its mass-normalised stepped modes on the
+    /// condensed DOFs (n_r × n_dyn; the basis keeps only their rows through the complex modes).
+    fn build_parts(
         track: &BeamTrack,
         f_max: f64,
         max_len: usize,
         augment: bool,
-    ) -> Result<Self, ModalError> {
+    ) -> Result<(Self, Mat<f64>), ModalError> {
         let omega_max = 2.0 * std::f64::consts::PI * f_max;
         let masters = master_nodes(track, max_len);
         let mut kinds: Vec<Segment> = Vec::new();
@@ -451,20 +463,20 @@ impl ModalBasis {
         let cm = phi_dyn.transpose() * &c * &phi_dyn;
         let complex = complex_modes(&omega2_dyn, &cm)?;
         let rows = CondensedRows::new(&phi_dyn, &res, &complex);
-        Ok(Self {
+        let basis = Self {
             masters,
             seg_kind,
             kinds,
             n_r,
             omega2: omega2_dyn,
-            phi: phi_dyn,
-            res,
+            nt: res.ncols(),
             n_kept,
             n_dyn,
-            complex,
+            lambda: complex.lambda,
             f_top,
             rows,
-        })
+        };
+        Ok((basis, phi_dyn))
     }
 
     /// Modes kept.
@@ -514,19 +526,50 @@ impl ModalBasis {
         s.fw[(lp - 1) * (s.len - 1) + (lq - 1)]
     }
 
-    /// Stepped mode `k`'s deflection at rail node `i`.
+    /// Stepped mode `k` of `phi` (the condensed modes of [`Self::build_parts`]): its
+    /// deflection at rail node `i`.
     #[cfg(test)]
-    fn shape(&self, i: usize, k: usize) -> f64 {
+    fn shape(&self, phi: &Mat<f64>, i: usize, k: usize) -> f64 {
         let (row, n) = self.node_row(i);
-        row[..n].iter().map(|&(d, w)| w * self.phi[(d, k)]).sum()
+        row[..n].iter().map(|&(d, w)| w * phi[(d, k)]).sum()
     }
 
     /// Row `i` of the residual factor at rail node `i` (the deflection row of `R`).
     #[cfg(test)]
     fn res_row_into(&self, i: usize, out: &mut Vec<f64>) {
         out.clear();
-        out.resize(self.res.ncols(), 0.0);
-        self.node_combination(&row_major(&self.res), i, out);
+        out.resize(self.nt, 0.0);
+        self.node_combination(&self.rows.tr, i, out);
+    }
+
+    /// Rail node `node`'s rows into `out` (its `r_gravity` is left to the caller).
+    fn node_rows_into(&self, node: usize, out: &mut NodeRows) {
+        out.node = node;
+        for v in [
+            &mut out.cz.0,
+            &mut out.cz.1,
+            &mut out.cv.0,
+            &mut out.cv.1,
+            &mut out.b.0,
+            &mut out.b.1,
+            &mut out.tr,
+        ] {
+            v.fill(0.0);
+        }
+        let r = &self.rows;
+        self.node_combination(&r.cz.0, node, &mut out.cz.0);
+        self.node_combination(&r.cz.1, node, &mut out.cz.1);
+        self.node_combination(&r.b.0, node, &mut out.b.0);
+        self.node_combination(&r.b.1, node, &mut out.b.1);
+        if self.nt > 0 {
+            self.node_combination(&r.tr, node, &mut out.tr);
+        }
+        // The velocity rows: λ times the deflection rows.
+        for (j, l) in self.lambda.iter().enumerate() {
+            let (zr, zi) = (out.cz.0[j], out.cz.1[j]);
+            out.cv.0[j] = l.re * zr - l.im * zi;
+            out.cv.1[j] = l.re * zi + l.im * zr;
+        }
     }
 
     /// Rail node `i`'s row of a condensed table: `out` (zeroed, `width` long) gets the
@@ -555,60 +598,38 @@ fn row_major(m: &Mat<f64>) -> Vec<f64> {
     v
 }
 
-/// Per-node tables over the rail nodes the wheels pass.
-#[derive(Debug)]
-struct Tables {
-    /// First tabulated rail node.
-    lo: usize,
-    /// Tabulated nodes.
-    n: usize,
-    /// Complex modes (one of each conjugate pair, and every real one).
-    nc: usize,
-    /// Columns of the residual factor.
-    nt: usize,
-    /// Deflection of each complex mode, Re and Im, n × nc.
+/// A rail node's rows: combinations of at most four condensed rows, formed when a wheel
+/// reaches the node and kept while a wheel is near it.
+#[derive(Debug, Clone)]
+struct NodeRows {
+    /// The rail node (`usize::MAX` while unused).
+    node: usize,
+    /// The last [`ModalTimeTrack::visit`] that used these rows.
+    used: u64,
+    /// Deflection of each complex mode, Re and Im.
     cz: (Vec<f64>, Vec<f64>),
     /// Velocity of each complex mode.
     cv: (Vec<f64>, Vec<f64>),
     /// Input of each complex mode for a unit upward force at the node.
     b: (Vec<f64>, Vec<f64>),
-    /// The residual factor's deflection rows, n × nt (the residual flexibility between two
-    /// nodes is the dot product of their rows, plus the segments' interior flexibility).
+    /// The residual factor's deflection row (the residual flexibility between two nodes is
+    /// the dot product of their rows, plus the segments' interior flexibility).
     tr: Vec<f64>,
+    /// The weight's residual deflection at the node [m].
+    r_gravity: f64,
 }
 
-impl Tables {
-    /// The rows of rail nodes `lo ..= hi`: each a combination of at most four condensed rows.
-    fn build(basis: &ModalBasis, lo: usize, hi: usize) -> Self {
-        let n = hi - lo + 1;
-        let nc = basis.complex.len();
-        let nt = basis.res.ncols();
-        let r = &basis.rows;
-        let table = |rows: &[f64], width: usize| -> Vec<f64> {
-            let mut t = vec![0.0; n * width];
-            if width > 0 {
-                for (i, out) in t.chunks_exact_mut(width).enumerate() {
-                    basis.node_combination(rows, lo + i, out);
-                }
-            }
-            t
-        };
+impl NodeRows {
+    fn new(nc: usize, nt: usize) -> Self {
         Self {
-            lo,
-            n,
-            nc,
-            nt,
-            cz: (table(&r.cz.0, nc), table(&r.cz.1, nc)),
-            cv: (table(&r.cv.0, nc), table(&r.cv.1, nc)),
-            b: (table(&r.b.0, nc), table(&r.b.1, nc)),
-            tr: table(&r.tr, nt),
+            node: usize::MAX,
+            used: 0,
+            cz: (vec![0.0; nc], vec![0.0; nc]),
+            cv: (vec![0.0; nc], vec![0.0; nc]),
+            b: (vec![0.0; nc], vec![0.0; nc]),
+            tr: vec![0.0; nt],
+            r_gravity: 0.0,
         }
-    }
-
-    #[inline]
-    fn row(&self, node: usize) -> Option<usize> {
-        let i = node.checked_sub(self.lo)?;
-        (i < self.n).then_some(i)
     }
 }
 
@@ -632,14 +653,18 @@ impl WheelRows {
     }
 }
 
-/// `out = Σ w·table[row]` over the weights, for a table of `width` columns.
+/// `out = Σ w·part(slots[s])` over the weights `(s, w)`.
 #[inline]
-fn interpolate(out: &mut [f64], table: &[f64], width: usize, rows: &[(usize, f64)]) {
+fn interpolate(
+    out: &mut [f64],
+    slots: &[NodeRows],
+    weights: &[(usize, f64)],
+    part: impl Fn(&NodeRows) -> &[f64],
+) {
     out.fill(0.0);
-    for &(r, w) in rows {
-        let src = &table[r * width..(r + 1) * width];
-        for (o, s) in out.iter_mut().zip(src) {
-            *o += w * s;
+    for &(s, w) in weights {
+        for (o, x) in out.iter_mut().zip(part(&slots[s])) {
+            *o += w * x;
         }
     }
 }
@@ -650,21 +675,73 @@ fn re_dot(a: &(Vec<f64>, Vec<f64>), br: &[f64], bi: &[f64]) -> f64 {
     dot(&a.0, br) - dot(&a.1, bi)
 }
 
-/// `Σ_{j<n} term(j)` with four partial sums (j mod 4), in a fixed order.
+/// Four numbers of `s` from `j` (one bounds check for the four, so that the lanes vectorise).
+#[inline(always)]
+fn quad(s: &[f64], j: usize) -> &[f64; 4] {
+    s[j..j + 4].try_into().expect("four numbers")
+}
+
+/// `Re Σ_j c_j g_j b_j` of split complex vectors with four partial sums (j mod 4), in a fixed
+/// order: the one-step flexibility's modal part.
 #[inline]
-fn sum4(n: usize, term: impl Fn(usize) -> f64) -> f64 {
-    let mut acc = [0.0; 4];
+fn re_triple(c: (&[f64], &[f64]), g: (&[f64], &[f64]), b: (&[f64], &[f64])) -> f64 {
+    #[inline(always)]
+    fn term(cr: f64, ci: f64, gr: f64, gi: f64, br: f64, bi: f64) -> f64 {
+        let (pr, pi) = (gr * br - gi * bi, gr * bi + gi * br);
+        cr * pr - ci * pi
+    }
+    let n = g.0.len();
     let whole = n - n % 4;
+    let mut acc = [0.0; 4];
     let mut j = 0;
     while j < whole {
-        for (k, a) in acc.iter_mut().enumerate() {
-            *a += term(j + k);
+        let (cr, ci, gr, gi) = (quad(c.0, j), quad(c.1, j), quad(g.0, j), quad(g.1, j));
+        let (br, bi) = (quad(b.0, j), quad(b.1, j));
+        for k in 0..4 {
+            acc[k] += term(cr[k], ci[k], gr[k], gi[k], br[k], bi[k]);
         }
         j += 4;
     }
     let mut tail = 0.0;
     for j in whole..n {
-        tail += term(j);
+        tail += term(c.0[j], c.1[j], g.0[j], g.1[j], b.0[j], b.1[j]);
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `Re Σ_j c_j (η_j + g_j u_j)` of split complex vectors with four partial sums (j mod 4), in a
+/// fixed order: an output of the state with the end input `u` added.
+#[inline]
+fn re_dot_ahead(
+    c: (&[f64], &[f64]),
+    eta: (&[f64], &[f64]),
+    g: (&[f64], &[f64]),
+    u: (&[f64], &[f64]),
+) -> f64 {
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn term(cr: f64, ci: f64, er: f64, ei: f64, gr: f64, gi: f64, ur: f64, ui: f64) -> f64 {
+        let r = er + gr * ur - gi * ui;
+        let m = ei + gr * ui + gi * ur;
+        cr * r - ci * m
+    }
+    let n = eta.0.len();
+    let whole = n - n % 4;
+    let mut acc = [0.0; 4];
+    let mut j = 0;
+    while j < whole {
+        let (cr, ci, er, ei) = (quad(c.0, j), quad(c.1, j), quad(eta.0, j), quad(eta.1, j));
+        let (gr, gi, ur, ui) = (quad(g.0, j), quad(g.1, j), quad(u.0, j), quad(u.1, j));
+        for k in 0..4 {
+            acc[k] += term(cr[k], ci[k], er[k], ei[k], gr[k], gi[k], ur[k], ui[k]);
+        }
+        j += 4;
+    }
+    let mut tail = 0.0;
+    for j in whole..n {
+        tail += term(
+            c.0[j], c.1[j], eta.0[j], eta.1[j], g.0[j], g.1[j], u.0[j], u.1[j],
+        );
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
@@ -699,10 +776,7 @@ pub struct ModalTimeTrack {
     excitation: Vec<crate::config::excitation::Excitation>,
     excitation_context: crate::config::excitation::ExcitationContext,
     patch: f64,
-    /// Distance the wheels travel over the run [m].
-    path: f64,
     basis: Option<ModalBasis>,
-    tables: Option<Tables>,
     foh: Option<FohStep>,
     /// Complex modal state.
     eta: (Vec<f64>, Vec<f64>),
@@ -710,12 +784,18 @@ pub struct ModalTimeTrack {
     u: (Vec<f64>, Vec<f64>),
     /// The constant input of the track's weight.
     u_gravity: (Vec<f64>, Vec<f64>),
-    /// The weight's residual deflection at each tabulated node [m].
-    r_gravity: Vec<f64>,
+    /// The weight's forces on the residual factor's columns (empty without gravity).
+    p_gravity_res: Vec<f64>,
+    /// The weight's force on each rail node's deflection [N] (empty without gravity).
+    f_gravity: Vec<f64>,
     rows: Vec<WheelRows>,
     weights: Vec<Vec<(usize, f64)>>,
-    /// Table rows of each wheel's weights.
-    table_weights: Vec<Vec<(usize, f64)>>,
+    /// The rows of the rail nodes near the wheels.
+    slots: Vec<NodeRows>,
+    /// Each wheel's weights on `slots`.
+    slot_weights: Vec<Vec<(usize, f64)>>,
+    /// Counts the wheels' visits to `slots`: a slot used in the current visit is kept.
+    visit: u64,
     x: [f64; MAX_WHEELS],
     force: [f64; MAX_WHEELS],
     n_wheels: usize,
@@ -741,17 +821,18 @@ impl ModalTimeTrack {
             excitation: cfg.excitation.clone(),
             excitation_context: cfg.excitation_context(),
             patch: cfg.contact.patch_length,
-            path: cfg.path_length(),
             basis: None,
-            tables: None,
             foh: None,
             eta: (Vec::new(), Vec::new()),
             u: (Vec::new(), Vec::new()),
             u_gravity: (Vec::new(), Vec::new()),
-            r_gravity: Vec::new(),
+            p_gravity_res: Vec::new(),
+            f_gravity: Vec::new(),
             rows: Vec::new(),
             weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(64)).collect(),
-            table_weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(64)).collect(),
+            slots: Vec::new(),
+            slot_weights: (0..MAX_WHEELS).map(|_| Vec::with_capacity(64)).collect(),
+            visit: 0,
             x: [0.0; MAX_WHEELS],
             force: [0.0; MAX_WHEELS],
             n_wheels: 0,
@@ -766,44 +847,75 @@ impl ModalTimeTrack {
         self.basis.as_ref()
     }
 
-    /// Weights and table rows of wheel `i` at `x`.
+    /// Wheel `i`'s weights at `x` and their nodes' rows (formed for a node not in `slots`, in
+    /// a slot no wheel used in this visit; each visit over the wheels begins with
+    /// `self.visit += 1`).
     fn locate_wheel(&mut self, i: usize, x: f64) -> Result<(), String> {
-        let tables = self
-            .tables
+        let basis = self
+            .basis
             .as_ref()
             .ok_or("the modal track stepped before its start")?;
         self.track
             .contact_weights_into(x, self.patch, &mut self.weights[i]);
-        let tw = &mut self.table_weights[i];
-        tw.clear();
+        let visit = self.visit;
+        let sw = &mut self.slot_weights[i];
+        sw.clear();
         for &(node, w) in &self.weights[i] {
-            match tables.row(node) {
-                Some(r) => tw.push((r, w)),
+            let s = match self.slots.iter().position(|s| s.node == node) {
+                Some(s) => s,
                 None => {
-                    return Err(format!(
-                        "wheel {i} at x = {x:.4} m left the rail nodes the modal basis tabulated \
-                         for its path ({:.4} .. {:.4} m)",
-                        self.track.node_x(tables.lo),
-                        self.track.node_x(tables.lo + tables.n - 1)
-                    ))
+                    // The least recently used slot not used in this visit, else a new one.
+                    let free = self
+                        .slots
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, s)| s.used < visit)
+                        .min_by_key(|(_, s)| s.used)
+                        .map(|(k, _)| k);
+                    let s = free.unwrap_or_else(|| {
+                        self.slots.push(NodeRows::new(basis.lambda.len(), basis.nt));
+                        self.slots.len() - 1
+                    });
+                    let slot = &mut self.slots[s];
+                    basis.node_rows_into(node, slot);
+                    slot.r_gravity = 0.0;
+                    if !self.f_gravity.is_empty() {
+                        // R Rᵀ (the node's row of R) and the segment's interior response to its
+                        // own nodes' weight.
+                        let mut r: f64 = slot
+                            .tr
+                            .iter()
+                            .zip(&self.p_gravity_res)
+                            .map(|(a, b)| a * b)
+                            .sum();
+                        let seg = basis.masters.partition_point(|&m| m <= node) - 1;
+                        let m0 = basis.masters[seg];
+                        let len = basis.kinds[basis.seg_kind[seg]].len;
+                        for q in m0 + 1..m0 + len {
+                            r += basis.interior_flexibility(node, q) * self.f_gravity[q];
+                        }
+                        slot.r_gravity = r;
+                    }
+                    s
                 }
-            }
+            };
+            self.slots[s].used = visit;
+            sw.push((s, w));
         }
         Ok(())
     }
 
-    /// Interpolates wheel `i`'s rows from the tables.
+    /// Interpolates wheel `i`'s rows from its nodes' rows.
     fn fill_rows(&mut self, i: usize) {
-        let t = self.tables.as_ref().expect("tables after the start");
         let rows = &mut self.rows[i];
-        let tw = &self.table_weights[i];
-        interpolate(&mut rows.cz.0, &t.cz.0, t.nc, tw);
-        interpolate(&mut rows.cz.1, &t.cz.1, t.nc, tw);
-        interpolate(&mut rows.cv.0, &t.cv.0, t.nc, tw);
-        interpolate(&mut rows.cv.1, &t.cv.1, t.nc, tw);
-        interpolate(&mut rows.b.0, &t.b.0, t.nc, tw);
-        interpolate(&mut rows.b.1, &t.b.1, t.nc, tw);
-        interpolate(&mut rows.tr, &t.tr, t.nt, tw);
+        let (sl, sw) = (&self.slots, &self.slot_weights[i]);
+        interpolate(&mut rows.cz.0, sl, sw, |s| &s.cz.0);
+        interpolate(&mut rows.cz.1, sl, sw, |s| &s.cz.1);
+        interpolate(&mut rows.cv.0, sl, sw, |s| &s.cv.0);
+        interpolate(&mut rows.cv.1, sl, sw, |s| &s.cv.1);
+        interpolate(&mut rows.b.0, sl, sw, |s| &s.b.0);
+        interpolate(&mut rows.b.1, sl, sw, |s| &s.b.1);
+        interpolate(&mut rows.tr, sl, sw, |s| &s.tr);
     }
 
     /// The residual (static) flexibility between wheels a and b at their current rows [m/N].
@@ -824,46 +936,28 @@ impl ModalTimeTrack {
     fn one_step_flexibility(&self, a: usize, b: usize) -> f64 {
         let g1 = &self.foh.as_ref().expect("step after the start").g1;
         let (ca, bb) = (&self.rows[a].cz, &self.rows[b].b);
-        // Re(c · g₁ · b), four partial sums.
-        let term = |j: usize| {
-            let (gr, gi) = (g1.0[j], g1.1[j]);
-            let (br, bi) = (bb.0[j], bb.1[j]);
-            let (pr, pi) = (gr * br - gi * bi, gr * bi + gi * br);
-            ca.0[j] * pr - ca.1[j] * pi
-        };
-        let s = sum4(g1.0.len(), term);
+        let s = re_triple((&ca.0, &ca.1), (&g1.0, &g1.1), (&bb.0, &bb.1));
         s + self.residual(a, b)
     }
 
     /// Free rail deflection under wheel a (the modes as they stand, and the weight's residual).
     fn free_deflection(&self, a: usize) -> f64 {
         let mut z = re_dot(&self.rows[a].cz, &self.eta.0, &self.eta.1);
-        if !self.r_gravity.is_empty() {
-            for &(r, w) in &self.table_weights[a] {
-                z += w * self.r_gravity[r];
+        if !self.f_gravity.is_empty() {
+            for &(s, w) in &self.slot_weights[a] {
+                z += w * self.slots[s].r_gravity;
             }
         }
         z
     }
 
-    /// Takes `basis` and tabulates it over the wheels' paths.
+    /// Takes `basis` for the wheels `wheels`.
     fn prepare_on(&mut self, basis: ModalBasis, wheels: &[WheelStart]) {
-        let h = self.track.element_size();
-        let margin = 0.5 * self.patch + 2.0 * h;
-        let (x_lo, x_hi) = wheels
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, w| {
-                (acc.0.min(w.x), acc.1.max(w.x + self.path.max(0.0)))
-            });
-        let (lo, _) = self.track.locate(x_lo - margin);
-        let (hi, _) = self.track.locate(x_hi + margin);
-        let hi = (hi + 1).min(self.track.n_nodes() - 1);
-        let tables = Tables::build(&basis, lo, hi);
         self.rows = (0..wheels.len())
-            .map(|_| WheelRows::new(tables.nc, tables.nt))
+            .map(|_| WheelRows::new(basis.lambda.len(), basis.nt))
             .collect();
+        self.slots.clear();
         self.basis = Some(basis);
-        self.tables = Some(tables);
     }
 
     /// The stepped modes' deflection at rail node `node` now: a combination of at most four
@@ -872,7 +966,7 @@ impl ModalTimeTrack {
         let Some(basis) = &self.basis else {
             return 0.0;
         };
-        let nc = basis.complex.len();
+        let nc = basis.lambda.len();
         let mut p = self.profile.borrow_mut();
         let (step, stamp, value) = &mut *p;
         if stamp.len() != basis.n_r {
@@ -911,7 +1005,7 @@ impl TimeTrack for ModalTimeTrack {
         )
     }
 
-    /// The basis and the tables over the wheels' paths.
+    /// The basis (from the cache, or built and stored).
     fn prepare(&mut self, wheels: &[WheelStart]) -> Result<(), TrackError> {
         let max_len = ModalBasis::master_spacing(&self.track, self.f_max);
         let key = cache::key(&self.track, self.f_max, max_len, true);
@@ -927,13 +1021,7 @@ impl TimeTrack for ModalTimeTrack {
     /// The vehicle's bound and the Hertz spring on the wheel mass: the only explicit parts (the
     /// track's modes are exact at any step).
     fn coupled_eigenvalue_bound(&self, wheels: &[WheelStart], vehicle: f64) -> f64 {
-        let mut lambda_contact: f64 = 0.0;
-        for w in wheels {
-            let load = w.static_load.max(0.0) * CONTACT_LOAD_MARGIN;
-            let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
-            lambda_contact = lambda_contact.max(k / w.interface_mass);
-        }
-        vehicle + lambda_contact
+        implicit_track_bound(&self.hertz, wheels, vehicle)
     }
 
     fn start(
@@ -958,13 +1046,13 @@ impl TimeTrack for ModalTimeTrack {
             static_z,
         )?;
         self.surface = surface;
-        let (u_gravity, r_gravity, nc, foh) = {
+        let (u_gravity, p_gravity_res, f_gravity, nc, foh) = {
             let basis = self.basis.as_ref().expect("prepared");
-            let tables = self.tables.as_ref().expect("prepared");
-            let nc = tables.nc;
-            // The weight: its constant input and its residual deflection at the tabulated nodes.
+            let nc = basis.lambda.len();
+            // The weight: its constant input, and its forces on the residual factor's columns
+            // and on the rail nodes (for the residual deflection at a node).
             let mut u_gravity = (vec![0.0; nc], vec![0.0; nc]);
-            let mut r_gravity = Vec::new();
+            let (mut p_res, mut f_rail) = (Vec::new(), Vec::new());
             if self.gravity != 0.0 {
                 let fg = self.track.gravity_load(self.gravity);
                 let n = self.track.n_nodes();
@@ -979,52 +1067,39 @@ impl TimeTrack for ModalTimeTrack {
                 for q in 0..self.track.n_sleepers() {
                     fr[2 * nm + q] += fg[2 * n + q];
                 }
-                // Forces of the stepped modes, and of the residual factor's columns.
-                let nk = basis.n_dyn;
-                let p: Vec<f64> = (0..nk)
-                    .map(|k| (0..basis.n_r).map(|d| basis.phi[(d, k)] * fr[d]).sum())
-                    .collect();
-                let p_res: Vec<f64> = (0..basis.res.ncols())
-                    .map(|k| (0..basis.n_r).map(|d| basis.res[(d, k)] * fr[d]).sum())
-                    .collect();
-                for j in 0..nc {
-                    let mut s = c64::new(0.0, 0.0);
-                    for (k, &pk) in p.iter().enumerate() {
-                        s += basis.complex.w[(j, k)] * pk;
+                // The complex modes' input: Σ_d f_d b_d over the condensed DOFs' input rows.
+                let rows = &basis.rows;
+                for (d, &f) in fr.iter().enumerate() {
+                    let (br, bi) = (&rows.b.0[d * nc..(d + 1) * nc], &rows.b.1[d * nc..]);
+                    for j in 0..nc {
+                        u_gravity.0[j] += br[j] * f;
+                        u_gravity.1[j] += bi[j] * f;
                     }
-                    u_gravity.0[j] = s.re;
-                    u_gravity.1[j] = s.im;
                 }
-                // Residual: R Rᵀ (the tables' rows of R) and the segments' interior response to
-                // their own nodes' weight.
-                r_gravity = (0..tables.n)
-                    .map(|i| {
-                        let node = tables.lo + i;
-                        let row = &tables.tr[i * tables.nt..(i + 1) * tables.nt];
-                        let mut r: f64 = row.iter().zip(&p_res).map(|(a, b)| a * b).sum();
-                        let seg = basis.masters.partition_point(|&m| m <= node) - 1;
-                        let m0 = basis.masters[seg];
-                        let len = basis.kinds[basis.seg_kind[seg]].len;
-                        for q in m0 + 1..m0 + len {
-                            r += basis.interior_flexibility(node, q) * fg[q];
-                        }
-                        r
-                    })
+                let nt = basis.nt;
+                p_res = (0..nt)
+                    .map(|k| (0..basis.n_r).map(|d| rows.tr[d * nt + k] * fr[d]).sum())
                     .collect();
+                f_rail = fg[..n].to_vec();
             }
             (
                 u_gravity,
-                r_gravity,
+                p_res,
+                f_rail,
                 nc,
-                FohStep::new(&basis.complex.lambda, dt),
+                FohStep::new(&basis.lambda, dt),
             )
         };
         self.u_gravity = u_gravity;
-        self.r_gravity = r_gravity;
+        self.p_gravity_res = p_gravity_res;
+        self.f_gravity = f_gravity;
+        // Rows formed before hold the previous weight.
+        self.slots.clear();
         self.foh = Some(foh);
         // The static modal state: the fixed point −u/λ of the constant loads.
         self.n_wheels = wheels.len();
         let mut u = self.u_gravity.clone();
+        self.visit += 1;
         for (i, w) in wheels.iter().enumerate() {
             self.locate_wheel(i, w.x).map_err(TrackError::Excitation)?;
             self.fill_rows(i);
@@ -1039,7 +1114,7 @@ impl TimeTrack for ModalTimeTrack {
         let foh = self.foh.as_ref().expect("set above");
         let basis = self.basis.as_ref().expect("prepared");
         self.eta = (vec![0.0; nc], vec![0.0; nc]);
-        for (j, l) in basis.complex.lambda.iter().enumerate() {
+        for (j, l) in basis.lambda.iter().enumerate() {
             let e = -c64::new(u.0[j], u.1[j]) / *l;
             // The state before the step's end input: η⁻ = η* − g₁ u.
             let g1 = c64::new(foh.g1.0[j], foh.g1.1[j]);
@@ -1056,6 +1131,7 @@ impl TimeTrack for ModalTimeTrack {
         let n = x.len();
         let mut delta0 = [0.0; MAX_WHEELS];
         let mut free = [0.0; MAX_WHEELS];
+        self.visit += 1;
         for i in 0..n {
             if !x[i].is_finite() {
                 return Err(format!("wheel {i}'s position is {}", x[i]));
@@ -1080,9 +1156,11 @@ impl TimeTrack for ModalTimeTrack {
         for a in 0..n {
             let f = self.force[a];
             let b = &self.rows[a].b;
-            for j in 0..ur.len() {
-                ur[j] -= b.0[j] * f;
-                ui[j] -= b.1[j] * f;
+            for (u, b) in ur.iter_mut().zip(&b.0) {
+                *u -= b * f;
+            }
+            for (u, b) in ui.iter_mut().zip(&b.1) {
+                *u -= b * f;
             }
         }
         let foh = self
@@ -1126,13 +1204,13 @@ impl TimeTrack for ModalTimeTrack {
         let Some(foh) = &self.foh else {
             return 0.0;
         };
-        let (cv, (er, ei), (ur, ui)) = (&self.rows[i].cv, &self.eta, &self.u);
-        let (gr, gi) = (&foh.g1.0, &foh.g1.1);
-        sum4(er.len(), |j| {
-            let r = er[j] + gr[j] * ur[j] - gi[j] * ui[j];
-            let m = ei[j] + gr[j] * ui[j] + gi[j] * ur[j];
-            cv.0[j] * r - cv.1[j] * m
-        })
+        let (cv, eta, u, g1) = (&self.rows[i].cv, &self.eta, &self.u, &foh.g1);
+        re_dot_ahead(
+            (&cv.0, &cv.1),
+            (&eta.0, &eta.1),
+            (&g1.0, &g1.1),
+            (&u.0, &u.1),
+        )
     }
 
     fn sample(&self, i: usize, c: &WheelContact, z_wheel: f64) -> ContactSample {
@@ -1336,7 +1414,8 @@ mod tests {
     #[test]
     fn condensed_modes_and_residual_reproduce_the_static_flexibility() {
         let t = track(8, 0.004375);
-        let basis = ModalBasis::build(&t, 5000.0).unwrap();
+        let max_len = ModalBasis::master_spacing(&t, 5000.0);
+        let (basis, phi) = ModalBasis::build_parts(&t, 5000.0, max_len, true).unwrap();
         let n = t.ndofs();
         for &p in &[0usize, 37, 160, 333, 640, 641] {
             let mut f = vec![0.0; n];
@@ -1345,7 +1424,7 @@ mod tests {
             for &q in &[p, p + 1, p + 5, 700] {
                 let mut g = 0.0;
                 for k in 0..basis.n_dyn {
-                    g += basis.shape(p, k) * basis.shape(q, k) / basis.omega2[k];
+                    g += basis.shape(&phi, p, k) * basis.shape(&phi, q, k) / basis.omega2[k];
                 }
                 let (mut rp, mut rq) = (Vec::new(), Vec::new());
                 basis.res_row_into(p, &mut rp);
@@ -1372,10 +1451,10 @@ mod receptance_check {
         let t = BeamTrack::new(&TrackConfig::default()).unwrap();
         let basis = ModalBasis::build(&t, f_max).unwrap();
         let p = t.sleeper_nodes()[34] + 80;
-        let tables = Tables::build(&basis, p, p);
+        let mut rows = NodeRows::new(basis.lambda.len(), basis.nt);
+        basis.node_rows_into(p, &mut rows);
         let mut h = HarmonicSolver::new(&t);
-        let r: f64 =
-            tables.tr.iter().map(|x| x * x).sum::<f64>() + basis.interior_flexibility(p, p);
+        let r: f64 = rows.tr.iter().map(|x| x * x).sum::<f64>() + basis.interior_flexibility(p, p);
         let (mut low, mut high): (f64, f64) = (0.0, 0.0);
         for f in [
             50.0, 100.0, 300.0, 500.0, 800.0, 900.0, 1000.0, 1100.0, 1500.0, 2000.0,
@@ -1386,10 +1465,9 @@ mod receptance_check {
             let fe = c64::new(fe.re, fe.im);
             let mut m = c64::new(r, 0.0);
             let iw = c64::new(0.0, w);
-            for j in 0..tables.nc {
-                let l = basis.complex.lambda[j];
-                let c = c64::new(tables.cz.0[j], tables.cz.1[j]);
-                let b = c64::new(tables.b.0[j], tables.b.1[j]);
+            for (j, &l) in basis.lambda.iter().enumerate() {
+                let c = c64::new(rows.cz.0[j], rows.cz.1[j]);
+                let b = c64::new(rows.b.0[j], rows.b.1[j]);
                 // A kept mode of a conjugate pair carries the factor 2 in its output row.
                 m += if l.im > 0.0 {
                     0.5 * (c * b / (iw - l) + c.conj() * b.conj() / (iw - l.conj()))

@@ -12,12 +12,12 @@
 //! `$XDG_CACHE_HOME/railvib`, else `$HOME/.cache/railvib`; the files are
 //! `modal-<key>.bin`, about 30 MB each on the default track.
 
-use super::{ComplexModes, CondensedRows, ModalBasis, Segment};
+use super::{CondensedRows, ModalBasis, Segment};
 use crate::track::beam::BeamTrack;
-use faer::{c64, Mat};
+use faer::c64;
 use std::path::PathBuf;
 
-const MAGIC: &[u8; 8] = b"RVMODAL1";
+const MAGIC: &[u8; 8] = b"RVMODAL2";
 
 /// The sources whose change must invalidate every stored basis.
 const SOURCES: [&str; 4] = [
@@ -91,25 +91,6 @@ impl Writer {
             self.f64(x);
         }
     }
-    fn mat(&mut self, m: &Mat<f64>) {
-        self.u64(m.nrows() as u64);
-        self.u64(m.ncols() as u64);
-        for j in 0..m.ncols() {
-            for i in 0..m.nrows() {
-                self.f64(m[(i, j)]);
-            }
-        }
-    }
-    fn cmat(&mut self, m: &Mat<c64>) {
-        self.u64(m.nrows() as u64);
-        self.u64(m.ncols() as u64);
-        for j in 0..m.ncols() {
-            for i in 0..m.nrows() {
-                self.f64(m[(i, j)].re);
-                self.f64(m[(i, j)].im);
-            }
-        }
-    }
 }
 
 /// A decoder over any byte stream whose length is known (a file, streamed straight into
@@ -118,17 +99,11 @@ struct Reader<R: std::io::Read> {
     r: R,
     /// Bytes not read yet.
     left: u64,
-    /// Staging for blocks of numbers.
-    block: Vec<u8>,
 }
 
 impl<R: std::io::Read> Reader<R> {
     fn new(r: R, len: u64) -> Self {
-        Self {
-            r,
-            left: len,
-            block: Vec::new(),
-        }
+        Self { r, left: len }
     }
     fn exact(&mut self, buf: &mut [u8]) -> Option<()> {
         let n = buf.len() as u64;
@@ -164,59 +139,24 @@ impl<R: std::io::Read> Reader<R> {
         let n = self.len(8)?;
         (0..n).map(|_| self.usize()).collect()
     }
-    /// Fills `out` with the next `out.len()` numbers, a block at a time.
+    /// Fills `out` with the next `out.len()` numbers, read straight into its bytes (the file
+    /// is little-endian, as the numbers are in memory on every target railvib builds for but a
+    /// big-endian one, which swaps them after the read).
     fn fill(&mut self, out: &mut [f64]) -> Option<()> {
-        const BLOCK: usize = 1 << 13;
-        let mut block = std::mem::take(&mut self.block);
-        block.resize(8 * BLOCK, 0);
-        let mut ok = Some(());
-        for chunk in out.chunks_mut(BLOCK) {
-            let bytes = &mut block[..8 * chunk.len()];
-            ok = self.exact(bytes);
-            if ok.is_none() {
-                break;
-            }
-            for (x, b) in chunk.iter_mut().zip(bytes.chunks_exact(8)) {
-                *x = f64::from_le_bytes(b.try_into().expect("8 bytes"));
+        use zerocopy::IntoBytes;
+        self.exact(out.as_mut_bytes())?;
+        if cfg!(target_endian = "big") {
+            for x in out.iter_mut() {
+                *x = f64::from_bits(u64::from_le(x.to_bits()));
             }
         }
-        self.block = block;
-        ok
+        Some(())
     }
     fn f64s(&mut self) -> Option<Vec<f64>> {
         let n = self.len(8)?;
         let mut v = vec![0.0; n];
         self.fill(&mut v)?;
         Some(v)
-    }
-    fn dims(&mut self, width: usize) -> Option<(usize, usize)> {
-        let r = self.usize()?;
-        let c = self.usize()?;
-        (r.checked_mul(c)?.checked_mul(width)? as u64 <= self.left).then_some((r, c))
-    }
-    fn mat(&mut self) -> Option<Mat<f64>> {
-        let (r, c) = self.dims(8)?;
-        let mut m = Mat::<f64>::zeros(r, c);
-        let mut col = vec![0.0; r];
-        for j in 0..c {
-            self.fill(&mut col)?;
-            for (i, &x) in col.iter().enumerate() {
-                m[(i, j)] = x;
-            }
-        }
-        Some(m)
-    }
-    fn cmat(&mut self) -> Option<Mat<c64>> {
-        let (r, c) = self.dims(16)?;
-        let mut m = Mat::<c64>::zeros(r, c);
-        let mut col = vec![0.0; 2 * r];
-        for j in 0..c {
-            self.fill(&mut col)?;
-            for i in 0..r {
-                m[(i, j)] = c64::new(col[2 * i], col[2 * i + 1]);
-            }
-        }
-        Some(m)
     }
 }
 
@@ -245,24 +185,18 @@ pub(super) fn encode(basis: &ModalBasis, key: u64) -> Vec<u8> {
     }
     w.u64(basis.n_r as u64);
     w.f64s(&basis.omega2);
-    w.mat(&basis.phi);
     // The residual factor is stored once, row-major in the condensed rows.
-    w.u64(basis.res.ncols() as u64);
+    w.u64(basis.nt as u64);
     w.u64(basis.n_kept as u64);
     w.u64(basis.n_dyn as u64);
-    let c = &basis.complex;
-    w.u64(c.lambda.len() as u64);
-    for l in &c.lambda {
+    w.u64(basis.lambda.len() as u64);
+    for l in &basis.lambda {
         w.f64(l.re);
         w.f64(l.im);
     }
-    w.cmat(&c.v_q);
-    w.cmat(&c.v_v);
-    w.cmat(&c.w);
-    w.cmat(&c.w_q);
     w.f64(basis.f_top);
     let r = &basis.rows;
-    for v in [&r.cz.0, &r.cz.1, &r.cv.0, &r.cv.1, &r.b.0, &r.b.1, &r.tr] {
+    for v in [&r.cz.0, &r.cz.1, &r.b.0, &r.b.1, &r.tr] {
         w.f64s(v);
     }
     w.0
@@ -319,7 +253,6 @@ fn decode_from<R: std::io::Read>(mut r: Reader<R>, key: u64) -> Option<ModalBasi
     }
     let n_r = r.usize()?;
     let omega2 = r.f64s()?;
-    let phi = r.mat()?;
     let nt = r.usize()?;
     let n_kept = r.usize()?;
     let n_dyn = r.usize()?;
@@ -328,23 +261,15 @@ fn decode_from<R: std::io::Read>(mut r: Reader<R>, key: u64) -> Option<ModalBasi
     for _ in 0..nl {
         lambda.push(c64::new(r.f64()?, r.f64()?));
     }
-    let complex = ComplexModes {
-        lambda,
-        v_q: r.cmat()?,
-        v_v: r.cmat()?,
-        w: r.cmat()?,
-        w_q: r.cmat()?,
-    };
     let f_top = r.f64()?;
     let mut v = || r.f64s();
     let rows = CondensedRows {
         cz: (v()?, v()?),
-        cv: (v()?, v()?),
         b: (v()?, v()?),
         tr: v()?,
     };
     // Whole and consistent: nothing left over, and every dimension agrees.
-    let nc = complex.lambda.len();
+    let nc = lambda.len();
     let consistent = r.finished()
         && masters.len() >= 2
         && seg_kind.len() + 1 == masters.len()
@@ -356,32 +281,25 @@ fn decode_from<R: std::io::Read>(mut r: Reader<R>, key: u64) -> Option<ModalBasi
         && n_kept >= 1
         && n_kept <= n_dyn
         && omega2.len() == n_dyn
-        && (phi.nrows(), phi.ncols()) == (n_r, n_dyn)
-        && (complex.v_q.nrows(), complex.v_q.ncols()) == (n_dyn, nc)
-        && (complex.v_v.nrows(), complex.v_v.ncols()) == (n_dyn, nc)
-        && (complex.w.nrows(), complex.w.ncols()) == (nc, n_dyn)
-        && (complex.w_q.nrows(), complex.w_q.ncols()) == (nc, n_dyn)
-        && [
-            &rows.cz.0, &rows.cz.1, &rows.cv.0, &rows.cv.1, &rows.b.0, &rows.b.1,
-        ]
-        .iter()
-        .all(|t| Some(t.len()) == n_r.checked_mul(nc))
+        && nc >= 1
+        && nc <= 2 * n_dyn
+        && [&rows.cz.0, &rows.cz.1, &rows.b.0, &rows.b.1]
+            .iter()
+            .all(|t| Some(t.len()) == n_r.checked_mul(nc))
         && Some(rows.tr.len()) == n_r.checked_mul(nt);
     if !consistent {
         return None;
     }
-    let res = Mat::<f64>::from_fn(n_r, nt, |i, j| rows.tr[i * nt + j]);
     Some(ModalBasis {
         masters,
         seg_kind,
         kinds,
         n_r,
         omega2,
-        phi,
-        res,
+        nt,
         n_kept,
         n_dyn,
-        complex,
+        lambda,
         f_top,
         rows,
     })

@@ -18,8 +18,7 @@
 //! (the contact of step 0) goes from that state to step 0 under the step's forces, so that a
 //! wheel at rest on its static load leaves the track where it was.
 
-use super::point_contact::{solve_point_forces, static_start};
-use super::time_track::CONTACT_LOAD_MARGIN;
+use super::point_contact::{implicit_track_bound, solve_point_forces, static_start};
 use super::BeamTrack;
 use crate::config::{RunConfig, MAX_WHEELS};
 use crate::contact::{Hertz, Surface};
@@ -111,27 +110,6 @@ impl NewmarkTimeTrack {
         })
     }
 
-    /// The banded ordering: node by node, `w_i`, `θ_i`, then the sleeper under node i.
-    fn ordering(track: &BeamTrack) -> Vec<usize> {
-        let n = track.n_nodes();
-        let mut sleeper_at = vec![usize::MAX; n];
-        for (q, &i) in track.sleeper_nodes().iter().enumerate() {
-            sleeper_at[i] = q;
-        }
-        let mut row_of = vec![0; track.ndofs()];
-        let mut row = 0;
-        for i in 0..n {
-            row_of[i] = row;
-            row_of[n + i] = row + 1;
-            row += 2;
-            if sleeper_at[i] != usize::MAX {
-                row_of[2 * n + sleeper_at[i]] = row;
-                row += 1;
-            }
-        }
-        row_of
-    }
-
     /// `Σ weight · value(node)` over wheel `i`'s weights.
     #[inline]
     fn at_wheel(&self, i: usize, value: impl Fn(usize) -> f64) -> f64 {
@@ -163,13 +141,7 @@ impl TimeTrack for NewmarkTimeTrack {
     /// The vehicle's bound and the Hertz spring on the wheel mass: the only explicit parts
     /// (the track's scheme is unconditionally stable).
     fn coupled_eigenvalue_bound(&self, wheels: &[WheelStart], vehicle: f64) -> f64 {
-        let mut lambda_contact: f64 = 0.0;
-        for w in wheels {
-            let load = w.static_load.max(0.0) * CONTACT_LOAD_MARGIN;
-            let k = self.hertz.stiffness(self.hertz.penetration(load.max(1.0)));
-            lambda_contact = lambda_contact.max(k / w.interface_mass);
-        }
-        vehicle + lambda_contact
+        implicit_track_bound(&self.hertz, wheels, vehicle)
     }
 
     fn start(
@@ -190,7 +162,7 @@ impl TimeTrack for NewmarkTimeTrack {
             static_z,
         )?;
         self.surface = surface;
-        let order = Self::ordering(&self.track);
+        let order = self.track.banded_ordering();
         let mut solver = Newmark::new(&self.track, &order, dt, self.alpha)?;
         let mut f = self.track.gravity_load(self.gravity);
         solver.set_base_force(&f);
@@ -371,7 +343,7 @@ mod tests {
         let mid = track.n_nodes() / 2;
         f[mid] = -1e5;
         let u0 = track.static_solve(&f).unwrap();
-        let order = NewmarkTimeTrack::ordering(&track);
+        let order = track.banded_ordering();
         let mut nm = Newmark::new(&track, &order, 20e-6, 0.0).unwrap();
         assert_eq!(nm.half_bandwidth(), 4);
         // Released: no force.

@@ -1,7 +1,8 @@
 //! What the beam track's time tracks share at the contact point: the static start under the
-//! wheels' loads, and the implicit Hertz solve of the schemes that know the track's one-step
-//! flexibility (modal, Newmark).
+//! wheels' loads, and, for the schemes that know the track's one-step flexibility (modal,
+//! Newmark), the implicit Hertz solve and the eigenvalue bound of their explicit parts.
 
+use super::time_track::CONTACT_LOAD_MARGIN;
 use super::BeamTrack;
 use crate::config::excitation::{Excitation, ExcitationContext};
 use crate::config::MAX_WHEELS;
@@ -52,6 +53,20 @@ pub(super) fn static_start(
         };
     }
     Ok((u, surface))
+}
+
+/// The coupled eigenvalue bound of a beam track whose own scheme is unconditionally stable
+/// (modal, Newmark): the vehicle's bound `vehicle` plus the stiffest wheel's Hertz spring (at
+/// its static load with [`CONTACT_LOAD_MARGIN`]) on its interface mass, the only explicit
+/// parts left.
+pub(super) fn implicit_track_bound(hertz: &Hertz, wheels: &[WheelStart], vehicle: f64) -> f64 {
+    let mut lambda_contact: f64 = 0.0;
+    for w in wheels {
+        let load = w.static_load.max(0.0) * CONTACT_LOAD_MARGIN;
+        let k = hertz.stiffness(hertz.penetration(load.max(1.0)));
+        lambda_contact = lambda_contact.max(k / w.interface_mass);
+    }
+    vehicle + lambda_contact
 }
 
 /// Scalar Hertz contact with its own flexibility: the penetration δ ≥ 0 with

@@ -2,7 +2,9 @@
 //! 70 sleepers, one moving point load), for one and two threads; and one explicit step of each
 //! vehicle model (single wheel: 2 DOFs; bogie: 133 DOFs, 64 frame elements); and the
 //! irregularity look-up of one wheel's contact (ISO 3095 rail roughness plus a wheel flat),
-//! point and patch.
+//! point and patch; and one step of the fast beam schemes' tracks (`modal` at its default 25 µs
+//! and `newmark` at 20 µs: the wheel's contact solve and the advance, one wheel rolling at
+//! 21 m/s).
 //!
 //! `cargo bench --bench beam_step`; `RAILVIB_KERNEL=avx2|avx512f|portable` picks the kernel.
 
@@ -88,9 +90,51 @@ fn vehicle_step(c: &mut Criterion) {
     group.finish();
 }
 
+fn fast_track_step(c: &mut Criterion) {
+    use railvib::track::beam::modal::ModalTimeTrack;
+    use railvib::track::beam::newmark::NewmarkTimeTrack;
+    use railvib::track::{TimeTrack, WheelContact, WheelStart};
+    let mut group = c.benchmark_group("fast_track_step");
+    for (scheme, dt) in [("modal", 25e-6), ("newmark", 20e-6)] {
+        let cfg = RunConfig::default_case(&[format!("integration.scheme=\"{scheme}\"")])
+            .expect("valid scheme");
+        let mut track: Box<dyn TimeTrack> = match scheme {
+            "modal" => Box::new(ModalTimeTrack::new(&cfg).expect("modal track")),
+            _ => Box::new(NewmarkTimeTrack::new(&cfg).expect("newmark track")),
+        };
+        let (x0, v, load) = (cfg.start_x(), 21.0, 100_000.0);
+        let start = [WheelStart {
+            x: x0,
+            static_load: load,
+            interface_mass: 600.0,
+        }];
+        let mut z = [0.0];
+        track.start(&start, dt, v, &mut z).expect("static start");
+        let mut out = [WheelContact {
+            force: 0.0,
+            z_rail: 0.0,
+            vz_rail: 0.0,
+            in_contact: true,
+        }];
+        let (mut k, steps) = (0u64, (0.3 / dt) as u64);
+        group.bench_function(scheme, |b| {
+            b.iter(|| {
+                // Back and forth over the default path, so the wheel stays on the rail.
+                let t = (k % steps) as f64 * dt;
+                k += 1;
+                track.contact(&[x0 + v * t], &z, &mut out).expect("contact");
+                track.begin_advance();
+                track.finish_advance();
+                std::hint::black_box(out[0].force)
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
-    targets = beam_step, vehicle_step, irregularity
+    targets = beam_step, vehicle_step, irregularity, fast_track_step
 }
 criterion_main!(benches);

@@ -95,9 +95,11 @@ fn plane_rolling(c: &mut Criterion) {
         let z = -r.static_approach(0);
         let mut n = 0u64;
         eprintln!(
-            "plane_rolling: {} elements, {} distinct",
+            "plane_rolling: {} elements ({:?}), {} distinct, {} state entries",
             r.elements(),
-            r.distinct_elements()
+            r.element_kinds(),
+            r.distinct_elements(),
+            r.dofs()
         );
         g.bench_function(format!("10_steps_threads_{threads}"), |b| {
             b.iter(|| {

@@ -82,6 +82,21 @@ pub struct ElementTable {
     elements: usize,
 }
 
+/// How many elements each loop of [`ElementTable`] runs (for profiles).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ElementKinds {
+    /// Paired elements without damping.
+    pub undamped: usize,
+    /// Paired elements with stiffness-proportional damping.
+    pub damped: usize,
+    /// Rotated copies of canonical elements (the wheel).
+    pub rotated: usize,
+    /// Elements gathered through tie weights.
+    pub general: usize,
+    /// Entries of the general elements' gathers (one per DOF and weight).
+    pub tie_weights: usize,
+}
+
 /// An element waiting for the split into halves.
 enum Pending {
     Paired(Paired),
@@ -314,6 +329,21 @@ impl ElementTable {
     /// Distinct element matrices.
     pub fn distinct(&self) -> usize {
         self.kmats.len()
+    }
+
+    /// Elements of each kind of loop, over both halves: paired undamped, paired damped,
+    /// rotated (the wheel's) and general (gathered through tie weights), and the tie weights
+    /// the general ones read.
+    pub fn kinds(&self) -> ElementKinds {
+        let mut k = ElementKinds::default();
+        for h in &self.halves {
+            k.undamped += h.undamped.len();
+            k.damped += h.damped.len();
+            k.rotated += h.rotated.len();
+            k.general += h.general.len();
+        }
+        k.tie_weights = self.entries.len();
+        k
     }
 
     /// Power dissipated by the elements' stiffness-proportional damping at velocities `v`,

@@ -1195,6 +1195,11 @@ impl PlaneRolling {
         self.table.distinct()
     }
 
+    /// Elements of each kind of the element loop.
+    pub fn element_kinds(&self) -> super::kernel::ElementKinds {
+        self.table.kinds()
+    }
+
     /// State entries (track free DOFs and wheel DOFs).
     pub fn dofs(&self) -> usize {
         self.n

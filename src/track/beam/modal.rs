@@ -542,14 +542,27 @@ impl ModalBasis {
         self.node_combination(&self.rows.tr, i, out);
     }
 
+    /// The residual deflection at rail node `node` under a weight with the forces `p_res` on
+    /// the residual factor's columns and `f_rail` on the rail nodes: `R Rᵀ` through the node's
+    /// row `tr` of R, and the segment's interior response to its own nodes' weight.
+    fn weight_residual(&self, node: usize, tr: &[f64], p_res: &[f64], f_rail: &[f64]) -> f64 {
+        let mut r: f64 = tr.iter().zip(p_res).map(|(a, b)| a * b).sum();
+        let seg = self.masters.partition_point(|&m| m <= node) - 1;
+        let m0 = self.masters[seg];
+        let len = self.kinds[self.seg_kind[seg]].len;
+        for q in m0 + 1..m0 + len {
+            r += self.interior_flexibility(node, q) * f_rail[q];
+        }
+        r
+    }
+
     /// Rail node `node`'s rows into `out` (its `r_gravity` is left to the caller).
     fn node_rows_into(&self, node: usize, out: &mut NodeRows) {
         out.node = node;
+        // Zeroed for the combinations; the velocity rows are written whole below.
         for v in [
             &mut out.cz.0,
             &mut out.cz.1,
-            &mut out.cv.0,
-            &mut out.cv.1,
             &mut out.b.0,
             &mut out.b.1,
             &mut out.tr,
@@ -878,24 +891,11 @@ impl ModalTimeTrack {
                     });
                     let slot = &mut self.slots[s];
                     basis.node_rows_into(node, slot);
-                    slot.r_gravity = 0.0;
-                    if !self.f_gravity.is_empty() {
-                        // R Rᵀ (the node's row of R) and the segment's interior response to its
-                        // own nodes' weight.
-                        let mut r: f64 = slot
-                            .tr
-                            .iter()
-                            .zip(&self.p_gravity_res)
-                            .map(|(a, b)| a * b)
-                            .sum();
-                        let seg = basis.masters.partition_point(|&m| m <= node) - 1;
-                        let m0 = basis.masters[seg];
-                        let len = basis.kinds[basis.seg_kind[seg]].len;
-                        for q in m0 + 1..m0 + len {
-                            r += basis.interior_flexibility(node, q) * self.f_gravity[q];
-                        }
-                        slot.r_gravity = r;
-                    }
+                    slot.r_gravity = if self.f_gravity.is_empty() {
+                        0.0
+                    } else {
+                        basis.weight_residual(node, &slot.tr, &self.p_gravity_res, &self.f_gravity)
+                    };
                     s
                 }
             };
@@ -1070,7 +1070,10 @@ impl TimeTrack for ModalTimeTrack {
                 // The complex modes' input: Σ_d f_d b_d over the condensed DOFs' input rows.
                 let rows = &basis.rows;
                 for (d, &f) in fr.iter().enumerate() {
-                    let (br, bi) = (&rows.b.0[d * nc..(d + 1) * nc], &rows.b.1[d * nc..]);
+                    let (br, bi) = (
+                        &rows.b.0[d * nc..(d + 1) * nc],
+                        &rows.b.1[d * nc..(d + 1) * nc],
+                    );
                     for j in 0..nc {
                         u_gravity.0[j] += br[j] * f;
                         u_gravity.1[j] += bi[j] * f;

@@ -40,11 +40,21 @@ struct Paired {
     at: [u32; 4],
 }
 
-#[derive(Debug, Clone)]
+/// An element gathered through tie weights: its entries `lo..hi` of [`ElementTable`]'s
+/// `entries`, in the order of the element's DOFs.
+#[derive(Debug, Clone, Copy)]
 struct General {
     kind: u32,
-    /// Per element DOF, the range into `entries`.
-    ranges: [(u32, u32); 8],
+    lo: u32,
+    hi: u32,
+}
+
+/// One weight of a general element's gather: element DOF `a` takes `w` × state entry `i`.
+#[derive(Debug, Clone, Copy)]
+struct Tie {
+    i: u32,
+    a: u32,
+    w: f64,
 }
 
 /// An element stored as a rotated copy of a canonical one: `f = Q K₀ Qᵀ u` with Q the
@@ -74,11 +84,13 @@ pub struct ElementTable {
     n: usize,
     /// Whether this CPU runs the AVX build of the loop (same operations, same bits).
     avx: bool,
+    /// Whether this CPU runs the AVX-512 build of the paired loop (the same bits again).
+    avx512: bool,
     /// Element matrices by columns: `kt[8 c + a] = K[a][c]`.
     kmats: Vec<Kmat>,
     beta: Vec<f64>,
     halves: [Half; 2],
-    entries: Vec<(u32, f64)>,
+    entries: Vec<Tie>,
     elements: usize,
 }
 
@@ -97,6 +109,47 @@ pub struct ElementKinds {
     pub tie_weights: usize,
 }
 
+/// One kind of loop of the element table ([`ElementTable::force_of`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElementKind {
+    /// Paired elements without damping.
+    Undamped,
+    /// Paired elements with stiffness-proportional damping.
+    Damped,
+    /// Rotated copies of canonical elements.
+    Rotated,
+    /// Elements gathered through tie weights.
+    General,
+}
+
+impl ElementKind {
+    /// Every kind, in the loops' order.
+    pub const ALL: [ElementKind; 4] = [
+        ElementKind::Undamped,
+        ElementKind::Damped,
+        ElementKind::Rotated,
+        ElementKind::General,
+    ];
+
+    fn bit(self) -> u8 {
+        1 << self as u8
+    }
+}
+
+/// Every kind's bit.
+const ALL_KINDS: u8 = 0b1111;
+
+/// The cost of a damped paired element in undamped paired ones, for the split into halves
+/// (an estimate: it reads the velocities too). The costs are constants, not measured at run
+/// time, so that the halves, and with them the bits, are the same on every machine.
+const COST_DAMPED: f64 = 1.5;
+/// The cost of a rotated element, measured on `plane_single_21` with the AVX-512 loops:
+/// 9.7 ns against 4.4 ns (`ElementTable::force_of`, single-threaded).
+const COST_ROTATED: f64 = 2.2;
+/// The cost of an element gathered through tie weights, measured likewise: 26.6 ns (10.9
+/// weights per element).
+const COST_GENERAL: f64 = 6.0;
+
 /// An element waiting for the split into halves.
 enum Pending {
     Paired(Paired),
@@ -111,7 +164,7 @@ pub struct ElementTableBuilder {
     kmats: Vec<Kmat>,
     beta: Vec<f64>,
     pending: Vec<(Pending, f64)>,
-    entries: Vec<(u32, f64)>,
+    entries: Vec<Tie>,
 }
 
 fn key(mesh: &PlaneMesh, e: usize, beta: f64) -> Vec<u64> {
@@ -174,28 +227,30 @@ impl ElementTableBuilder {
                 })
                 .collect::<Option<Vec<u32>>>()
                 .map(|v| v.try_into().expect("four nodes"));
-            // An element gathered through tie weights costs about three plain ones, a damped
-            // one one and a half.
             match paired {
                 Some(at) => {
-                    let cost = if b == 0.0 { 1.0 } else { 1.5 };
+                    let cost = if b == 0.0 { 1.0 } else { COST_DAMPED };
                     self.pending
                         .push((Pending::Paired(Paired { kind, at }), cost));
                 }
                 None => {
-                    let mut ranges = [(0u32, 0u32); 8];
-                    for (a, rg) in ranges.iter_mut().enumerate() {
-                        let s = self.entries.len() as u32;
-                        match maps[a] {
-                            DofMap::Free(i) => self.entries.push((i as u32, 1.0)),
-                            DofMap::Weights(w) => {
-                                self.entries.extend(w.iter().map(|&(i, w)| (i as u32, w)))
-                            }
+                    let lo = self.entries.len() as u32;
+                    for (a, m) in maps.iter().enumerate() {
+                        let a = a as u32;
+                        match *m {
+                            DofMap::Free(i) => self.entries.push(Tie {
+                                i: i as u32,
+                                a,
+                                w: 1.0,
+                            }),
+                            DofMap::Weights(w) => self
+                                .entries
+                                .extend(w.iter().map(|&(i, w)| Tie { i: i as u32, a, w })),
                         }
-                        *rg = (s, self.entries.len() as u32);
                     }
+                    let hi = self.entries.len() as u32;
                     self.pending
-                        .push((Pending::General(General { kind, ranges }), 3.0));
+                        .push((Pending::General(General { kind, lo, hi }), COST_GENERAL));
                 }
             }
         }
@@ -269,7 +324,7 @@ impl ElementTableBuilder {
                     at,
                     cs: [c, sn],
                 }),
-                1.2,
+                COST_ROTATED,
             ));
         }
         Ok(())
@@ -299,13 +354,14 @@ impl ElementTableBuilder {
             assert!(
                 h.undamped.iter().chain(&h.damped).all(|e| inside(&e.at))
                     && h.rotated.iter().all(|e| inside(&e.at))
-                    && self.entries.iter().all(|&(i, _)| (i as usize) < n),
+                    && self.entries.iter().all(|e| (e.i as usize) < n),
                 "element DOF outside the state of {n} entries"
             );
         }
         ElementTable {
             n,
             avx: avx_available(),
+            avx512: avx512_available(),
             kmats: self.kmats,
             beta: self.beta,
             halves,
@@ -364,10 +420,8 @@ impl ElementTable {
                     continue;
                 }
                 let mut ve = [0.0; 8];
-                for (a, &(lo, hi)) in el.ranges.iter().enumerate() {
-                    for &(i, w) in &self.entries[lo as usize..hi as usize] {
-                        ve[a] += w * v[i as usize];
-                    }
+                for e in &self.entries[el.lo as usize..el.hi as usize] {
+                    ve[e.a as usize] += e.w * v[e.i as usize];
                 }
                 let f = apply(&self.kmats[el.kind as usize], &ve);
                 p += b * dot8(&ve, &f);
@@ -385,6 +439,30 @@ impl ElementTable {
         }
     }
 
+    /// `K (s + β v)` of the elements of one kind of loop only, into `out` (zeroed first;
+    /// single-threaded): the per-kind costs of a profile.
+    pub fn force_of(&self, kind: ElementKind, s: &[f64], v: &[f64], out: &mut [f64]) {
+        assert!(s.len() == self.n && v.len() == self.n && out.len() == self.n);
+        out.fill(0.0);
+        for h in 0..2 {
+            // SAFETY: `s`, `v` and `out` hold `n` values; single-threaded.
+            unsafe {
+                #[cfg(target_arch = "x86_64")]
+                if self.avx {
+                    self.half_force_avx(h, kind.bit(), s.as_ptr(), v.as_ptr(), out.as_mut_ptr());
+                    continue;
+                }
+                self.half_force_any::<false>(
+                    h,
+                    kind.bit(),
+                    s.as_ptr(),
+                    v.as_ptr(),
+                    out.as_mut_ptr(),
+                );
+            }
+        }
+    }
+
     /// Element forces of half `h` added into `out`.
     ///
     /// # Safety
@@ -394,20 +472,27 @@ impl ElementTable {
         #[cfg(target_arch = "x86_64")]
         if self.avx {
             // SAFETY: AVX is present (checked at build); the caller's promise on `s`, `v`.
-            unsafe { self.half_force_avx(h, s, v, out.as_mut_ptr()) };
+            unsafe { self.half_force_avx(h, ALL_KINDS, s, v, out.as_mut_ptr()) };
             return;
         }
         // SAFETY: the caller's promise; `out` holds `n` entries.
-        unsafe { self.half_force_any::<false>(h, s, v, out.as_mut_ptr()) };
+        unsafe { self.half_force_any::<false>(h, ALL_KINDS, s, v, out.as_mut_ptr()) };
     }
 
     /// [`half_force`](Self::half_force) compiled for AVX. Floating-point operations are the
     /// same as in the portable build (no fused multiply-add), so results are the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    unsafe fn half_force_avx(&self, h: usize, s: *const f64, v: *const f64, out: *mut f64) {
+    unsafe fn half_force_avx(
+        &self,
+        h: usize,
+        kinds: u8,
+        s: *const f64,
+        v: *const f64,
+        out: *mut f64,
+    ) {
         // SAFETY: as for `half_force_any`; AVX is enabled here.
-        unsafe { self.half_force_any::<true>(h, s, v, out) }
+        unsafe { self.half_force_any::<true>(h, kinds, s, v, out) }
     }
 
     /// The element loop of half `h`; `#[inline(always)]` so that each caller compiles it with
@@ -420,6 +505,7 @@ impl ElementTable {
     unsafe fn half_force_any<const AVX: bool>(
         &self,
         h: usize,
+        kinds: u8,
         s: *const f64,
         v: *const f64,
         out: *mut f64,
@@ -433,10 +519,44 @@ impl ElementTable {
             apply(kt, u)
         };
         let half = &self.halves[h];
+        let of = |k: ElementKind| kinds & k.bit() != 0;
         // Every index below was checked against `n` in `ElementTableBuilder::finish`.
         let ld = |p: *const f64, i: u32| unsafe { *p.add(i as usize) };
         let add = |i: u32, f: f64| unsafe { *out.add(i as usize) += f };
-        for el in &half.undamped {
+        let undamped: &[Paired] = if of(ElementKind::Undamped) {
+            &half.undamped
+        } else {
+            &[]
+        };
+        let rotated: &[Rotated] = if of(ElementKind::Rotated) {
+            &half.rotated
+        } else {
+            &[]
+        };
+        let damped: &[Paired] = if of(ElementKind::Damped) {
+            &half.damped
+        } else {
+            &[]
+        };
+        let general: &[General] = if of(ElementKind::General) {
+            &half.general
+        } else {
+            &[]
+        };
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: the caller's promises; the indices were checked in `finish`.
+            unsafe {
+                if self.avx512 {
+                    paired_undamped_avx512(&self.kmats, undamped, s, out)
+                } else {
+                    paired_undamped_avx(&self.kmats, undamped, s, out)
+                }
+            };
+        }
+        #[cfg(target_arch = "x86_64")]
+        let undamped: &[Paired] = if AVX { &[] } else { undamped };
+        for el in undamped {
             let kt = &self.kmats[el.kind as usize];
             let ue: [f64; 8] = std::array::from_fn(|d| ld(s, el.at[d / 2] + (d % 2) as u32));
             let f = apply(kt, &ue);
@@ -445,7 +565,7 @@ impl ElementTable {
                 add(el.at[a] + 1, f[2 * a + 1]);
             }
         }
-        for el in &half.damped {
+        for el in damped {
             let kt = &self.kmats[el.kind as usize];
             let b = self.beta[el.kind as usize];
             let ue: [f64; 8] = std::array::from_fn(|d| {
@@ -458,7 +578,14 @@ impl ElementTable {
                 add(el.at[a] + 1, f[2 * a + 1]);
             }
         }
-        for el in &half.rotated {
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: as above.
+            unsafe { rotated_avx(&self.kmats, rotated, s, out) };
+        }
+        #[cfg(target_arch = "x86_64")]
+        let rotated: &[Rotated] = if AVX { &[] } else { rotated };
+        for el in rotated {
             let kt = &self.kmats[el.kind as usize];
             let [c, sn] = el.cs;
             let mut ue = [0.0; 8];
@@ -474,22 +601,18 @@ impl ElementTable {
                 add(el.at[a] + 1, sn * fx + c * fz);
             }
         }
-        for el in &half.general {
+        for el in general {
             let kt = &self.kmats[el.kind as usize];
             let b = self.beta[el.kind as usize];
+            let ties = &self.entries[el.lo as usize..el.hi as usize];
             let mut ue = [0.0; 8];
-            for a in 0..8 {
-                let (lo, hi) = el.ranges[a];
-                for &(i, w) in &self.entries[lo as usize..hi as usize] {
-                    ue[a] += w * (ld(s, i) + b * ld(v, i));
-                }
+            for e in ties {
+                // `a < 8` by construction.
+                ue[e.a as usize & 7] += e.w * (ld(s, e.i) + b * ld(v, e.i));
             }
             let f = apply(kt, &ue);
-            for a in 0..8 {
-                let (lo, hi) = el.ranges[a];
-                for &(i, w) in &self.entries[lo as usize..hi as usize] {
-                    add(i, w * f[a]);
-                }
+            for e in ties {
+                add(e.i, e.w * f[e.a as usize & 7]);
             }
         }
     }
@@ -547,9 +670,160 @@ unsafe fn apply_avx(kt: &Kmat, u: &[f64; 8]) -> [f64; 8] {
     f
 }
 
+/// The paired undamped elements' loop on 256-bit vectors: each column's multiplier
+/// broadcast straight from the state, each node's (x, z) forces added as one 128-bit pair.
+/// Per entry the same multiplications and additions in the same order as the portable loop
+/// (each `f[a]` from zero over the columns in order, each node's pair added element by
+/// element), so the same bits.
+///
+/// # Safety
+/// The CPU must have AVX; `at[a] + 1 < n` for every element, with `s` and `out` pointing at
+/// `n` values and `kind` inside `kmats`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn paired_undamped_avx(kmats: &[Kmat], els: &[Paired], s: *const f64, out: *mut f64) {
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_broadcast_sd, _mm256_castpd256_pd128, _mm256_extractf128_pd,
+        _mm256_load_pd, _mm256_mul_pd, _mm256_setzero_pd, _mm_add_pd, _mm_loadu_pd, _mm_storeu_pd,
+    };
+    for el in els {
+        // SAFETY: the caller's promises.
+        unsafe {
+            let p = kmats.get_unchecked(el.kind as usize).0.as_ptr();
+            let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+            for (a, &at) in el.at.iter().enumerate() {
+                let u = s.add(at as usize);
+                for k in 0..2 {
+                    let c = 2 * a + k;
+                    let uc = _mm256_broadcast_sd(&*u.add(k));
+                    lo = _mm256_add_pd(lo, _mm256_mul_pd(_mm256_load_pd(p.add(8 * c)), uc));
+                    hi = _mm256_add_pd(hi, _mm256_mul_pd(_mm256_load_pd(p.add(8 * c + 4)), uc));
+                }
+            }
+            let f = [
+                _mm256_castpd256_pd128(lo),
+                _mm256_extractf128_pd::<1>(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd::<1>(hi),
+            ];
+            for (&at, f) in el.at.iter().zip(f) {
+                let o = out.add(at as usize);
+                _mm_storeu_pd(o, _mm_add_pd(_mm_loadu_pd(o), f));
+            }
+        }
+    }
+}
+
+/// [`paired_undamped_avx`] on 512-bit vectors: the eight rows of a column in one vector, per
+/// lane the same operations in the same order, so the same bits.
+///
+/// # Safety
+/// As for [`paired_undamped_avx`], with AVX-512F for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx")]
+unsafe fn paired_undamped_avx512(kmats: &[Kmat], els: &[Paired], s: *const f64, out: *mut f64) {
+    use std::arch::x86_64::{
+        _mm256_castpd256_pd128, _mm256_extractf128_pd, _mm512_add_pd, _mm512_extractf64x4_pd,
+        _mm512_load_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_setzero_pd, _mm_add_pd, _mm_loadu_pd,
+        _mm_storeu_pd,
+    };
+    for el in els {
+        // SAFETY: the caller's promises.
+        unsafe {
+            let p = kmats.get_unchecked(el.kind as usize).0.as_ptr();
+            let mut f = _mm512_setzero_pd();
+            for (a, &at) in el.at.iter().enumerate() {
+                let u = s.add(at as usize);
+                for k in 0..2 {
+                    let uc = _mm512_set1_pd(*u.add(k));
+                    f = _mm512_add_pd(f, _mm512_mul_pd(_mm512_load_pd(p.add(8 * (2 * a + k))), uc));
+                }
+            }
+            let (lo, hi) = (
+                _mm512_extractf64x4_pd::<0>(f),
+                _mm512_extractf64x4_pd::<1>(f),
+            );
+            let f = [
+                _mm256_castpd256_pd128(lo),
+                _mm256_extractf128_pd::<1>(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd::<1>(hi),
+            ];
+            for (&at, f) in el.at.iter().zip(f) {
+                let o = out.add(at as usize);
+                _mm_storeu_pd(o, _mm_add_pd(_mm_loadu_pd(o), f));
+            }
+        }
+    }
+}
+
+/// The rotated elements' loop on vectors: each node's pair turned into the canonical frame
+/// and its forces turned back as 128-bit pairs, the product as in [`paired_undamped_avx`].
+/// Per entry the same operations as the portable loop (`c x + s z` and `c z + (−s) x`, equal
+/// to the portable `−s x + c z` since addition commutes), so the same bits.
+///
+/// # Safety
+/// As for [`paired_undamped_avx`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn rotated_avx(kmats: &[Kmat], els: &[Rotated], s: *const f64, out: *mut f64) {
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_broadcast_sd, _mm256_castpd256_pd128, _mm256_extractf128_pd,
+        _mm256_load_pd, _mm256_mul_pd, _mm256_setzero_pd, _mm_add_pd, _mm_loadu_pd, _mm_mul_pd,
+        _mm_set1_pd, _mm_setr_pd, _mm_shuffle_pd, _mm_storeu_pd,
+    };
+    let mut ue = [0.0f64; 8];
+    for el in els {
+        // SAFETY: the caller's promises; `ue` holds 8 values.
+        unsafe {
+            let p = kmats.get_unchecked(el.kind as usize).0.as_ptr();
+            let [c, sn] = el.cs;
+            let cc = _mm_set1_pd(c);
+            let to_canon = _mm_setr_pd(sn, -sn);
+            for (a, &at) in el.at.iter().enumerate() {
+                let xz = _mm_loadu_pd(s.add(at as usize));
+                let zx = _mm_shuffle_pd::<0b01>(xz, xz);
+                let r = _mm_add_pd(_mm_mul_pd(cc, xz), _mm_mul_pd(to_canon, zx));
+                _mm_storeu_pd(ue.as_mut_ptr().add(2 * a), r);
+            }
+            let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+            for (col, uc) in ue.iter().enumerate() {
+                let uc = _mm256_broadcast_sd(uc);
+                lo = _mm256_add_pd(lo, _mm256_mul_pd(_mm256_load_pd(p.add(8 * col)), uc));
+                hi = _mm256_add_pd(hi, _mm256_mul_pd(_mm256_load_pd(p.add(8 * col + 4)), uc));
+            }
+            let f = [
+                _mm256_castpd256_pd128(lo),
+                _mm256_extractf128_pd::<1>(lo),
+                _mm256_castpd256_pd128(hi),
+                _mm256_extractf128_pd::<1>(hi),
+            ];
+            let back = _mm_setr_pd(-sn, sn);
+            for (&at, f) in el.at.iter().zip(f) {
+                let fs = _mm_shuffle_pd::<0b01>(f, f);
+                let r = _mm_add_pd(_mm_mul_pd(cc, f), _mm_mul_pd(back, fs));
+                let o = out.add(at as usize);
+                _mm_storeu_pd(o, _mm_add_pd(_mm_loadu_pd(o), r));
+            }
+        }
+    }
+}
+
 /// An 8×8 element matrix stored by columns.
 fn by_columns(m: &Matrix8) -> Kmat {
     Kmat(std::array::from_fn(|i| m[(i % 8, i / 8)]))
+}
+
+/// Whether the AVX-512 build of the paired loop can run here.
+fn avx512_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f") && avx_available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// Whether the AVX build of the element loop can run here.
@@ -730,6 +1004,11 @@ impl SplitPtr {
     /// The pointer of `buf`.
     pub fn new(buf: &mut [f64]) -> Self {
         Self(buf.as_mut_ptr())
+    }
+
+    /// The buffer's first entry, for jobs that write single entries of their own.
+    pub fn ptr(&self) -> *mut f64 {
+        self.0
     }
 
     /// Entries `lo..hi`.

@@ -202,9 +202,12 @@ pub struct PlaneRolling {
     forces_clear: bool,
     /// Meter the elements' damping power every step (an extra pass over the damped elements).
     meter_damping: bool,
-    /// Track DOFs `0..predict_split` are predicted on the calling thread, the rest and the
-    /// wheels on the worker.
+    /// Track DOFs `0..predict_split` are predicted on the calling thread, the rest on the
+    /// worker; each wheel's free nodes are split in halves the same way.
     predict_split: usize,
+    /// The wheels' views for the two threads' jobs, rebuilt by each job (kept for its
+    /// allocation).
+    views: Vec<WheelView>,
     surface: Vec<Surface>,
     surface_h: f64,
     wheels: Vec<Wheel>,
@@ -222,21 +225,113 @@ pub struct PlaneRolling {
     error: Option<String>,
 }
 
-/// The wheels of a [`PlaneRolling`] for the one thread of a predictor job that updates them.
+/// One wheel's state for the two threads of a job ([`PlaneRolling::forces`]'s frame change,
+/// [`PlaneRolling::advance`]'s predictor): thread `t` updates the entries of the free nodes
+/// of its half [`WheelView::half`] only, so the two write disjoint entries.
 #[derive(Clone, Copy)]
-struct WheelsPtr(*mut Wheel, usize);
+struct WheelView {
+    /// The wheel's first state entry.
+    off: usize,
+    free: *const u32,
+    nfree: usize,
+    xref: *const [f64; 2],
+    d: *mut f64,
+    vd: *mut f64,
+    dt_mass: *const f64,
+    /// cos θ, sin θ of the wheel's angle.
+    c: f64,
+    sn: f64,
+    /// The axle's displacement.
+    a: [f64; 2],
+}
 
-// SAFETY: only one thread of a job touches the wheels (see `PlaneRolling::advance`).
-unsafe impl Send for WheelsPtr {}
-unsafe impl Sync for WheelsPtr {}
+// SAFETY: the two threads of a job write disjoint entries (their halves of the free nodes).
+unsafe impl Send for WheelView {}
+unsafe impl Sync for WheelView {}
 
-impl WheelsPtr {
+impl WheelView {
+    /// The view of `w`; valid while `w` is neither moved nor resized.
+    fn of(w: &mut Wheel) -> Self {
+        Self {
+            off: w.off,
+            free: w.free.as_ptr(),
+            nfree: w.free.len(),
+            xref: w.xref.as_ptr(),
+            d: w.d.as_mut_ptr(),
+            vd: w.vd.as_mut_ptr(),
+            dt_mass: w.dt_mass.as_ptr(),
+            c: w.theta.cos(),
+            sn: w.theta.sin(),
+            a: w.a,
+        }
+    }
+
+    /// The free nodes of thread `t`'s half (`t` 0 or 1).
+    ///
     /// # Safety
-    /// The wheels must be alive and touched by no other thread.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn get(&self) -> &mut [Wheel] {
-        // SAFETY: the caller's promise.
-        unsafe { std::slice::from_raw_parts_mut(self.0, self.1) }
+    /// The wheel must be alive and unchanged in size since [`WheelView::of`].
+    unsafe fn half(&self, t: usize) -> &[u32] {
+        let mid = self.nfree / 2;
+        let (lo, hi) = if t == 0 { (0, mid) } else { (mid, self.nfree) };
+        // SAFETY: the caller's promise; `free` holds `nfree` entries.
+        unsafe { std::slice::from_raw_parts(self.free.add(lo), hi - lo) }
+    }
+
+    /// The predictor of the free nodes `free` (a half of this wheel's) in the inertial
+    /// frame; the forces `f0`, `f1` (state buffers from entry 0) are consumed (zeroed).
+    ///
+    /// # Safety
+    /// As for [`half`](Self::half); `f0`, `f1` hold the whole state; no other thread
+    /// touches these nodes' entries.
+    unsafe fn predict(&self, free: &[u32], f0: *mut f64, f1: *mut f64, dt: f64) {
+        let (c, sn) = (self.c, self.sn);
+        for &f in free {
+            let i = f as usize;
+            let k = 2 * i;
+            let g = self.off + k;
+            // SAFETY: node `i` is a node of the wheel (`free` ⊂ 0..nodes), its entries
+            // `off + 2i`, `off + 2i + 1` inside the state; the caller's promise.
+            unsafe {
+                let fi = rot(
+                    c,
+                    sn,
+                    [*f0.add(g) + *f1.add(g), *f0.add(g + 1) + *f1.add(g + 1)],
+                );
+                *f0.add(g) = 0.0;
+                *f0.add(g + 1) = 0.0;
+                *f1.add(g) = 0.0;
+                *f1.add(g + 1) = 0.0;
+                let dm = *self.dt_mass.add(i);
+                let (vd, d) = (self.vd, self.d);
+                *vd.add(k) -= dm * fi[0];
+                *vd.add(k + 1) -= dm * fi[1];
+                *d.add(k) += dt * *vd.add(k);
+                *d.add(k + 1) += dt * *vd.add(k + 1);
+            }
+        }
+    }
+
+    /// The free nodes `free`' state in the wheel's frame: `s` (the whole state) from the
+    /// inertial displacements, the angle and the axle's displacement.
+    ///
+    /// # Safety
+    /// As for [`predict`](Self::predict), with `s` for `f0`, `f1`.
+    unsafe fn body_frame_state(&self, free: &[u32], s: *mut f64) {
+        let (c, sn, [ax, az]) = (self.c, self.sn, self.a);
+        for &f in free {
+            let i = f as usize;
+            // SAFETY: as in `predict`.
+            unsafe {
+                let x = *self.xref.add(i);
+                let p = [
+                    x[0] + *self.d.add(2 * i) - ax,
+                    x[1] + *self.d.add(2 * i + 1) - az,
+                ];
+                let q = rot_t(c, sn, p);
+                *s.add(self.off + 2 * i) = q[0] - x[0];
+                *s.add(self.off + 2 * i + 1) = q[1] - x[1];
+            }
+        }
     }
 }
 
@@ -269,24 +364,6 @@ fn predict_track(
             s[j] += dt * vn;
         }
         lo = j + 1;
-    }
-}
-
-/// The predictor of one wheel's free nodes, in the inertial frame; `f0`, `f1` start at the
-/// wheel's first state entry and are consumed (zeroed).
-fn predict_wheel(w: &mut Wheel, f0: &mut [f64], f1: &mut [f64], dt: f64) {
-    let (c, sn) = (w.theta.cos(), w.theta.sin());
-    for &f in &w.free {
-        let i = f as usize;
-        let k = 2 * i;
-        let fi = rot(c, sn, [f0[k] + f1[k], f0[k + 1] + f1[k + 1]]);
-        f0[k..k + 2].fill(0.0);
-        f1[k..k + 2].fill(0.0);
-        let dm = w.dt_mass[i];
-        w.vd[k] -= dm * fi[0];
-        w.vd[k + 1] -= dm * fi[1];
-        w.d[k] += dt * w.vd[k];
-        w.d[k + 1] += dt * w.vd[k + 1];
     }
 }
 
@@ -498,11 +575,9 @@ impl PlaneRolling {
             sprung,
             forces_clear: false,
             meter_damping: false,
-            // A wheel node costs about three track DOFs.
-            predict_split: {
-                let free: usize = wheels.iter().map(|w| w.free.len()).sum();
-                ((nt + 3 * free) / 2).min(nt)
-            },
+            // Each thread also predicts half of every wheel's free nodes.
+            predict_split: nt / 2,
+            views: Vec::new(),
             surface,
             surface_h: h,
             wheels,
@@ -662,17 +737,22 @@ impl PlaneRolling {
                 self.s[w.off + 2 * i] = 0.0;
                 self.s[w.off + 2 * i + 1] = 0.0;
             }
-            for &f in &w.free {
-                let i = f as usize;
-                let p = [
-                    w.xref[i][0] + w.d[2 * i] - ax,
-                    w.xref[i][1] + w.d[2 * i + 1] - az,
-                ];
-                let q = rot_t(c, sn, p);
-                self.s[w.off + 2 * i] = q[0] - w.xref[i][0];
-                self.s[w.off + 2 * i + 1] = q[1] - w.xref[i][1];
-            }
         }
+        // The free nodes into the wheels' frames, half of each wheel's on each thread.
+        let mut views = std::mem::take(&mut self.views);
+        views.clear();
+        views.extend(self.wheels.iter_mut().map(WheelView::of));
+        let s = SplitPtr::new(&mut self.s);
+        let job = |t: usize| {
+            for w in &views {
+                // SAFETY: the wheels are alive and unchanged through `run`; the threads take
+                // disjoint halves of the free nodes, whose entries of `s` nothing else
+                // touches during `run`.
+                unsafe { w.body_frame_state(w.half(t), s.ptr()) };
+            }
+        };
+        self.pool.run(&job);
+        self.views = views;
         self.pool.force(
             &self.s,
             &self.v,
@@ -747,24 +827,27 @@ impl PlaneRolling {
     /// [`forces`]: Self::forces
     pub fn advance(&mut self) {
         let dt = self.dt;
-        // Track and wheel predictors on both threads: the caller takes track DOFs 0..mid,
-        // the worker mid..nt and the wheels. Each DOF's update stands alone: the same bits
-        // with one thread or two. The forces are consumed (zeroed) on the way.
-        let (nt, n, mid) = (self.nt, self.n, self.predict_split);
+        // Track and wheel predictors on both threads: the caller takes track DOFs 0..mid
+        // and the first half of each wheel's free nodes, the worker mid..nt and the second
+        // halves. Each DOF's update stands alone: the same bits with one thread or two. The
+        // forces are consumed (zeroed) on the way.
+        let (nt, mid) = (self.nt, self.predict_split);
+        let mut views = std::mem::take(&mut self.views);
+        views.clear();
+        views.extend(self.wheels.iter_mut().map(WheelView::of));
         let (s, v) = (SplitPtr::new(&mut self.s), SplitPtr::new(&mut self.v));
         let (f0, f1) = (SplitPtr::new(&mut self.f0), SplitPtr::new(&mut self.f1));
-        let wheels = WheelsPtr(self.wheels.as_mut_ptr(), self.wheels.len());
         let (dm, kb, cb, sprung) = (
             &self.dt_mass[..nt],
             &self.spring_k[..nt],
             &self.spring_c[..nt],
             &self.sprung[..],
         );
+        let views_ref = &views;
         let job = move |t: usize| {
             let (lo, hi) = if t == 0 { (0, mid) } else { (mid, nt) };
-            // SAFETY: the two calls take the disjoint ranges 0..mid and mid..nt (and only
-            // `t == 1` the wheels' nt..n) of buffers of n entries that `self` keeps alive
-            // and nothing else touches during `run`.
+            // SAFETY: the two calls take the disjoint ranges 0..mid and mid..nt of buffers
+            // of n entries that `self` keeps alive and nothing else touches during `run`.
             let (s, v, f0t, f1t) = unsafe {
                 (
                     s.range(lo, hi),
@@ -783,15 +866,15 @@ impl PlaneRolling {
                 sprung[a..b].iter().map(|&j| j as usize - lo),
                 dt,
             );
-            if t == 1 {
-                // SAFETY: as above; only this call touches the wheels.
-                let (wheels, f0, f1) = unsafe { (wheels.get(), f0.range(nt, n), f1.range(nt, n)) };
-                for w in wheels {
-                    predict_wheel(w, &mut f0[w.off - nt..], &mut f1[w.off - nt..], dt);
-                }
+            for w in views_ref {
+                // SAFETY: the wheels' entries (from nt on) lie outside both track ranges; the
+                // threads take disjoint halves of each wheel's free nodes; the wheels are
+                // alive and unchanged through `run`.
+                unsafe { w.predict(w.half(t), f0.ptr(), f1.ptr(), dt) };
             }
         };
         self.pool.run(&job);
+        self.views = views;
         // Dashpots: power c·v_{n−½}·v_{n+½} is approximated by c·v_{n+½}² (one step late).
         for &i in &self.damped {
             let i = i as usize;
@@ -1193,6 +1276,11 @@ impl PlaneRolling {
     /// Distinct element matrices.
     pub fn distinct_elements(&self) -> usize {
         self.table.distinct()
+    }
+
+    /// The element table of track and wheels (for benchmarks of the element loop).
+    pub fn element_table(&self) -> &ElementTable {
+        &self.table
     }
 
     /// Elements of each kind of the element loop.

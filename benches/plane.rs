@@ -110,8 +110,67 @@ fn plane_rolling(c: &mut Criterion) {
                 }
             })
         });
+        if threads == 1 {
+            element_kinds(&mut g, &r);
+            step_levels(&cfg, dt);
+        }
     }
     g.finish();
+}
+
+/// One pass of each kind of element loop alone, single-threaded, over a fixed state (the
+/// per-kind costs of a step's profile; the output buffer's zeroing, about 14 µs, included).
+fn element_kinds(
+    g: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    r: &railvib::track::plane::rolling::PlaneRolling,
+) {
+    use railvib::track::plane::kernel::ElementKind;
+    let t = r.element_table();
+    let n = t.n();
+    let s: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() * 1e-6).collect();
+    let v: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos() * 1e-3).collect();
+    let mut out = vec![0.0; n];
+    for kind in ElementKind::ALL {
+        g.bench_function(format!("elements_{kind:?}").to_lowercase(), |b| {
+            b.iter(|| t.force_of(kind, &s, &v, &mut out))
+        });
+    }
+}
+
+/// Prints the elements of track and wheel by level of their own stable step against the
+/// run's step `dt` (what a multi-rate step could skip), and the element updates per step
+/// that a power-of-two multi-rate step would leave.
+fn step_levels(cfg: &RunConfig, dt: f64) {
+    use railvib::track::plane::element::Integration;
+    use railvib::track::plane::mesh::step_levels;
+    let track = PlaneTrack::build(cfg).expect("track");
+    let wheel =
+        PlaneWheel::build(cfg, [cfg.start_x(), cfg.track.plane.wheel.radius]).expect("wheel");
+    let mut total = 0.0;
+    let mut all = 0;
+    for (name, mesh) in [("track", &track.mesh), ("wheel", &wheel.mesh)] {
+        let steps = mesh
+            .element_stable_steps(Integration::IncompatibleModes)
+            .expect("element steps");
+        let levels = step_levels(&steps, dt);
+        total += levels
+            .iter()
+            .enumerate()
+            .map(|(l, &c)| c as f64 / 2f64.powi(l as i32))
+            .sum::<f64>();
+        all += steps.len();
+        let min = steps.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        eprintln!(
+            "plane_rolling: {name}: {} elements, smallest own step {min:.4e} s; by level \
+             (step ≥ 2^l Δt, Δt = {dt:.4e} s): {levels:?}",
+            steps.len()
+        );
+    }
+    eprintln!(
+        "plane_rolling: a power-of-two multi-rate step would update {total:.0} of {all} \
+         elements per step ({:.2}×)",
+        all as f64 / total
+    );
 }
 
 criterion_group!(benches, plane, plane_explicit, plane_rolling);

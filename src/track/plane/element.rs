@@ -240,6 +240,16 @@ impl Q4 {
         }))
     }
 
+    /// The largest eigenvalue of `M⁻¹ K` with the lumped mass [1/s²]: the element's own
+    /// bound on the squared frequency of an explicit step (the assembled mesh's largest
+    /// eigenvalue is at most the largest of its elements').
+    pub fn max_eigenvalue(&self, integration: Integration) -> Result<f64, JacobianError> {
+        let k = self.stiffness(integration)?;
+        let m = self.lumped_mass()?;
+        let a = Matrix8::from_fn(|i, j| k[(i, j)] / (m[i / 2] * m[j / 2]).sqrt());
+        Ok(a.symmetric_eigenvalues().max())
+    }
+
     /// Aspect ratio, angles and Jacobian ratio.
     pub fn quality(&self) -> Quality {
         let p = &self.nodes;

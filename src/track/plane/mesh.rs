@@ -10,6 +10,24 @@ use super::element::{Integration, JacobianError, Material, Quality, Q4};
 use crate::integrate::static_solve::solve_spd;
 use crate::integrate::StaticSolveError;
 
+/// Elements by power-of-two level of their own stable step `steps` [s] against the step
+/// `dt` [s]: entry `l` counts the elements with `2ˡ Δt ≤ step < 2ˡ⁺¹ Δt` (level 0 also those
+/// below Δt), that is, the ones a multi-rate step could advance every `2ˡ` steps.
+pub fn step_levels(steps: &[f64], dt: f64) -> Vec<usize> {
+    let mut counts = Vec::new();
+    for &s in steps {
+        let mut l = 0;
+        while l < 30 && s >= 2f64.powi(l as i32 + 1) * dt {
+            l += 1;
+        }
+        if counts.len() <= l {
+            counts.resize(l + 1, 0);
+        }
+        counts[l] += 1;
+    }
+    counts
+}
+
 /// One element: four node indices (counter-clockwise), thickness [m], material index.
 ///
 /// A triangle is stored as a collapsed Q4 whose last node repeats the third, `[a, b, c, c]`
@@ -506,6 +524,17 @@ impl PlaneMesh {
             thickness: el.thickness,
             material: self.materials[el.material],
         }
+    }
+
+    /// Each element's own stable step of central differences with the lumped mass,
+    /// `2 / √λₑ` [s] ([`Q4::max_eigenvalue`]): the grouping of a multi-rate step.
+    pub fn element_stable_steps(
+        &self,
+        integration: Integration,
+    ) -> Result<Vec<f64>, JacobianError> {
+        (0..self.elements.len())
+            .map(|e| Ok(2.0 / self.element(e).max_eigenvalue(integration)?.sqrt()))
+            .collect()
     }
 
     /// Stiffness triplets of the whole mesh.

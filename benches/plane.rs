@@ -114,6 +114,38 @@ fn plane_rolling(c: &mut Criterion) {
             element_kinds(&mut g, &r);
             step_levels(&cfg, dt);
         }
+        drop(r);
+        // Multi-rate stepping: 64 steps, a whole number of the top level's steps.
+        for levels in [3, 4] {
+            let cfg = RunConfig::from_file_with_overrides(
+                &path,
+                &[format!("integration.subcycling_levels={levels}")],
+            )
+            .expect("launch config");
+            let mut r =
+                railvib::track::plane::rolling::PlaneRolling::new(&cfg, &[x0], &[1.0e5], threads)
+                    .expect("rolling model");
+            r.set_dt(dt);
+            r.set_subcycling().expect("levels");
+            r.set_rolling_speed(21.0);
+            if threads == 1 {
+                let (dofs, elements, gain) = r.subcycling().expect("multi-rate");
+                eprintln!(
+                    "plane_rolling: {levels} levels: track DOFs {dofs:?}, elements {elements:?}, \
+                     {gain:.3} single-rate element updates per update"
+                );
+            }
+            let mut n = 0u64;
+            g.bench_function(format!("64_steps_levels_{levels}_threads_{threads}"), |b| {
+                b.iter(|| {
+                    for _ in 0..64 {
+                        r.forces(&[x0 + 21.0 * n as f64 * dt], &[z]);
+                        r.advance();
+                        n += 1;
+                    }
+                })
+            });
+        }
     }
     g.finish();
 }

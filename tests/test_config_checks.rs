@@ -123,6 +123,18 @@ const ROWS: &[(Option<&str>, &str, &str, &str)] = &[
     ),
     (
         Some(PLANE),
+        "integration.subcycling_levels=7",
+        "integration.subcycling_levels",
+        "0 ..= 6",
+    ),
+    (
+        None,
+        "integration.subcycling_levels=2",
+        "integration.subcycling_levels",
+        "0 with track.model = \"beam\"",
+    ),
+    (
+        Some(PLANE),
         "integration.scheme=\"modal\"",
         "integration.scheme",
         "\"central_difference\" with track.model = \"plane\"",

@@ -783,6 +783,17 @@ pub struct IntegrationConfig {
     /// Worker threads for the track solver, 1 ≤ threads ≤ 64 (default 2). Results are
     /// bit-identical for every thread count.
     pub threads: usize,
+    /// Multi-rate stepping of the plane track (subcycling), in [0, 6] (default 0: every
+    /// element and node at the run's step Δt). With L > 0 each track DOF gets the level
+    /// l ≤ L whose step 2ˡ Δt is at most 0.9 × the smallest own stable step of the elements
+    /// at it and 2/√ of its Gershgorin bound, levels graded so that the DOFs of an element
+    /// are at most one level apart; each element steps at the lowest level of its DOFs and
+    /// gives them an impulse of its force times 2ˡ Δt every 2ˡ steps (an asynchronous
+    /// step), and each DOF moves on at its velocity between impulses. The wheels, the
+    /// running surface and the ballast DOFs stay at Δt. L above the level the coarsest
+    /// elements reach is refused. Plane track only. Results are bit-identical for every
+    /// thread count, and differ from single-rate stepping at the discretisation's order.
+    pub subcycling_levels: usize,
 }
 
 impl Default for IntegrationConfig {
@@ -797,6 +808,7 @@ impl Default for IntegrationConfig {
             gravity: false,
             gravity_acceleration: 9.81,
             threads: 2,
+            subcycling_levels: 0,
         }
     }
 }

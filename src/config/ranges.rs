@@ -244,6 +244,9 @@ pub const MAX_SOLVER_STEPS: u64 = 200_000_000;
 /// first step; a finer mesh is refused, naming the element sizes, before it is assembled.
 pub const MAX_PLANE_ELEMENTS: usize = 500_000;
 
+/// The highest `integration.subcycling_levels`: elements at up to 2⁶ = 64 Δt.
+pub const MAX_SUBCYCLING_LEVELS: usize = 6;
+
 /// Most memory a run's recorders may reserve up front [bytes]: 4 GiB.
 pub const MAX_RECORDER_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 

@@ -107,6 +107,13 @@ impl RunConfig {
     /// `integration.scheme` against the track model and its load: the modal scheme is the
     /// moving-load beam track's.
     fn validate_scheme(&self) -> Result<(), ConfigError> {
+        if self.integration.subcycling_levels > 0 && self.track.model != TrackModelKind::Plane {
+            return Err(ConfigError::range(
+                "integration.subcycling_levels",
+                self.integration.subcycling_levels,
+                "0 with track.model = \"beam\" (multi-rate stepping is the plane track's)",
+            ));
+        }
         let name = match self.integration.scheme {
             SchemeKind::CentralDifference => return Ok(()),
             SchemeKind::Modal => "modal",

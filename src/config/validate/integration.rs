@@ -1,8 +1,8 @@
 //! `[integration]`.
 
 use crate::config::ranges::{
-    GRAVITY_ACCELERATION, MODAL_DEFAULT_TIME_STEP, MODAL_MAX_FREQUENCY, MODAL_MAX_TIME_STEP,
-    NEWMARK_DEFAULT_TIME_STEP, NEWMARK_MAX_TIME_STEP, TIME_STEP,
+    GRAVITY_ACCELERATION, MAX_SUBCYCLING_LEVELS, MODAL_DEFAULT_TIME_STEP, MODAL_MAX_FREQUENCY,
+    MODAL_MAX_TIME_STEP, NEWMARK_DEFAULT_TIME_STEP, NEWMARK_MAX_TIME_STEP, TIME_STEP,
 };
 use crate::config::{ConfigError, IntegrationConfig, SchemeKind};
 
@@ -57,6 +57,13 @@ impl IntegrationConfig {
                 "integration.threads",
                 self.threads,
                 "1 ..= 64",
+            ));
+        }
+        if self.subcycling_levels > MAX_SUBCYCLING_LEVELS {
+            return Err(ConfigError::range(
+                "integration.subcycling_levels",
+                self.subcycling_levels,
+                format!("0 ..= {MAX_SUBCYCLING_LEVELS}"),
             ));
         }
         Ok(())

@@ -14,7 +14,7 @@
 //! step.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use super::constraint::Reduction;
@@ -67,9 +67,13 @@ struct Rotated {
     cs: [f64; 2],
 }
 
-/// A half of the elements.
+/// A half of the elements. With levels ([`ElementTable::with_levels`]) each kind's elements
+/// are in ascending level, so that the elements of levels `0..=l` are a prefix of each list.
 #[derive(Debug, Clone, Default)]
 struct Half {
+    /// `ends[l]`: the elements of levels `0..=l` of each kind (undamped, damped, rotated,
+    /// general); one entry without levels.
+    ends: Vec<[u32; 4]>,
     /// Paired elements without damping (they need no velocities).
     undamped: Vec<Paired>,
     /// Paired elements with stiffness-proportional damping.
@@ -92,6 +96,11 @@ pub struct ElementTable {
     halves: [Half; 2],
     entries: Vec<Tie>,
     elements: usize,
+    /// The elements in the builder's order with their split costs (for
+    /// [`with_levels`](Self::with_levels)).
+    order: Vec<(Pending, f64)>,
+    /// Each element's level (in `order`), all 0 without levels.
+    element_level: Vec<u8>,
 }
 
 /// How many elements each loop of [`ElementTable`] runs (for profiles).
@@ -151,6 +160,7 @@ const COST_ROTATED: f64 = 2.2;
 const COST_GENERAL: f64 = 6.0;
 
 /// An element waiting for the split into halves.
+#[derive(Debug, Clone, Copy)]
 enum Pending {
     Paired(Paired),
     General(General),
@@ -332,42 +342,76 @@ impl ElementTableBuilder {
 
     /// The table over a state of `n` entries, split where the estimated work is half done.
     pub fn finish(self, n: usize) -> ElementTable {
-        let total: f64 = self.pending.iter().map(|(_, c)| c).sum();
-        let mut halves = [Half::default(), Half::default()];
+        let levels = vec![0; self.pending.len()];
+        split(n, self.kmats, self.beta, self.entries, self.pending, levels)
+    }
+}
+
+/// The table of the elements `order` at levels `level` (one per element): each level's
+/// elements split where the level's estimated work is half done, the levels in ascending
+/// order within each kind's list. With every level 0 this is the split of the builder's
+/// order.
+fn split(
+    n: usize,
+    kmats: Vec<Kmat>,
+    beta: Vec<f64>,
+    entries: Vec<Tie>,
+    order: Vec<(Pending, f64)>,
+    element_level: Vec<u8>,
+) -> ElementTable {
+    let top = element_level.iter().copied().max().unwrap_or(0) as usize;
+    let mut halves = [Half::default(), Half::default()];
+    for l in 0..=top {
+        let at_level = || {
+            order
+                .iter()
+                .zip(&element_level)
+                .filter(move |(_, &e)| e as usize == l)
+                .map(|(p, _)| p)
+        };
+        let total: f64 = at_level().map(|(_, c)| c).sum();
         let mut acc = 0.0;
-        let elements = self.pending.len();
-        for (p, c) in self.pending {
+        for &(p, c) in at_level() {
             let h = usize::from(acc >= 0.5 * total);
             acc += c;
             match p {
-                Pending::Paired(e) if self.beta[e.kind as usize] == 0.0 => {
-                    halves[h].undamped.push(e)
-                }
+                Pending::Paired(e) if beta[e.kind as usize] == 0.0 => halves[h].undamped.push(e),
                 Pending::Paired(e) => halves[h].damped.push(e),
                 Pending::General(g) => halves[h].general.push(g),
                 Pending::Rotated(r) => halves[h].rotated.push(r),
             }
         }
-        // The element loop indexes without bounds checks: every index must be inside the state.
-        let inside = |at: &[u32; 4]| at.iter().all(|&i| (i as usize) + 1 < n);
-        for h in &halves {
-            assert!(
-                h.undamped.iter().chain(&h.damped).all(|e| inside(&e.at))
-                    && h.rotated.iter().all(|e| inside(&e.at))
-                    && self.entries.iter().all(|e| (e.i as usize) < n),
-                "element DOF outside the state of {n} entries"
-            );
+        for h in &mut halves {
+            let e = [
+                h.undamped.len(),
+                h.damped.len(),
+                h.rotated.len(),
+                h.general.len(),
+            ];
+            h.ends.push(e.map(|x| x as u32));
         }
-        ElementTable {
-            n,
-            avx: avx_available(),
-            avx512: avx512_available(),
-            kmats: self.kmats,
-            beta: self.beta,
-            halves,
-            entries: self.entries,
-            elements,
-        }
+    }
+    // The element loop indexes without bounds checks: every index must be inside the state.
+    let inside = |at: &[u32; 4]| at.iter().all(|&i| (i as usize) + 1 < n);
+    for h in &halves {
+        assert!(
+            h.undamped.iter().chain(&h.damped).all(|e| inside(&e.at))
+                && h.rotated.iter().all(|e| inside(&e.at))
+                && entries.iter().all(|e| (e.i as usize) < n),
+            "element DOF outside the state of {n} entries"
+        );
+    }
+    ElementTable {
+        n,
+        avx: avx_available(),
+        avx512: avx512_available(),
+        kmats,
+        beta,
+        halves,
+        entries,
+        elements: order.len(),
+        order,
+        element_level,
     }
 }
 
@@ -385,6 +429,135 @@ impl ElementTable {
     /// Distinct element matrices.
     pub fn distinct(&self) -> usize {
         self.kmats.len()
+    }
+
+    /// The state entries element `p` reads, each to `f` (a paired or rotated element's
+    /// eight, a general element's tie entries).
+    fn each_entry(&self, p: &Pending, mut f: impl FnMut(usize)) {
+        match p {
+            Pending::Paired(Paired { at, .. }) | Pending::Rotated(Rotated { at, .. }) => {
+                for &a in at {
+                    f(a as usize);
+                    f(a as usize + 1);
+                }
+            }
+            Pending::General(g) => {
+                for e in &self.entries[g.lo as usize..g.hi as usize] {
+                    f(e.i as usize);
+                }
+            }
+        }
+    }
+
+    /// The table of a multi-rate step: each element at the lowest level of the state entries
+    /// it reads (`entry_level`, one per state entry), so that an element is summed at least
+    /// as often as each of its nodes steps, and its force scaled by 2ˡ, the length of its
+    /// step in steps (its matrix stored scaled: a power of two scales every product and sum
+    /// exactly). [`half_force_level`](Self::half_force_level) with level `l` then sums the
+    /// elements of levels `0..=l` only: the impulses of the elements due at that step.
+    pub fn with_levels(&self, entry_level: &[u8]) -> ElementTable {
+        assert!(
+            entry_level.len() == self.n,
+            "{} entry levels",
+            entry_level.len()
+        );
+        let element_level: Vec<u8> = self
+            .order
+            .iter()
+            .map(|(p, _)| {
+                let mut l = u8::MAX;
+                self.each_entry(p, |i| l = l.min(entry_level[i]));
+                l
+            })
+            .collect();
+        let top = element_level.iter().copied().max().unwrap_or(0) as usize;
+        let nk = self.kmats.len();
+        let mut kmats = Vec::with_capacity(nk * (top + 1));
+        let mut beta = Vec::with_capacity(nk * (top + 1));
+        for l in 0..=top {
+            let scale = (1u64 << l) as f64;
+            kmats.extend(self.kmats.iter().map(|k| Kmat(k.0.map(|x| x * scale))));
+            beta.extend_from_slice(&self.beta);
+        }
+        let order = self
+            .order
+            .iter()
+            .zip(&element_level)
+            .map(|(&(p, c), &l)| {
+                let at = |kind: u32| kind + (l as usize * nk) as u32;
+                let p = match p {
+                    Pending::Paired(e) => Pending::Paired(Paired {
+                        kind: at(e.kind),
+                        ..e
+                    }),
+                    Pending::General(g) => Pending::General(General {
+                        kind: at(g.kind),
+                        ..g
+                    }),
+                    Pending::Rotated(r) => Pending::Rotated(Rotated {
+                        kind: at(r.kind),
+                        ..r
+                    }),
+                };
+                (p, c)
+            })
+            .collect();
+        split(
+            self.n,
+            kmats,
+            beta,
+            self.entries.clone(),
+            order,
+            element_level,
+        )
+    }
+
+    /// Lowers `level` (one per state entry) until the entries of every element are at most
+    /// one level apart: a graded multi-rate step, without jumps of several levels across an
+    /// element.
+    pub fn grade_levels(&self, level: &mut [u8]) {
+        loop {
+            let mut changed = false;
+            for (p, _) in &self.order {
+                let mut m = u8::MAX;
+                self.each_entry(p, |i| m = m.min(level[i]));
+                let cap = m.saturating_add(1);
+                self.each_entry(p, |i| {
+                    if level[i] > cap {
+                        level[i] = cap;
+                        changed = true;
+                    }
+                });
+            }
+            if !changed {
+                return;
+            }
+        }
+    }
+
+    /// Levels of the table (1 without [`with_levels`](Self::with_levels)).
+    pub fn levels(&self) -> usize {
+        self.halves[0].ends.len()
+    }
+
+    /// Elements at each level.
+    pub fn elements_by_level(&self) -> Vec<usize> {
+        let mut c = vec![0; self.levels()];
+        for &l in &self.element_level {
+            c[l as usize] += 1;
+        }
+        c
+    }
+
+    /// For each state entry, the lowest level of the elements that read it (`u8::MAX` for an
+    /// entry no element reads): an entry of a higher level than this is an interface entry
+    /// of a multi-rate step, read between its own steps.
+    pub fn lowest_reader_level(&self) -> Vec<u8> {
+        let mut low = vec![u8::MAX; self.n];
+        for ((p, _), &l) in self.order.iter().zip(&self.element_level) {
+            self.each_entry(p, |i| low[i] = low[i].min(l));
+        }
+        low
     }
 
     /// Elements of each kind of loop, over both halves: paired undamped, paired damped,
@@ -449,12 +622,20 @@ impl ElementTable {
             unsafe {
                 #[cfg(target_arch = "x86_64")]
                 if self.avx {
-                    self.half_force_avx(h, kind.bit(), s.as_ptr(), v.as_ptr(), out.as_mut_ptr());
+                    self.half_force_avx(
+                        h,
+                        kind.bit(),
+                        usize::MAX,
+                        s.as_ptr(),
+                        v.as_ptr(),
+                        out.as_mut_ptr(),
+                    );
                     continue;
                 }
                 self.half_force_any::<false>(
                     h,
                     kind.bit(),
+                    usize::MAX,
                     s.as_ptr(),
                     v.as_ptr(),
                     out.as_mut_ptr(),
@@ -468,15 +649,33 @@ impl ElementTable {
     /// # Safety
     /// `s` and `v` must point at [`n`](Self::n) values that no thread writes during the call.
     pub unsafe fn half_force(&self, h: usize, s: *const f64, v: *const f64, out: &mut [f64]) {
+        // SAFETY: the caller's promise.
+        unsafe { self.half_force_level(h, usize::MAX, s, v, out) }
+    }
+
+    /// Element forces of the elements of levels `0..=level` of half `h` added into `out`
+    /// (every element for a `level` at or above the top one).
+    ///
+    /// # Safety
+    /// As for [`half_force`](Self::half_force).
+    pub unsafe fn half_force_level(
+        &self,
+        h: usize,
+        level: usize,
+        s: *const f64,
+        v: *const f64,
+        out: &mut [f64],
+    ) {
         assert!(out.len() == self.n, "force buffer of {} entries", out.len());
+        let level = level.min(self.levels() - 1);
         #[cfg(target_arch = "x86_64")]
         if self.avx {
             // SAFETY: AVX is present (checked at build); the caller's promise on `s`, `v`.
-            unsafe { self.half_force_avx(h, ALL_KINDS, s, v, out.as_mut_ptr()) };
+            unsafe { self.half_force_avx(h, ALL_KINDS, level, s, v, out.as_mut_ptr()) };
             return;
         }
         // SAFETY: the caller's promise; `out` holds `n` entries.
-        unsafe { self.half_force_any::<false>(h, ALL_KINDS, s, v, out.as_mut_ptr()) };
+        unsafe { self.half_force_any::<false>(h, ALL_KINDS, level, s, v, out.as_mut_ptr()) };
     }
 
     /// [`half_force`](Self::half_force) compiled for AVX. Floating-point operations are the
@@ -487,12 +686,13 @@ impl ElementTable {
         &self,
         h: usize,
         kinds: u8,
+        level: usize,
         s: *const f64,
         v: *const f64,
         out: *mut f64,
     ) {
         // SAFETY: as for `half_force_any`; AVX is enabled here.
-        unsafe { self.half_force_any::<true>(h, kinds, s, v, out) }
+        unsafe { self.half_force_any::<true>(h, kinds, level, s, v, out) }
     }
 
     /// The element loop of half `h`; `#[inline(always)]` so that each caller compiles it with
@@ -506,6 +706,7 @@ impl ElementTable {
         &self,
         h: usize,
         kinds: u8,
+        level: usize,
         s: *const f64,
         v: *const f64,
         out: *mut f64,
@@ -519,27 +720,28 @@ impl ElementTable {
             apply(kt, u)
         };
         let half = &self.halves[h];
+        let ends = half.ends[level.min(half.ends.len() - 1)].map(|e| e as usize);
         let of = |k: ElementKind| kinds & k.bit() != 0;
         // Every index below was checked against `n` in `ElementTableBuilder::finish`.
         let ld = |p: *const f64, i: u32| unsafe { *p.add(i as usize) };
         let add = |i: u32, f: f64| unsafe { *out.add(i as usize) += f };
         let undamped: &[Paired] = if of(ElementKind::Undamped) {
-            &half.undamped
+            &half.undamped[..ends[0]]
         } else {
             &[]
         };
         let rotated: &[Rotated] = if of(ElementKind::Rotated) {
-            &half.rotated
+            &half.rotated[..ends[2]]
         } else {
             &[]
         };
         let damped: &[Paired] = if of(ElementKind::Damped) {
-            &half.damped
+            &half.damped[..ends[1]]
         } else {
             &[]
         };
         let general: &[General] = if of(ElementKind::General) {
-            &half.general
+            &half.general[..ends[3]]
         } else {
             &[]
         };
@@ -847,6 +1049,8 @@ struct PoolShared {
     v: AtomicPtr<f64>,
     out: AtomicPtr<f64>,
     clear: AtomicBool,
+    /// The highest level of elements summed this round.
+    level: AtomicUsize,
     /// The job of [`ForcePool::run`] for this round, if any (else the element forces).
     job: JobSlot,
 }
@@ -882,6 +1086,7 @@ impl ForcePool {
             v: AtomicPtr::new(std::ptr::null_mut()),
             out: AtomicPtr::new(std::ptr::null_mut()),
             clear: AtomicBool::new(true),
+            level: AtomicUsize::new(usize::MAX),
             job: JobSlot(std::cell::UnsafeCell::new(None)),
         });
         let sh = Arc::clone(&shared);
@@ -919,7 +1124,8 @@ impl ForcePool {
                     if sh.clear.load(Ordering::Acquire) {
                         out.fill(0.0);
                     }
-                    unsafe { sh.table.half_force(1, s, v, out) };
+                    let level = sh.level.load(Ordering::Acquire);
+                    unsafe { sh.table.half_force_level(1, level, s, v, out) };
                     sh.done.store(step, Ordering::Release);
                 }
             })
@@ -935,6 +1141,20 @@ impl ForcePool {
     /// could not be started) into `out1`; with `clear` the buffers are zeroed first, without
     /// it the caller promises they are zero already (it consumed them).
     pub fn force(&mut self, s: &[f64], v: &[f64], out0: &mut [f64], out1: &mut [f64], clear: bool) {
+        self.force_level(s, v, out0, out1, clear, usize::MAX);
+    }
+
+    /// [`force`](Self::force) of the elements of levels `0..=level` only (of a table
+    /// [`with_levels`](ElementTable::with_levels)).
+    pub fn force_level(
+        &mut self,
+        s: &[f64],
+        v: &[f64],
+        out0: &mut [f64],
+        out1: &mut [f64],
+        clear: bool,
+        level: usize,
+    ) {
         let t = &self.shared.table;
         assert!(s.len() == t.n() && v.len() == t.n() && out0.len() == t.n() && out1.len() == t.n());
         if self.worker.is_none() {
@@ -944,8 +1164,8 @@ impl ForcePool {
             }
             // SAFETY: single-threaded.
             unsafe {
-                t.half_force(0, s.as_ptr(), v.as_ptr(), out0);
-                t.half_force(1, s.as_ptr(), v.as_ptr(), out1);
+                t.half_force_level(0, level, s.as_ptr(), v.as_ptr(), out0);
+                t.half_force_level(1, level, s.as_ptr(), v.as_ptr(), out1);
             }
             return;
         }
@@ -957,6 +1177,7 @@ impl ForcePool {
             .store(v.as_ptr() as *mut f64, Ordering::Release);
         self.shared.out.store(out1.as_mut_ptr(), Ordering::Release);
         self.shared.clear.store(clear, Ordering::Release);
+        self.shared.level.store(level, Ordering::Release);
         self.step += 1;
         self.shared.go.store(self.step, Ordering::Release);
         if clear {
@@ -964,7 +1185,7 @@ impl ForcePool {
         }
         // SAFETY: `s`, `v` are borrowed shared for the whole call; the worker writes only
         // `out1`, which this thread does not touch until `done`.
-        unsafe { t.half_force(0, s.as_ptr(), v.as_ptr(), out0) };
+        unsafe { t.half_force_level(0, level, s.as_ptr(), v.as_ptr(), out0) };
         wait_for(&self.shared.done, self.step);
     }
 }

@@ -44,7 +44,7 @@ use super::mesh::MeshError;
 use super::track::{PlaneError, PlaneTrack, INTEGRATION};
 use super::wheel::PlaneWheel;
 use crate::config::excitation::ExcitationContext;
-use crate::config::{Rolling, RunConfig};
+use crate::config::{ConfigError, Rolling, RunConfig};
 use crate::contact::friction::{coulomb, sticks};
 use crate::contact::gap::{segment_gap, segment_parameter};
 use crate::contact::Surface as RailSurface;
@@ -223,6 +223,109 @@ pub struct PlaneRolling {
     energy: Energy,
     step: u64,
     error: Option<String>,
+    /// `integration.subcycling_levels`.
+    sub_levels: usize,
+    /// Each track DOF's own stable step [s]: the smallest of the elements that read it (with
+    /// `sub_levels` > 0 only), and the part and own step of the coarsest element.
+    entry_step: Vec<f64>,
+    coarsest: (super::track::Part, f64),
+    /// The multi-rate step's lists, once [`set_subcycling`](PlaneRolling::set_subcycling) ran.
+    sub: Option<Subcycling>,
+    /// The element table of the multi-rate step (`pool`'s), by level with scaled matrices.
+    leveled: Option<Arc<ElementTable>>,
+}
+
+/// The margin of a multi-rate level: level l needs 2ˡ Δt ≤ 0.9 × the own stable step of
+/// a DOF of it (the smallest of its elements' and its Gershgorin bound's).
+const LEVEL_MARGIN: f64 = 0.9;
+
+/// The track DOFs of a multi-rate step (an asynchronous step: each element gives its
+/// nodes an impulse of its force times its own step 2ˡ Δt every 2ˡ steps, and each node moves
+/// at its velocity between impulses). A DOF at rate r (the lowest level of the elements that
+/// read it) takes its impulses and moves on by 2ʳ Δt every 2ʳ steps, so that it is where the
+/// elements read it, when they read it.
+#[derive(Debug, Default)]
+struct Subcycling {
+    /// The highest level L: every element is due at steps that are multiples of 2ᴸ.
+    top: u32,
+    /// `rate[r]`: the DOFs at rate r, without ballast springs (the ballast DOFs are all at
+    /// rate 0: `sprung`).
+    rate: Vec<Runs>,
+    /// DOFs at each rate (the ballast ones at 0).
+    dofs: Vec<usize>,
+}
+
+impl Subcycling {
+    /// The highest level at its own step at step `n`: L at multiples of 2ᴸ, else the
+    /// trailing zeros of n.
+    fn active(&self, n: u64) -> usize {
+        (n.trailing_zeros().min(self.top)) as usize
+    }
+}
+
+/// Thread `t`'s half of `l`.
+#[inline]
+fn half_of(l: &[u32], t: usize) -> &[u32] {
+    let m = l.len() / 2;
+    if t == 0 {
+        &l[..m]
+    } else {
+        &l[m..]
+    }
+}
+
+/// An ascending list of DOFs as runs of consecutive entries `lo..hi`, in two halves of the
+/// list for the two threads (the first and the second half of its DOFs, as [`half_of`]):
+/// the loops over a run are over slices, which vectorise, and stream through memory.
+#[derive(Debug, Default)]
+struct Runs {
+    halves: [Vec<(u32, u32)>; 2],
+}
+
+impl Runs {
+    fn of(list: &[u32]) -> Self {
+        let runs = |l: &[u32]| {
+            let mut r: Vec<(u32, u32)> = Vec::new();
+            for &i in l {
+                match r.last_mut() {
+                    Some(last) if last.1 == i => last.1 = i + 1,
+                    _ => r.push((i, i + 1)),
+                }
+            }
+            r
+        };
+        Self {
+            halves: [runs(half_of(list, 0)), runs(half_of(list, 1))],
+        }
+    }
+}
+
+/// `v ← v − (Δt/m) f`, `s ← s + drift · v` with `f = f0 + f1` (the elements' impulses over
+/// Δt) consumed (zeroed): a DOF's step at rate r, `drift` = 2ʳ Δt.
+#[inline]
+fn kick_drift(
+    (s, v, f0, f1): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+    dm: &[f64],
+    drift: f64,
+) {
+    let n = s.len();
+    let (v, f0, f1, dm) = (&mut v[..n], &mut f0[..n], &mut f1[..n], &dm[..n]);
+    for i in 0..n {
+        let f = f0[i] + f1[i];
+        f0[i] = 0.0;
+        f1[i] = 0.0;
+        let vn = v[i] - f * dm[i];
+        v[i] = vn;
+        s[i] += drift * vn;
+    }
+}
+
+/// A DOF's own stable step: the element's `2/ω (√(1+ξ²) − ξ)` with ξ = βω/2 for its
+/// stiffness-proportional damping β, ω² its own largest eigenvalue `lambda`.
+fn damped_stable_step(lambda: f64, beta: f64) -> f64 {
+    let w = lambda.sqrt();
+    let xi = 0.5 * beta * w;
+    2.0 / w * ((1.0 + xi * xi).sqrt() - xi)
 }
 
 /// One wheel's state for the two threads of a job ([`PlaneRolling::forces`]'s frame change,
@@ -519,6 +622,35 @@ impl PlaneRolling {
         }
         let table = Arc::new(builder.finish(n));
 
+        // The multi-rate step's grouping: each track DOF's own stable step.
+        let sub_levels = cfg.integration.subcycling_levels;
+        let mut entry_step = Vec::new();
+        let mut coarsest = (super::track::Part::RailMiddle, 0.0);
+        if sub_levels > 0 {
+            entry_step = vec![f64::INFINITY; nt];
+            for e in 0..track.mesh.elements.len() {
+                let beta = if track.parts[e] == super::track::Part::Pad {
+                    track.pad_beta
+                } else {
+                    0.0
+                };
+                let lambda = track.mesh.element(e).max_eigenvalue(INTEGRATION)?;
+                let step = damped_stable_step(lambda, beta);
+                if step > coarsest.1 {
+                    coarsest = (track.parts[e], step);
+                }
+                let mut set = |i: usize| entry_step[i] = entry_step[i].min(step);
+                for &node in &track.mesh.elements[e].nodes {
+                    for d in [2 * node, 2 * node + 1] {
+                        match red.free_index(d) {
+                            Some(i) => set(i),
+                            None => red.weights(d).iter().for_each(|&(i, _)| set(i)),
+                        }
+                    }
+                }
+            }
+        }
+
         let mut mass = vec![0.0; n];
         for &(i, _, v) in &sys.mass {
             mass[i] += v;
@@ -533,6 +665,20 @@ impl PlaneRolling {
             }
         }
         let (spring_k, spring_c) = track.reduced_springs(red);
+        if sub_levels > 0 {
+            // Each DOF's Gershgorin bound on the largest eigenvalue of its rows of the reduced
+            // (tied) system, Σⱼ |Kᵢⱼ| / √(mᵢ mⱼ) + kᵢ/mᵢ.
+            let mut row = vec![0.0; nt];
+            for &(i, j, k) in &sys.stiffness {
+                if i < nt && j < nt {
+                    row[i] += k.abs() / (mass[i] * mass[j]).sqrt();
+                }
+            }
+            for i in 0..nt {
+                let g = row[i] + spring_k[i] / mass[i];
+                entry_step[i] = entry_step[i].min(2.0 / g.sqrt());
+            }
+        }
         let damped = (0..nt as u32)
             .filter(|&i| spring_c[i as usize] != 0.0)
             .collect();
@@ -593,6 +739,11 @@ impl PlaneRolling {
             energy: Energy::default(),
             step: 0,
             error: None,
+            sub_levels,
+            entry_step,
+            coarsest,
+            sub: None,
+            leveled: None,
         };
         let lambda = solver.max_eigenvalue(80);
         solver.stable_dt = 2.0 / (1.02 * lambda).sqrt();
@@ -653,6 +804,104 @@ impl PlaneRolling {
                 *q = over(m);
             }
         }
+    }
+
+    /// Groups the track by level for the multi-rate step of `integration.subcycling_levels`
+    /// L at the step of [`set_dt`](Self::set_dt) (call it after that; nothing with L = 0):
+    /// each track DOF at the highest level l ≤ L with 2ˡ Δt ≤ 0.9 × its own stable step
+    /// (the smallest of the elements that read it, and 2/√ of its Gershgorin bound), the
+    /// running surface's and the ballast's DOFs and the wheels at level 0, levels graded so
+    /// that an element's DOFs are at most one level apart, each element at the lowest level
+    /// of its DOFs. An L above the highest level any DOF reaches is refused, naming the
+    /// coarsest elements.
+    pub fn set_subcycling(&mut self) -> Result<(), ConfigError> {
+        let top = self.sub_levels;
+        if top == 0 {
+            return Ok(());
+        }
+        let dt = self.dt;
+        assert!(dt > 0.0, "set_subcycling before set_dt");
+        let mut level = vec![0u8; self.n];
+        for (i, &step) in self.entry_step.iter().enumerate() {
+            let mut l = 0;
+            while l < top && 2f64.powi(l as i32 + 1) * dt <= LEVEL_MARGIN * step {
+                l += 1;
+            }
+            level[i] = l as u8;
+        }
+        for &i in &self.sprung {
+            level[i as usize] = 0;
+        }
+        for s in &self.surface {
+            for d in [s.dof_x, s.dof_z] {
+                if d < self.nt {
+                    level[d] = 0;
+                }
+            }
+        }
+        self.table.grade_levels(&mut level);
+        let reached = level.iter().copied().max().unwrap_or(0) as usize;
+        if reached < top {
+            let (part, step) = self.coarsest;
+            return Err(ConfigError::range(
+                "integration.subcycling_levels",
+                top,
+                format!(
+                    "0 ..= {reached} on this mesh at Δt = {dt:.4e} s: its coarsest elements \
+                     ({}) have an own stable step of {step:.4e} s = {:.1} Δt, and a DOF \
+                     at level l needs 2^l Δt ≤ {LEVEL_MARGIN} × its own stable step (its \
+                     elements' and its Gershgorin bound's), its elements' DOFs at most one \
+                     level apart",
+                    part.name(),
+                    step / dt
+                ),
+            ));
+        }
+        let table = Arc::new(self.table.with_levels(&level));
+        let low = table.lowest_reader_level();
+        let mut rate = vec![Vec::new(); top + 1];
+        let mut dofs = vec![0; top + 1];
+        let mut is_sprung = vec![false; self.nt];
+        for &i in &self.sprung {
+            is_sprung[i as usize] = true;
+        }
+        for i in 0..self.nt {
+            // An entry no element reads steps at its level.
+            let r = low[i].min(level[i]) as usize;
+            dofs[r] += 1;
+            if !is_sprung[i] {
+                rate[r].push(i as u32);
+            }
+        }
+        let sub = Subcycling {
+            top: top as u32,
+            rate: rate.iter().map(|c| Runs::of(c)).collect(),
+            dofs,
+        };
+        // The old pool's worker ends before the new one starts. `table` stays the unscaled
+        // one, for the energy meters.
+        self.pool = ForcePool::new(Arc::clone(&table), 1);
+        self.pool = ForcePool::new(Arc::clone(&table), self.threads);
+        self.leveled = Some(table);
+        self.sub = Some(sub);
+        Ok(())
+    }
+
+    /// With multi-rate stepping, the track DOFs and the elements at each level (from level 0),
+    /// and the single-rate equivalent element updates per step's actual ones.
+    pub fn subcycling(&self) -> Option<(Vec<usize>, Vec<usize>, f64)> {
+        let sub = self.sub.as_ref()?;
+        let elements = self.leveled.as_ref()?.elements_by_level();
+        let per_step: f64 = elements
+            .iter()
+            .enumerate()
+            .map(|(l, &c)| c as f64 / 2f64.powi(l as i32))
+            .sum();
+        Some((
+            sub.dofs.clone(),
+            elements,
+            self.table.elements() as f64 / per_step,
+        ))
     }
 
     /// Meters the energy the elements' stiffness-proportional damping (the pads) dissipates,
@@ -753,12 +1002,17 @@ impl PlaneRolling {
         };
         self.pool.run(&job);
         self.views = views;
-        self.pool.force(
+        let level = self
+            .sub
+            .as_ref()
+            .map_or(usize::MAX, |sub| sub.active(self.step));
+        self.pool.force_level(
             &self.s,
             &self.v,
             &mut self.f0,
             &mut self.f1,
             !self.forces_clear,
+            level,
         );
         self.forces_clear = false;
         // Ring reactions: the force and torque the disc exerts on each axle; their work.
@@ -844,36 +1098,79 @@ impl PlaneRolling {
             &self.sprung[..],
         );
         let views_ref = &views;
-        let job = move |t: usize| {
-            let (lo, hi) = if t == 0 { (0, mid) } else { (mid, nt) };
-            // SAFETY: the two calls take the disjoint ranges 0..mid and mid..nt of buffers
-            // of n entries that `self` keeps alive and nothing else touches during `run`.
-            let (s, v, f0t, f1t) = unsafe {
-                (
-                    s.range(lo, hi),
-                    v.range(lo, hi),
-                    f0.range(lo, hi),
-                    f1.range(lo, hi),
-                )
+        if let Some(sub) = &self.sub {
+            let active = sub.active(self.step);
+            let job = move |t: usize| {
+                // SAFETY (every `range` below): the runs hold track DOFs (< nt) of buffers of
+                // n entries that `self` keeps alive and nothing else touches during `run`;
+                // the lists are disjoint and the threads take disjoint halves of each.
+                let bufs = |lo: u32, hi: u32| unsafe {
+                    let (lo, hi) = (lo as usize, hi as usize);
+                    (
+                        s.range(lo, hi),
+                        v.range(lo, hi),
+                        f0.range(lo, hi),
+                        f1.range(lo, hi),
+                    )
+                };
+                for &(lo, hi) in &sub.rate[0].halves[t] {
+                    let (s, v, f0, f1) = bufs(lo, hi);
+                    predict(s, v, f0, f1, &dm[lo as usize..hi as usize], dt);
+                }
+                for &i in half_of(sprung, t) {
+                    let (s, v, f0, f1) = bufs(i, i + 1);
+                    let i = i as usize;
+                    let f = f0[0] + f1[0] + kb[i] * s[0] + cb[i] * v[0];
+                    f0[0] = 0.0;
+                    f1[0] = 0.0;
+                    let vn = v[0] - f * dm[i];
+                    v[0] = vn;
+                    s[0] += dt * vn;
+                }
+                for r in 1..=active {
+                    let drift = dt * (1u64 << r) as f64;
+                    for &(lo, hi) in &sub.rate[r].halves[t] {
+                        kick_drift(bufs(lo, hi), &dm[lo as usize..hi as usize], drift);
+                    }
+                }
+                for w in views_ref {
+                    // SAFETY: as in the single-rate job below.
+                    unsafe { w.predict(w.half(t), f0.ptr(), f1.ptr(), dt) };
+                }
             };
-            let (a, b) = (
-                sprung.partition_point(|&j| (j as usize) < lo),
-                sprung.partition_point(|&j| (j as usize) < hi),
-            );
-            predict_track(
-                (s, v, f0t, f1t),
-                (&dm[lo..hi], &kb[lo..hi], &cb[lo..hi]),
-                sprung[a..b].iter().map(|&j| j as usize - lo),
-                dt,
-            );
-            for w in views_ref {
-                // SAFETY: the wheels' entries (from nt on) lie outside both track ranges; the
-                // threads take disjoint halves of each wheel's free nodes; the wheels are
-                // alive and unchanged through `run`.
-                unsafe { w.predict(w.half(t), f0.ptr(), f1.ptr(), dt) };
-            }
-        };
-        self.pool.run(&job);
+            self.pool.run(&job);
+        } else {
+            let job = move |t: usize| {
+                let (lo, hi) = if t == 0 { (0, mid) } else { (mid, nt) };
+                // SAFETY: the two calls take the disjoint ranges 0..mid and mid..nt of buffers
+                // of n entries that `self` keeps alive and nothing else touches during `run`.
+                let (s, v, f0t, f1t) = unsafe {
+                    (
+                        s.range(lo, hi),
+                        v.range(lo, hi),
+                        f0.range(lo, hi),
+                        f1.range(lo, hi),
+                    )
+                };
+                let (a, b) = (
+                    sprung.partition_point(|&j| (j as usize) < lo),
+                    sprung.partition_point(|&j| (j as usize) < hi),
+                );
+                predict_track(
+                    (s, v, f0t, f1t),
+                    (&dm[lo..hi], &kb[lo..hi], &cb[lo..hi]),
+                    sprung[a..b].iter().map(|&j| j as usize - lo),
+                    dt,
+                );
+                for w in views_ref {
+                    // SAFETY: the wheels' entries (from nt on) lie outside both track ranges; the
+                    // threads take disjoint halves of each wheel's free nodes; the wheels are
+                    // alive and unchanged through `run`.
+                    unsafe { w.predict(w.half(t), f0.ptr(), f1.ptr(), dt) };
+                }
+            };
+            self.pool.run(&job);
+        }
         self.views = views;
         // Dashpots: power c·v_{n−½}·v_{n+½} is approximated by c·v_{n+½}² (one step late).
         for &i in &self.damped {

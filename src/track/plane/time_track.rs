@@ -121,6 +121,7 @@ impl TimeTrack for PlaneTimeTrack {
             return Ok(());
         };
         plane.set_dt(dt);
+        plane.set_subcycling()?;
         if speed != 0.0 {
             plane.set_rolling_speed(speed);
         }
@@ -213,7 +214,14 @@ impl TimeTrack for PlaneTimeTrack {
                     dofs: p.dofs(),
                     element_size: t.contact_element_size,
                     threads: p.threads(),
-                    kernel: "plane Q4 element table".into(),
+                    kernel: match p.subcycling() {
+                        None => "plane Q4 element table".into(),
+                        Some((dofs, elements, gain)) => format!(
+                            "plane Q4 element table, multi-rate: track DOFs {dofs:?} and \
+                             elements {elements:?} at steps 2^l Δt from l = 0, {gain:.3} \
+                             single-rate element updates per update"
+                        ),
+                    },
                     copies: None,
                 }
             }

@@ -11,17 +11,7 @@ use railvib::track::plane::rolling::PlaneRolling;
 
 /// The coarse rolling case of `test_plane_rolling.rs` (1.75 mm contact zone, 20 bays).
 fn cfg(extra: &[&str]) -> RunConfig {
-    let mut o = vec![
-        "track.model=\"plane\"",
-        "track.plane.contact_element_size=1.75e-3",
-        "track.plane.middle_placement=\"path\"",
-        "track.support.bays=20",
-        "motion.profile=\"constant\"",
-        "motion.speed=21.0",
-        "motion.end_time=0.002",
-    ];
-    o.extend_from_slice(extra);
-    common::case(&o)
+    common::coarse_rolling_case(extra)
 }
 
 fn solver(c: &RunConfig, threads: usize) -> (PlaneRolling, f64, f64) {

@@ -14,6 +14,22 @@ pub fn case(overrides: &[&str]) -> RunConfig {
     RunConfig::default_case(&o).expect("valid test config")
 }
 
+/// The coarse rolling plane case of the plane tests: 1.75 mm contact zone, 20 bays, middle
+/// part over the path, constant 21 m/s for 2 ms, with `extra` overrides.
+pub fn coarse_rolling_case(extra: &[&str]) -> RunConfig {
+    let mut o = vec![
+        "track.model=\"plane\"",
+        "track.plane.contact_element_size=1.75e-3",
+        "track.plane.middle_placement=\"path\"",
+        "track.support.bays=20",
+        "motion.profile=\"constant\"",
+        "motion.speed=21.0",
+        "motion.end_time=0.002",
+    ];
+    o.extend_from_slice(extra);
+    case(&o)
+}
+
 /// Steps a case in process and returns its signals and summary.
 pub fn simulate(cfg: &RunConfig) -> Simulated {
     let never = AtomicBool::new(false);

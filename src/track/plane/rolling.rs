@@ -300,26 +300,6 @@ impl Runs {
     }
 }
 
-/// `v ← v − (Δt/m) f`, `s ← s + drift · v` with `f = f0 + f1` (the elements' impulses over
-/// Δt) consumed (zeroed): a DOF's step at rate r, `drift` = 2ʳ Δt.
-#[inline]
-fn kick_drift(
-    (s, v, f0, f1): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
-    dm: &[f64],
-    drift: f64,
-) {
-    let n = s.len();
-    let (v, f0, f1, dm) = (&mut v[..n], &mut f0[..n], &mut f1[..n], &dm[..n]);
-    for i in 0..n {
-        let f = f0[i] + f1[i];
-        f0[i] = 0.0;
-        f1[i] = 0.0;
-        let vn = v[i] - f * dm[i];
-        v[i] = vn;
-        s[i] += drift * vn;
-    }
-}
-
 /// A DOF's own stable step: the element's `2/ω (√(1+ξ²) − ξ)` with ξ = βω/2 for its
 /// stiffness-proportional damping β, ω² its own largest eigenvalue `lambda`.
 fn damped_stable_step(lambda: f64, beta: f64) -> f64 {
@@ -459,15 +439,36 @@ fn predict_track(
             dt,
         );
         if j < n {
-            let f = f0[j] + f1[j] + kb[j] * s[j] + cb[j] * v[j];
-            f0[j] = 0.0;
-            f1[j] = 0.0;
-            let vn = v[j] - f * dm[j];
-            v[j] = vn;
-            s[j] += dt * vn;
+            let k = j..j + 1;
+            predict_sprung(
+                (
+                    &mut s[k.clone()],
+                    &mut v[k.clone()],
+                    &mut f0[k.clone()],
+                    &mut f1[k],
+                ),
+                (dm[j], kb[j], cb[j]),
+                dt,
+            );
         }
         lo = j + 1;
     }
+}
+
+/// The predictor of one track DOF with a ballast spring and dashpot: `(s, v, f0, f1)` its
+/// one-entry slices, `(Δt/m, k, c)`; `f = f0 + f1 + k s + c v`, the forces consumed.
+#[inline]
+fn predict_sprung(
+    (s, v, f0, f1): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+    (dm, kb, cb): (f64, f64, f64),
+    dt: f64,
+) {
+    let f = f0[0] + f1[0] + kb * s[0] + cb * v[0];
+    f0[0] = 0.0;
+    f1[0] = 0.0;
+    let vn = v[0] - f * dm;
+    v[0] = vn;
+    s[0] += dt * vn;
 }
 
 /// `v ← v − (Δt/m) f`, `s ← s + Δt v` over a run of track DOFs without ballast springs, with
@@ -1120,17 +1121,15 @@ impl PlaneRolling {
                 for &i in half_of(sprung, t) {
                     let (s, v, f0, f1) = bufs(i, i + 1);
                     let i = i as usize;
-                    let f = f0[0] + f1[0] + kb[i] * s[0] + cb[i] * v[0];
-                    f0[0] = 0.0;
-                    f1[0] = 0.0;
-                    let vn = v[0] - f * dm[i];
-                    v[0] = vn;
-                    s[0] += dt * vn;
+                    predict_sprung((s, v, f0, f1), (dm[i], kb[i], cb[i]), dt);
                 }
                 for r in 1..=active {
                     let drift = dt * (1u64 << r) as f64;
                     for &(lo, hi) in &sub.rate[r].halves[t] {
-                        kick_drift(bufs(lo, hi), &dm[lo as usize..hi as usize], drift);
+                        // A DOF's step at rate r: the elements' impulses (over Δt) as the
+                        // forces, then on by 2ʳ Δt.
+                        let (s, v, f0, f1) = bufs(lo, hi);
+                        predict(s, v, f0, f1, &dm[lo as usize..hi as usize], drift);
                     }
                 }
                 for w in views_ref {
